@@ -1,0 +1,233 @@
+//! Acrobot-v1 (ENVIRONMENTS.md §4): the "book" dynamics, one classic RK4 step of 0.2 s, angles
+//! wrapped and velocities bounded only after the whole step.
+//!
+//! The squares of velocities and of `d2` go through the C library's `pow`, as numpy's scalar
+//! `**` does; `x * x` differs in the last bit for about one input in 1,200 and the difference
+//! grows over an episode.
+
+use std::f64::consts::PI;
+use std::hint::black_box;
+
+use rand::RngExt;
+
+use super::error::expect_continuous;
+use super::registry::{KwargReader, Kwargs};
+use super::{BoxObs, Dynamics, EnvError, EnvSpec, EnvState, GymEnv, Obs, Rng, Space, View};
+
+const DT: f64 = 0.2;
+const MAX_VEL_1: f64 = 4.0 * PI;
+const MAX_VEL_2: f64 = 9.0 * PI;
+const PI_2: f64 = PI / 2.0;
+/// `(m1 * lc1 + m2 * l1) * g` = `1.5 * 9.8` in f64, which is not the literal 14.7.
+const GRAVITY_1: f64 = 1.5 * 9.8;
+/// `m2 * lc2 * g` = `0.5 * 9.8`.
+const GRAVITY_2: f64 = 0.5 * 9.8;
+const TORQUES: [f64; 3] = [-1.0, 0.0, 1.0];
+
+pub struct Acrobot {
+    state: [f64; 4],
+    reset_low: f64,
+    reset_high: f64,
+}
+
+/// The C library's `pow(v, 2.0)`; `black_box` keeps LLVM from rewriting it into `v * v`.
+#[inline(always)]
+fn pow2(v: f64) -> f64 {
+    v.powf(black_box(2.0))
+}
+
+/// The time derivative of `[θ1, θ2, ω1, ω2]` under torque `a`, grouped exactly as Gymnasium's
+/// `_dsdt` evaluates it.
+#[inline(always)]
+fn derivs(s: [f64; 4], a: f64) -> [f64; 4] {
+    let [theta1, theta2, dtheta1, dtheta2] = s;
+    let c2 = theta2.cos();
+    let s2 = theta2.sin();
+    let d1 = ((0.25 + (1.25 + c2)) + 1.0) + 1.0;
+    let d2 = (0.25 + 0.5 * c2) + 1.0;
+    let phi2 = GRAVITY_2 * ((theta1 + theta2) - PI_2).cos();
+    let phi1 = (((-0.5 * pow2(dtheta2)) * s2) - ((dtheta2 * dtheta1) * s2))
+        + GRAVITY_1 * (theta1 - PI_2).cos()
+        + phi2;
+    let ddtheta2 =
+        (((a + (d2 / d1) * phi1) - (0.5 * pow2(dtheta1)) * s2) - phi2) / (1.25 - pow2(d2) / d1);
+    let ddtheta1 = (-(d2 * ddtheta2 + phi1)) / d1;
+    [dtheta1, dtheta2, ddtheta1, ddtheta2]
+}
+
+#[inline(always)]
+fn add_scaled(y: [f64; 4], h: f64, k: [f64; 4]) -> [f64; 4] {
+    [y[0] + h * k[0], y[1] + h * k[1], y[2] + h * k[2], y[3] + h * k[3]]
+}
+
+/// Gymnasium's `wrap`: a loop, so an angle several turns out comes back, and ±π is kept.
+#[inline]
+fn wrap(mut x: f64) -> f64 {
+    let diff = PI - (-PI);
+    while x > PI {
+        x -= diff;
+    }
+    while x < -PI {
+        x += diff;
+    }
+    x
+}
+
+/// Python's `min(max(x, lo), hi)`.
+#[inline]
+fn bound(x: f64, lo: f64, hi: f64) -> f64 {
+    let x = if lo > x { lo } else { x };
+    if hi < x { hi } else { x }
+}
+
+impl Acrobot {
+    /// Makes `Acrobot-v1`; `reset_low`/`reset_high` stand for Gymnasium's reset options.
+    pub fn make(id: &str, kwargs: &Kwargs) -> Result<GymEnv<Acrobot>, EnvError> {
+        let args = KwargReader::new(id, kwargs, &["reset_low", "reset_high"])?;
+        let (reset_low, reset_high) = args.range("reset_low", "reset_high", -0.1, 0.1)?;
+        let high = [1.0, 1.0, 1.0, 1.0, MAX_VEL_1 as f32, MAX_VEL_2 as f32];
+        let spec = EnvSpec {
+            id: id.to_string(),
+            kwargs: args.resolved(),
+            observation_space: Space::Box {
+                low: high.iter().map(|h| -h).collect(),
+                high: high.to_vec(),
+            },
+            action_space: Space::Discrete(3),
+            action_names: vec!["-1", "0", "+1"],
+            obs_names: vec![
+                "cos_theta1",
+                "sin_theta1",
+                "cos_theta2",
+                "sin_theta2",
+                "omega1",
+                "omega2",
+            ],
+            max_episode_steps: Some(500),
+            reward_threshold: Some(-100.0),
+        };
+        let dynamics = Acrobot {
+            state: [0.0; 4],
+            reset_low,
+            reset_high,
+        };
+        Ok(GymEnv::new(dynamics, spec))
+    }
+
+    #[inline]
+    fn obs_from(state: &[f64; 4], c1: f64, s1: f64) -> Obs {
+        Obs::Box(BoxObs::from_f64(&[
+            c1,
+            s1,
+            state[1].cos(),
+            state[1].sin(),
+            state[2],
+            state[3],
+        ]))
+    }
+
+    fn obs(&self) -> Obs {
+        Self::obs_from(&self.state, self.state[0].cos(), self.state[0].sin())
+    }
+}
+
+impl Dynamics for Acrobot {
+    fn reset(&mut self, rng: &mut Rng) -> Obs {
+        // Gymnasium draws in f64 and stores float32 until the first step.
+        for v in &mut self.state {
+            *v = rng.random_range(self.reset_low..self.reset_high) as f32 as f64;
+        }
+        self.obs()
+    }
+
+    #[inline]
+    fn step(&mut self, action: usize, _rng: &mut Rng) -> (Obs, f64, bool) {
+        let torque = TORQUES[action];
+        let y0 = self.state;
+        let h = DT / 2.0;
+        let k1 = derivs(y0, torque);
+        let k2 = derivs(add_scaled(y0, h, k1), torque);
+        let k3 = derivs(add_scaled(y0, h, k2), torque);
+        let k4 = derivs(add_scaled(y0, DT, k3), torque);
+        let w = DT / 6.0;
+        let y1: [f64; 4] =
+            std::array::from_fn(|i| y0[i] + w * (((k1[i] + 2.0 * k2[i]) + 2.0 * k3[i]) + k4[i]));
+        let s = [
+            wrap(y1[0]),
+            wrap(y1[1]),
+            bound(y1[2], -MAX_VEL_1, MAX_VEL_1),
+            bound(y1[3], -MAX_VEL_2, MAX_VEL_2),
+        ];
+        self.state = s;
+        let c1 = s[0].cos();
+        let terminated = (-c1) - (s[1] + s[0]).cos() > 1.0;
+        let reward = if terminated { 0.0 } else { -1.0 };
+        (Self::obs_from(&s, c1, s[0].sin()), reward, terminated)
+    }
+
+    fn state(&self) -> EnvState {
+        EnvState::Continuous(self.state.to_vec())
+    }
+
+    fn set_state(&mut self, state: &EnvState) -> Result<Obs, EnvError> {
+        self.state = expect_continuous::<4>("Acrobot", state)?;
+        Ok(self.obs())
+    }
+
+    fn view(&self) -> View {
+        View::Acrobot {
+            theta1: self.state[0],
+            theta2: self.state[1],
+            link1: 1.0,
+            link2: 1.0,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::env::{Env, make};
+
+    #[test]
+    fn computed_constants_have_the_right_bits() {
+        assert_eq!(GRAVITY_1.to_bits(), 0x402D666666666667);
+        assert_ne!(GRAVITY_1, 14.7);
+        assert_eq!(GRAVITY_2, 4.9);
+        assert_eq!(DT / 6.0, 0.03333333333333333);
+    }
+
+    #[test]
+    fn wrap_loops_and_keeps_pi() {
+        assert_eq!(wrap(PI), PI);
+        assert_eq!(wrap(-PI), -PI);
+        let far = wrap(5.0 * PI + 0.1);
+        assert!((-PI..=PI).contains(&far));
+    }
+
+    #[test]
+    fn reset_states_are_float32_values_in_range() {
+        let mut env = make("Acrobot-v1", &Kwargs::new()).unwrap();
+        for seed in 0..200 {
+            env.reset(Some(seed));
+            let EnvState::Continuous(s) = env.state() else {
+                panic!()
+            };
+            for v in s {
+                assert!((-0.1..=0.1).contains(&v));
+                assert_eq!(v as f32 as f64, v);
+            }
+        }
+    }
+
+    #[test]
+    fn hanging_still_never_terminates_and_truncates_at_500() {
+        let mut env = make("Acrobot-v1", &Kwargs::new()).unwrap();
+        env.set_state(&EnvState::Continuous(vec![0.0; 4])).unwrap();
+        for t in 1..=500 {
+            let s = env.step(1);
+            assert_eq!(s.reward, -1.0);
+            assert_eq!(s.truncated, t == 500);
+        }
+    }
+}

@@ -1,0 +1,209 @@
+//! CartPole-v1 / CartPole-v0 (ENVIRONMENTS.md §2): explicit Euler, f64 state, f32 observation.
+//!
+//! The expression grouping below is the one that reproduces Gymnasium bit for bit; do not
+//! "simplify" it.
+
+use rand::RngExt;
+
+use super::error::expect_continuous;
+use super::registry::{KwargReader, Kwargs};
+use super::{
+    BoxObs, Dynamics, EnvError, EnvSpec, EnvState, GymEnv, Obs, Rng, Space, TabularModel, View,
+};
+
+const GRAVITY: f64 = 9.8;
+const TOTAL_MASS: f64 = 1.1;
+const POLEMASS_LENGTH: f64 = 0.05;
+const FORCE_MAG: f64 = 10.0;
+const TAU: f64 = 0.02;
+const X_THRESHOLD: f64 = 2.4;
+
+/// `12 * 2 * pi / 360` evaluated left to right, one ulp below `12f64.to_radians()`.
+pub const THETA_THRESHOLD: f64 = 12.0 * 2.0 * std::f64::consts::PI / 360.0;
+
+pub struct CartPole {
+    state: [f64; 4],
+    steps_beyond_terminated: Option<u32>,
+    sutton_barto_reward: bool,
+    reset_low: f64,
+    reset_high: f64,
+}
+
+impl CartPole {
+    /// Makes `CartPole-v1` (500 steps) or `CartPole-v0` (200 steps) with Gymnasium's kwargs
+    /// (`sutton_barto_reward`), plus `reset_low`/`reset_high` for Gymnasium's reset options.
+    pub fn make(id: &str, kwargs: &Kwargs) -> Result<GymEnv<CartPole>, EnvError> {
+        let (limit, threshold) = if id == "CartPole-v0" {
+            (200, 195.0)
+        } else {
+            (500, 475.0)
+        };
+        let args = KwargReader::new(id, kwargs, &["sutton_barto_reward", "reset_low", "reset_high"])?;
+        let sutton_barto_reward = args.bool("sutton_barto_reward", false)?;
+        let (reset_low, reset_high) = args.range("reset_low", "reset_high", -0.05, 0.05)?;
+        let high = [
+            (X_THRESHOLD * 2.0) as f32,
+            f32::INFINITY,
+            (THETA_THRESHOLD * 2.0) as f32,
+            f32::INFINITY,
+        ];
+        let spec = EnvSpec {
+            id: id.to_string(),
+            kwargs: args.resolved(),
+            observation_space: Space::Box {
+                low: high.iter().map(|h| -h).collect(),
+                high: high.to_vec(),
+            },
+            action_space: Space::Discrete(2),
+            action_names: vec!["left", "right"],
+            obs_names: vec!["x", "x_dot", "theta", "theta_dot"],
+            max_episode_steps: Some(limit),
+            reward_threshold: Some(if sutton_barto_reward { 0.0 } else { threshold }),
+        };
+        let dynamics = CartPole {
+            state: [0.0; 4],
+            steps_beyond_terminated: None,
+            sutton_barto_reward,
+            reset_low,
+            reset_high,
+        };
+        Ok(GymEnv::new(dynamics, spec))
+    }
+
+    #[inline]
+    fn obs(&self) -> Obs {
+        Obs::Box(BoxObs::from_f64(&self.state))
+    }
+}
+
+impl Dynamics for CartPole {
+    fn reset(&mut self, rng: &mut Rng) -> Obs {
+        for v in &mut self.state {
+            *v = rng.random_range(self.reset_low..self.reset_high);
+        }
+        self.steps_beyond_terminated = None;
+        self.obs()
+    }
+
+    #[inline]
+    fn step(&mut self, action: usize, _rng: &mut Rng) -> (Obs, f64, bool) {
+        let [x, x_dot, theta, theta_dot] = self.state;
+        let force = if action == 1 { FORCE_MAG } else { -FORCE_MAG };
+        let costheta = theta.cos();
+        let sintheta = theta.sin();
+        let temp = (force + (POLEMASS_LENGTH * (theta_dot * theta_dot)) * sintheta) / TOTAL_MASS;
+        let thetaacc = (GRAVITY * sintheta - costheta * temp)
+            / (0.5 * (4.0 / 3.0 - (0.1 * (costheta * costheta)) / TOTAL_MASS));
+        let xacc = temp - ((POLEMASS_LENGTH * thetaacc) * costheta) / TOTAL_MASS;
+        let x = x + TAU * x_dot;
+        let x_dot = x_dot + TAU * xacc;
+        let theta = theta + TAU * theta_dot;
+        let theta_dot = theta_dot + TAU * thetaacc;
+        self.state = [x, x_dot, theta, theta_dot];
+
+        let terminated = x < -X_THRESHOLD
+            || x > X_THRESHOLD
+            || theta < -THETA_THRESHOLD
+            || theta > THETA_THRESHOLD;
+        let reward = if !terminated {
+            if self.sutton_barto_reward { 0.0 } else { 1.0 }
+        } else if self.steps_beyond_terminated.is_none() {
+            self.steps_beyond_terminated = Some(0);
+            if self.sutton_barto_reward { -1.0 } else { 1.0 }
+        } else {
+            self.steps_beyond_terminated = self.steps_beyond_terminated.map(|n| n + 1);
+            if self.sutton_barto_reward { -1.0 } else { 0.0 }
+        };
+        (self.obs(), reward, terminated)
+    }
+
+    fn state(&self) -> EnvState {
+        EnvState::Continuous(self.state.to_vec())
+    }
+
+    fn set_state(&mut self, state: &EnvState) -> Result<Obs, EnvError> {
+        self.state = expect_continuous::<4>("CartPole", state)?;
+        self.steps_beyond_terminated = None;
+        Ok(self.obs())
+    }
+
+    fn view(&self) -> View {
+        View::CartPole {
+            x: self.state[0],
+            theta: self.state[2],
+            x_threshold: X_THRESHOLD,
+            theta_threshold: THETA_THRESHOLD,
+        }
+    }
+
+    fn model(&self) -> Option<&TabularModel> {
+        None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::env::{Env, make};
+
+    #[test]
+    fn threshold_is_the_computed_constant_not_to_radians() {
+        assert_eq!(THETA_THRESHOLD.to_bits(), 0x3FCACEE9F37BEBD5);
+        assert_ne!(THETA_THRESHOLD, 12f64.to_radians());
+    }
+
+    #[test]
+    fn reset_draws_each_component_in_gymnasium_range() {
+        let mut env = make("CartPole-v1", &Kwargs::new()).unwrap();
+        let mut seen_negative = false;
+        for seed in 0..200 {
+            let obs = env.reset(Some(seed));
+            let EnvState::Continuous(s) = env.state() else {
+                panic!("continuous")
+            };
+            for (v, o) in s.iter().zip(obs.as_box().unwrap()) {
+                assert!((-0.05..0.05).contains(v), "{v}");
+                assert_eq!(*v as f32, *o);
+                seen_negative |= *v < 0.0;
+            }
+        }
+        assert!(seen_negative);
+        // Same seed, same start; no seed continues the stream.
+        let a = env.reset(Some(3));
+        assert_eq!(env.reset(Some(3)), a);
+        assert_ne!(env.reset(None), a);
+    }
+
+    #[test]
+    fn reward_after_termination_is_zero_and_truncation_comes_at_the_limit() {
+        let mut env = make("CartPole-v0", &Kwargs::new()).unwrap();
+        env.reset(Some(1));
+        let mut step = env.step(1);
+        while !step.terminated {
+            step = env.step(1);
+        }
+        assert_eq!(step.reward, 1.0);
+        let after = env.step(1);
+        assert!(after.terminated);
+        assert_eq!(after.reward, 0.0);
+
+        // Balancing at the upright equilibrium never terminates: truncated exactly at 200.
+        env.set_state(&EnvState::Continuous(vec![0.0; 4])).unwrap();
+        for t in 1..=200 {
+            let s = env.step(t % 2);
+            assert_eq!(s.truncated, t >= 200, "step {t}");
+        }
+        assert_eq!(env.elapsed_steps(), 200);
+    }
+
+    #[test]
+    fn bad_state_is_an_error() {
+        let mut env = make("CartPole-v1", &Kwargs::new()).unwrap();
+        assert!(env.set_state(&EnvState::Continuous(vec![0.0; 3])).is_err());
+        assert!(env.set_state(&EnvState::Discrete(0)).is_err());
+        assert!(
+            env.set_state(&EnvState::Continuous(vec![f64::NAN, 0.0, 0.0, 0.0]))
+                .is_err()
+        );
+    }
+}

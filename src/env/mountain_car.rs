@@ -1,0 +1,152 @@
+//! MountainCar-v0 (ENVIRONMENTS.md §3): the increment is formed once, then added; velocity is
+//! clipped before the car moves; the left wall stops the car.
+
+use rand::RngExt;
+
+use super::error::expect_continuous;
+use super::registry::{KwargReader, Kwargs};
+use super::{BoxObs, Dynamics, EnvError, EnvSpec, EnvState, GymEnv, Obs, Rng, Space, View};
+
+pub const MIN_POSITION: f64 = -1.2;
+pub const MAX_POSITION: f64 = 0.6;
+pub const MAX_SPEED: f64 = 0.07;
+pub const GOAL_POSITION: f64 = 0.5;
+const FORCE: f64 = 0.001;
+const GRAVITY: f64 = 0.0025;
+
+pub struct MountainCar {
+    position: f64,
+    velocity: f64,
+    goal_velocity: f64,
+    reset_low: f64,
+    reset_high: f64,
+}
+
+impl MountainCar {
+    /// Makes `MountainCar-v0` with Gymnasium's `goal_velocity`, plus `reset_low`/`reset_high`
+    /// for the reset options.
+    pub fn make(id: &str, kwargs: &Kwargs) -> Result<GymEnv<MountainCar>, EnvError> {
+        let args = KwargReader::new(id, kwargs, &["goal_velocity", "reset_low", "reset_high"])?;
+        let goal_velocity = args.f64("goal_velocity", 0.0)?;
+        let (reset_low, reset_high) = args.range("reset_low", "reset_high", -0.6, -0.4)?;
+        let spec = EnvSpec {
+            id: id.to_string(),
+            kwargs: args.resolved(),
+            observation_space: Space::Box {
+                low: vec![MIN_POSITION as f32, -MAX_SPEED as f32],
+                high: vec![MAX_POSITION as f32, MAX_SPEED as f32],
+            },
+            action_space: Space::Discrete(3),
+            action_names: vec!["left", "none", "right"],
+            obs_names: vec!["position", "velocity"],
+            max_episode_steps: Some(200),
+            reward_threshold: Some(-110.0),
+        };
+        let dynamics = MountainCar {
+            position: -0.5,
+            velocity: 0.0,
+            goal_velocity,
+            reset_low,
+            reset_high,
+        };
+        Ok(GymEnv::new(dynamics, spec))
+    }
+
+    #[inline]
+    fn obs(&self) -> Obs {
+        Obs::Box(BoxObs::new(&[self.position as f32, self.velocity as f32]))
+    }
+}
+
+impl Dynamics for MountainCar {
+    fn reset(&mut self, rng: &mut Rng) -> Obs {
+        self.position = rng.random_range(self.reset_low..self.reset_high);
+        self.velocity = 0.0;
+        self.obs()
+    }
+
+    #[inline]
+    fn step(&mut self, action: usize, _rng: &mut Rng) -> (Obs, f64, bool) {
+        let inc = (action as f64 - 1.0) * FORCE + (3.0 * self.position).cos() * (-GRAVITY);
+        let mut velocity = (self.velocity + inc).clamp(-MAX_SPEED, MAX_SPEED);
+        let position = (self.position + velocity).clamp(MIN_POSITION, MAX_POSITION);
+        if position == MIN_POSITION && velocity < 0.0 {
+            velocity = 0.0;
+        }
+        self.position = position;
+        self.velocity = velocity;
+        let terminated = position >= GOAL_POSITION && velocity >= self.goal_velocity;
+        (self.obs(), -1.0, terminated)
+    }
+
+    fn state(&self) -> EnvState {
+        EnvState::Continuous(vec![self.position, self.velocity])
+    }
+
+    fn set_state(&mut self, state: &EnvState) -> Result<Obs, EnvError> {
+        [self.position, self.velocity] = expect_continuous::<2>("MountainCar", state)?;
+        Ok(self.obs())
+    }
+
+    fn view(&self) -> View {
+        View::MountainCar {
+            position: self.position,
+            velocity: self.velocity,
+            min: MIN_POSITION,
+            max: MAX_POSITION,
+            goal: GOAL_POSITION,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::env::{Env, make};
+
+    #[test]
+    fn reset_position_in_gymnasium_code_range_with_zero_velocity() {
+        let mut env = make("MountainCar-v0", &Kwargs::new()).unwrap();
+        let (mut lo, mut hi) = (f64::MAX, f64::MIN);
+        for seed in 0..500 {
+            env.reset(Some(seed));
+            let EnvState::Continuous(s) = env.state() else {
+                panic!()
+            };
+            assert!((-0.6..-0.4).contains(&s[0]), "{}", s[0]);
+            assert_eq!(s[1], 0.0);
+            lo = lo.min(s[0]);
+            hi = hi.max(s[0]);
+        }
+        // The code's range (-0.4), not the docstring's (-0.5).
+        assert!(hi > -0.45 && lo < -0.55, "{lo}..{hi}");
+    }
+
+    #[test]
+    fn left_wall_stops_the_car_and_idling_truncates_at_200() {
+        let mut env = make("MountainCar-v0", &Kwargs::new()).unwrap();
+        env.set_state(&EnvState::Continuous(vec![-1.19, -0.05])).unwrap();
+        let s = env.step(0);
+        assert_eq!(env.state(), EnvState::Continuous(vec![-1.2, 0.0]));
+        assert_eq!(s.reward, -1.0);
+        env.reset(Some(0));
+        let last = (0..200).map(|_| env.step(1)).last().unwrap();
+        assert!(last.truncated && !last.terminated);
+    }
+
+    #[test]
+    fn goal_needs_position_and_non_negative_velocity_and_stepping_on_is_allowed() {
+        let mut env = make("MountainCar-v0", &Kwargs::new()).unwrap();
+        env.set_state(&EnvState::Continuous(vec![0.49, 0.02])).unwrap();
+        let s = env.step(2);
+        assert!(s.terminated);
+        // Gymnasium leaves stepping past the end undefined but allowed; the dynamics go on.
+        let again = env.step(2);
+        assert_eq!(again.reward, -1.0);
+        let mut kw = Kwargs::new();
+        kw.insert("goal_velocity".into(), serde_json::json!(0.05));
+        let mut env = make("MountainCar-v0", &kw).unwrap();
+        env.set_state(&EnvState::Continuous(vec![0.49, 0.02])).unwrap();
+        assert!(!env.step(2).terminated);
+    }
+}

@@ -1,0 +1,327 @@
+//! Environment ids, their aliases and constructor arguments: the counterpart of `gym.make`.
+
+use serde_json::Value;
+
+use super::{
+    Acrobot, CartPole, CliffWalking, Env, EnvError, FrozenLake, Maze, MountainCar, Taxi,
+};
+
+/// Constructor arguments, as `gym.make(id, **kwargs)` takes them. JSON values so that TOML
+/// configs, fixtures and the command line all convert to one neutral form.
+pub type Kwargs = serde_json::Map<String, Value>;
+
+/// Every id `make` accepts, with the ids it stands for when it is an alias.
+const IDS: &[(&str, Option<&str>)] = &[
+    ("CartPole-v1", None),
+    ("CartPole-v0", None),
+    ("MountainCar-v0", None),
+    ("Acrobot-v1", None),
+    ("Taxi-v4", None),
+    ("Taxi-v3", Some("Taxi-v4")),
+    ("FrozenLake-v1", None),
+    ("FrozenLake8x8-v1", None),
+    ("CliffWalking-v1", None),
+    ("CliffWalking-v0", Some("CliffWalking-v1")),
+    ("CliffWalkingSlippery-v1", None),
+    ("Maze", None),
+    ("Maze-v0", Some("Maze")),
+];
+
+/// The environment families, after aliases are resolved.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EnvId {
+    CartPole,
+    MountainCar,
+    Acrobot,
+    Taxi,
+    FrozenLake,
+    CliffWalking,
+    Maze,
+}
+
+impl EnvId {
+    /// Resolves an id (aliases included) to its family, or says which ids exist.
+    pub fn parse(id: &str) -> Result<EnvId, EnvError> {
+        let Some((_, alias)) = IDS.iter().find(|(name, _)| *name == id) else {
+            let names: Vec<&str> = IDS.iter().map(|(n, _)| *n).collect();
+            return Err(EnvError::UnknownId {
+                id: id.to_string(),
+                hint: did_you_mean(id, &names),
+                known: names.join(", "),
+            });
+        };
+        let canonical = alias.unwrap_or(id);
+        Ok(match canonical {
+            "CartPole-v1" | "CartPole-v0" => EnvId::CartPole,
+            "MountainCar-v0" => EnvId::MountainCar,
+            "Acrobot-v1" => EnvId::Acrobot,
+            "Taxi-v4" => EnvId::Taxi,
+            "FrozenLake-v1" | "FrozenLake8x8-v1" => EnvId::FrozenLake,
+            "CliffWalking-v1" | "CliffWalkingSlippery-v1" => EnvId::CliffWalking,
+            _ => EnvId::Maze,
+        })
+    }
+}
+
+/// Every id `make` accepts, aliases included.
+pub fn known_ids() -> Vec<&'static str> {
+    IDS.iter().map(|(n, _)| *n).collect()
+}
+
+/// Makes an environment by id with Gymnasium's constructor arguments and time limit.
+pub fn make(id: &str, kwargs: &Kwargs) -> Result<Box<dyn Env>, EnvError> {
+    Ok(match EnvId::parse(id)? {
+        EnvId::CartPole => Box::new(CartPole::make(id, kwargs)?),
+        EnvId::MountainCar => Box::new(MountainCar::make(id, kwargs)?),
+        EnvId::Acrobot => Box::new(Acrobot::make(id, kwargs)?),
+        EnvId::Taxi => Box::new(Taxi::make(id, kwargs)?),
+        EnvId::FrozenLake => Box::new(FrozenLake::make(id, kwargs)?),
+        EnvId::CliffWalking => Box::new(CliffWalking::make(id, kwargs)?),
+        EnvId::Maze => Box::new(Maze::make(id, kwargs)?),
+    })
+}
+
+/// `" (did you mean `x`?)"` when some candidate is close to `given`, else empty.
+pub fn did_you_mean(given: &str, candidates: &[&str]) -> String {
+    closest(given, candidates)
+        .map(|c| format!(" (did you mean `{c}`?)"))
+        .unwrap_or_default()
+}
+
+/// The candidate nearest to `given` by edit distance (ignoring case), if it is near enough to
+/// be a plausible typo.
+pub fn closest<'a>(given: &str, candidates: &[&'a str]) -> Option<&'a str> {
+    let given = given.to_lowercase();
+    candidates
+        .iter()
+        .map(|c| (levenshtein(&given, &c.to_lowercase()), *c))
+        .filter(|(d, c)| *d <= (c.len().max(given.len()) / 3).max(2))
+        .min_by_key(|(d, _)| *d)
+        .map(|(_, c)| c)
+}
+
+fn levenshtein(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for (j, cb) in b.iter().enumerate() {
+            let cur = row[j + 1];
+            row[j + 1] = if ca == *cb {
+                prev
+            } else {
+                1 + prev.min(cur).min(row[j])
+            };
+            prev = cur;
+        }
+    }
+    row[b.len()]
+}
+
+/// Reads an environment's constructor arguments, refusing unknown names and wrong types with a
+/// message that names the argument, and records the values in force for the spec.
+pub(crate) struct KwargReader<'a> {
+    env: &'a str,
+    kwargs: &'a Kwargs,
+    resolved: std::cell::RefCell<Kwargs>,
+}
+
+impl<'a> KwargReader<'a> {
+    pub fn new(env: &'a str, kwargs: &'a Kwargs, known: &[&str]) -> Result<Self, EnvError> {
+        for key in kwargs.keys() {
+            // Gymnasium's render_mode is accepted and ignored: rltui draws frames itself.
+            if key != "render_mode" && !known.contains(&key.as_str()) {
+                return Err(EnvError::UnknownKwarg {
+                    env: env.to_string(),
+                    key: key.clone(),
+                    hint: did_you_mean(key, known),
+                    known: if known.is_empty() {
+                        "no arguments".to_string()
+                    } else {
+                        known.join(", ")
+                    },
+                });
+            }
+        }
+        Ok(KwargReader {
+            env,
+            kwargs,
+            resolved: Default::default(),
+        })
+    }
+
+    fn bad(&self, key: &str, problem: impl Into<String>) -> EnvError {
+        EnvError::BadKwarg {
+            env: self.env.to_string(),
+            key: key.to_string(),
+            problem: problem.into(),
+        }
+    }
+
+    fn record(&self, key: &str, value: Value) {
+        self.resolved.borrow_mut().insert(key.to_string(), value);
+    }
+
+    pub fn bool(&self, key: &str, default: bool) -> Result<bool, EnvError> {
+        let v = match self.kwargs.get(key) {
+            None => default,
+            Some(Value::Bool(b)) => *b,
+            Some(other) => return Err(self.bad(key, format!("must be true or false, got {other}"))),
+        };
+        self.record(key, Value::Bool(v));
+        Ok(v)
+    }
+
+    pub fn f64(&self, key: &str, default: f64) -> Result<f64, EnvError> {
+        let v = match self.kwargs.get(key) {
+            None => default,
+            Some(Value::Number(n)) => n.as_f64().unwrap_or(default),
+            Some(other) => return Err(self.bad(key, format!("must be a number, got {other}"))),
+        };
+        if !v.is_finite() {
+            return Err(self.bad(key, "must be a finite number"));
+        }
+        self.record(key, serde_json::json!(v));
+        Ok(v)
+    }
+
+    /// A probability in `[0, 1]`.
+    pub fn probability(&self, key: &str, default: f64) -> Result<f64, EnvError> {
+        let v = self.f64(key, default)?;
+        if !(0.0..=1.0).contains(&v) {
+            return Err(self.bad(key, format!("must be a probability in [0, 1], got {v}")));
+        }
+        Ok(v)
+    }
+
+    /// A `low`/`high` pair for a reset range, checked `low < high`.
+    pub fn range(
+        &self,
+        low_key: &str,
+        high_key: &str,
+        low: f64,
+        high: f64,
+    ) -> Result<(f64, f64), EnvError> {
+        let low = self.f64(low_key, low)?;
+        let high = self.f64(high_key, high)?;
+        if low >= high {
+            return Err(self.bad(
+                low_key,
+                format!("must be below {high_key} ({low} >= {high})"),
+            ));
+        }
+        Ok((low, high))
+    }
+
+    pub fn string(&self, key: &str) -> Result<Option<String>, EnvError> {
+        match self.kwargs.get(key) {
+            None | Some(Value::Null) => Ok(None),
+            Some(Value::String(s)) => {
+                self.record(key, Value::String(s.clone()));
+                Ok(Some(s.clone()))
+            }
+            Some(other) => Err(self.bad(key, format!("must be a string, got {other}"))),
+        }
+    }
+
+    pub fn strings(&self, key: &str) -> Result<Option<Vec<String>>, EnvError> {
+        match self.kwargs.get(key) {
+            None | Some(Value::Null) => Ok(None),
+            Some(Value::Array(items)) => {
+                let rows = items
+                    .iter()
+                    .map(|v| v.as_str().map(str::to_string))
+                    .collect::<Option<Vec<String>>>()
+                    .ok_or_else(|| self.bad(key, "must be a list of strings"))?;
+                self.record(key, Value::from(rows.clone()));
+                Ok(Some(rows))
+            }
+            Some(other) => Err(self.bad(key, format!("must be a list of strings, got {other}"))),
+        }
+    }
+
+    pub fn numbers(&self, key: &str, len: usize) -> Result<Option<Vec<f64>>, EnvError> {
+        match self.kwargs.get(key) {
+            None | Some(Value::Null) => Ok(None),
+            Some(Value::Array(items)) if items.len() == len => {
+                let vals = items
+                    .iter()
+                    .map(Value::as_f64)
+                    .collect::<Option<Vec<f64>>>()
+                    .filter(|v| v.iter().all(|x| x.is_finite()))
+                    .ok_or_else(|| self.bad(key, format!("must be a list of {len} numbers")))?;
+                self.record(key, serde_json::json!(vals));
+                Ok(Some(vals))
+            }
+            Some(other) => Err(self.bad(key, format!("must be a list of {len} numbers, got {other}"))),
+        }
+    }
+
+    /// Records a value the constructor derived (a default map name, say) for the spec.
+    pub fn set_resolved(&self, key: &str, value: Value) {
+        self.record(key, value);
+    }
+
+    pub fn error(&self, key: &str, problem: impl Into<String>) -> EnvError {
+        self.bad(key, problem)
+    }
+
+    pub fn resolved(self) -> Kwargs {
+        self.resolved.into_inner()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn aliases_resolve_to_the_same_family() {
+        assert_eq!(EnvId::parse("Taxi-v3").unwrap(), EnvId::Taxi);
+        assert_eq!(EnvId::parse("CliffWalking-v0").unwrap(), EnvId::CliffWalking);
+        assert_eq!(EnvId::parse("FrozenLake8x8-v1").unwrap(), EnvId::FrozenLake);
+    }
+
+    #[test]
+    fn unknown_id_names_the_closest_and_lists_the_rest() {
+        let err = make("CartPole-v2", &Kwargs::new()).err().unwrap().to_string();
+        assert!(err.contains("unknown environment id `CartPole-v2`"), "{err}");
+        assert!(err.contains("did you mean `CartPole-v1`?"), "{err}");
+        assert!(err.contains("MountainCar-v0"), "{err}");
+        assert!(!err.contains('\n'));
+    }
+
+    #[test]
+    fn unknown_or_mistyped_kwargs_are_errors() {
+        let mut kw = Kwargs::new();
+        kw.insert("is_slipery".into(), Value::Bool(false));
+        let err = make("FrozenLake-v1", &kw).err().unwrap().to_string();
+        assert!(err.contains("no argument `is_slipery`"), "{err}");
+        assert!(err.contains("did you mean `is_slippery`?"), "{err}");
+
+        let mut kw = Kwargs::new();
+        kw.insert("is_slippery".into(), Value::from("yes"));
+        let err = make("FrozenLake-v1", &kw).err().unwrap().to_string();
+        assert!(err.contains("`is_slippery` must be true or false"), "{err}");
+
+        let mut kw = Kwargs::new();
+        kw.insert("anything".into(), Value::from(1));
+        let err = make("Acrobot-v1", &kw).err().unwrap().to_string();
+        assert!(err.contains("it takes: reset_low, reset_high"), "{err}");
+
+        // render_mode is Gymnasium's and harmless.
+        let mut kw = Kwargs::new();
+        kw.insert("render_mode".into(), Value::from("ansi"));
+        assert!(make("Taxi-v3", &kw).is_ok());
+    }
+
+    #[test]
+    fn every_known_id_makes_an_env_whose_spec_keeps_the_id() {
+        for id in known_ids() {
+            let env = make(id, &Kwargs::new()).unwrap();
+            assert_eq!(env.spec().id, id);
+            assert!(env.spec().n_actions() >= 2);
+        }
+    }
+}

@@ -1,0 +1,40 @@
+//! The declarative description of an environment, beside its dynamics (as envpool does): preset
+//! validation, heatmap axes and screen labels all read it instead of asking the dynamics.
+
+use super::registry::Kwargs;
+use super::spaces::Space;
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct EnvSpec {
+    /// The id the environment was made with (an alias such as `Taxi-v3` is kept as given).
+    pub id: String,
+    /// The constructor arguments in force, defaults filled in.
+    pub kwargs: Kwargs,
+    pub observation_space: Space,
+    /// Always `Discrete(n)` for the environments here.
+    pub action_space: Space,
+    /// One short name per action, in action order (`left`, `down`, ...).
+    pub action_names: Vec<&'static str>,
+    /// One name per observation component (`x`, `x_dot`, ...); `state` for tabular envs.
+    pub obs_names: Vec<&'static str>,
+    /// The time limit of the env id; `None` for CliffWalking, which has none.
+    pub max_episode_steps: Option<u32>,
+    /// Gymnasium's "solved" threshold, informational.
+    pub reward_threshold: Option<f64>,
+}
+
+impl EnvSpec {
+    pub fn n_actions(&self) -> usize {
+        self.action_space.n().unwrap_or(0)
+    }
+
+    /// Number of states of a tabular environment, `None` for a continuous one.
+    pub fn n_states(&self) -> Option<usize> {
+        self.observation_space.n()
+    }
+
+    /// Whether observations are state indices (Q-tables index them directly).
+    pub fn is_tabular(&self) -> bool {
+        matches!(self.observation_space, Space::Discrete(_))
+    }
+}
