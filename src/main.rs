@@ -1,1 +1,74 @@
-fn main(){}
+//! rltui's entry point: parse, dispatch, and turn every error into one line and exit code 2.
+
+mod cli;
+
+use std::process::ExitCode;
+
+use anyhow::Result;
+use clap::{CommandFactory, Parser};
+
+use cli::{BenchArgs, Cli, Command};
+use rltui::bench::{self, BenchOptions};
+use rltui::env;
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("rltui: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Some(Command::Bench(args)) => run_bench(args),
+        Some(Command::Envs) => {
+            for id in env::known_ids() {
+                println!("{id}");
+            }
+            Ok(())
+        }
+        None => {
+            Cli::command().print_help()?;
+            Ok(())
+        }
+    }
+}
+
+fn run_bench(args: BenchArgs) -> Result<()> {
+    let ids: Vec<String> = if args.envs.is_empty() {
+        bench::DEFAULT_ENVS.iter().map(|s| s.to_string()).collect()
+    } else {
+        args.envs
+    };
+    // Check every id before measuring anything.
+    for id in &ids {
+        env::EnvId::parse(id)?;
+    }
+    let opts = BenchOptions {
+        seconds: args.seconds,
+        repeats: args.repeats as usize,
+        seed: 0,
+    };
+    let mut results = Vec::new();
+    for id in &ids {
+        if !args.json {
+            eprint!("measuring {id}...\r");
+        }
+        results.push(bench::bench_env(id, &opts)?);
+    }
+    if args.json {
+        let map: serde_json::Map<String, serde_json::Value> = results
+            .iter()
+            .map(|r| (r.env.clone(), serde_json::json!(r.steps_per_s_median)))
+            .collect();
+        println!("{}", serde_json::Value::Object(map));
+    } else {
+        eprint!("{:40}\r", "");
+        print!("{}", bench::format_table(&results));
+    }
+    Ok(())
+}

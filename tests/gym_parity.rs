@@ -169,9 +169,17 @@ fn check_table(text: &str, counts: &mut BTreeMap<String, Counts>) -> Result<(), 
         ));
     }
     if let Some(names) = v.get("actions") {
-        let names: Vec<&str> = names.as_array().unwrap().iter().map(|n| n.as_str().unwrap()).collect();
+        let names: Vec<&str> = names
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|n| n.as_str().unwrap())
+            .collect();
         if env.spec().action_names != names {
-            return Err(format!("{id}: action names {:?} != {names:?}", env.spec().action_names));
+            return Err(format!(
+                "{id}: action names {:?} != {names:?}",
+                env.spec().action_names
+            ));
         }
     }
     let initial = v["initial_state_distrib"].as_array().unwrap();
@@ -186,7 +194,11 @@ fn check_table(text: &str, counts: &mut BTreeMap<String, Counts>) -> Result<(), 
             let outs = outs.as_array().unwrap();
             let got = model.outcomes(s, a);
             if got.len() != outs.len() {
-                return Err(format!("{id}: P[{s}][{a}] has {} outcomes, fixture {}", got.len(), outs.len()));
+                return Err(format!(
+                    "{id}: P[{s}][{a}] has {} outcomes, fixture {}",
+                    got.len(),
+                    outs.len()
+                ));
             }
             for (i, (g, w)) in got.iter().zip(outs).enumerate() {
                 let w = w.as_array().unwrap();
@@ -221,7 +233,11 @@ fn every_fixture_replays_bit_for_bit() {
         let text = std::fs::read_to_string(path).unwrap();
         let name = path.file_name().unwrap().to_string_lossy().to_string();
         if name.ends_with(".traj.jsonl") {
-            for (n, line) in text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty()) {
+            for (n, line) in text
+                .lines()
+                .enumerate()
+                .filter(|(_, l)| !l.trim().is_empty())
+            {
                 if let Err(e) = replay_trajectory(line, &mut counts) {
                     failures.push(format!("{name}:{}: {e}", n + 1));
                 }
@@ -232,7 +248,10 @@ fn every_fixture_replays_bit_for_bit() {
     }
 
     println!("fixtures under {} ({} files):", dir.display(), files.len());
-    println!("{:<26} {:>12} {:>8} {:>7} {:>9}", "env", "trajectories", "steps", "tables", "entries");
+    println!(
+        "{:<26} {:>12} {:>8} {:>7} {:>9}",
+        "env", "trajectories", "steps", "tables", "entries"
+    );
     let mut total = Counts::default();
     for (id, c) in &counts {
         println!(

@@ -8,7 +8,7 @@
 use std::f64::consts::PI;
 use std::hint::black_box;
 
-use rand::RngExt;
+use rand::distr::{Distribution, Uniform};
 
 use super::error::expect_continuous;
 use super::registry::{KwargReader, Kwargs};
@@ -26,8 +26,8 @@ const TORQUES: [f64; 3] = [-1.0, 0.0, 1.0];
 
 pub struct Acrobot {
     state: [f64; 4],
-    reset_low: f64,
-    reset_high: f64,
+    /// Gymnasium's reset range (its `options` low/high), drawn per component.
+    reset: Uniform<f64>,
 }
 
 /// The C library's `pow(v, 2.0)`; `black_box` keeps LLVM from rewriting it into `v * v`.
@@ -57,7 +57,12 @@ fn derivs(s: [f64; 4], a: f64) -> [f64; 4] {
 
 #[inline(always)]
 fn add_scaled(y: [f64; 4], h: f64, k: [f64; 4]) -> [f64; 4] {
-    [y[0] + h * k[0], y[1] + h * k[1], y[2] + h * k[2], y[3] + h * k[3]]
+    [
+        y[0] + h * k[0],
+        y[1] + h * k[1],
+        y[2] + h * k[2],
+        y[3] + h * k[3],
+    ]
 }
 
 /// Gymnasium's `wrap`: a loop, so an angle several turns out comes back, and ±π is kept.
@@ -84,7 +89,7 @@ impl Acrobot {
     /// Makes `Acrobot-v1`; `reset_low`/`reset_high` stand for Gymnasium's reset options.
     pub fn make(id: &str, kwargs: &Kwargs) -> Result<GymEnv<Acrobot>, EnvError> {
         let args = KwargReader::new(id, kwargs, &["reset_low", "reset_high"])?;
-        let (reset_low, reset_high) = args.range("reset_low", "reset_high", -0.1, 0.1)?;
+        let reset = args.range("reset_low", "reset_high", -0.1, 0.1)?;
         let high = [1.0, 1.0, 1.0, 1.0, MAX_VEL_1 as f32, MAX_VEL_2 as f32];
         let spec = EnvSpec {
             id: id.to_string(),
@@ -108,8 +113,7 @@ impl Acrobot {
         };
         let dynamics = Acrobot {
             state: [0.0; 4],
-            reset_low,
-            reset_high,
+            reset,
         };
         Ok(GymEnv::new(dynamics, spec))
     }
@@ -135,7 +139,7 @@ impl Dynamics for Acrobot {
     fn reset(&mut self, rng: &mut Rng) -> Obs {
         // Gymnasium draws in f64 and stores float32 until the first step.
         for v in &mut self.state {
-            *v = rng.random_range(self.reset_low..self.reset_high) as f32 as f64;
+            *v = self.reset.sample(rng) as f32 as f64;
         }
         self.obs()
     }

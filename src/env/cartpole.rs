@@ -3,7 +3,7 @@
 //! The expression grouping below is the one that reproduces Gymnasium bit for bit; do not
 //! "simplify" it.
 
-use rand::RngExt;
+use rand::distr::{Distribution, Uniform};
 
 use super::error::expect_continuous;
 use super::registry::{KwargReader, Kwargs};
@@ -25,8 +25,8 @@ pub struct CartPole {
     state: [f64; 4],
     steps_beyond_terminated: Option<u32>,
     sutton_barto_reward: bool,
-    reset_low: f64,
-    reset_high: f64,
+    /// Gymnasium's reset range (its `options` low/high), drawn per component.
+    reset: Uniform<f64>,
 }
 
 impl CartPole {
@@ -38,9 +38,13 @@ impl CartPole {
         } else {
             (500, 475.0)
         };
-        let args = KwargReader::new(id, kwargs, &["sutton_barto_reward", "reset_low", "reset_high"])?;
+        let args = KwargReader::new(
+            id,
+            kwargs,
+            &["sutton_barto_reward", "reset_low", "reset_high"],
+        )?;
         let sutton_barto_reward = args.bool("sutton_barto_reward", false)?;
-        let (reset_low, reset_high) = args.range("reset_low", "reset_high", -0.05, 0.05)?;
+        let reset = args.range("reset_low", "reset_high", -0.05, 0.05)?;
         let high = [
             (X_THRESHOLD * 2.0) as f32,
             f32::INFINITY,
@@ -64,8 +68,7 @@ impl CartPole {
             state: [0.0; 4],
             steps_beyond_terminated: None,
             sutton_barto_reward,
-            reset_low,
-            reset_high,
+            reset,
         };
         Ok(GymEnv::new(dynamics, spec))
     }
@@ -79,7 +82,7 @@ impl CartPole {
 impl Dynamics for CartPole {
     fn reset(&mut self, rng: &mut Rng) -> Obs {
         for v in &mut self.state {
-            *v = rng.random_range(self.reset_low..self.reset_high);
+            *v = self.reset.sample(rng);
         }
         self.steps_beyond_terminated = None;
         self.obs()
@@ -101,6 +104,8 @@ impl Dynamics for CartPole {
         let theta_dot = theta_dot + TAU * thetaacc;
         self.state = [x, x_dot, theta, theta_dot];
 
+        // Written as Gymnasium writes it: a NaN state is not terminal, `!contains` would say it is.
+        #[allow(clippy::manual_range_contains)]
         let terminated = x < -X_THRESHOLD
             || x > X_THRESHOLD
             || theta < -THETA_THRESHOLD

@@ -41,10 +41,20 @@ fn build_model(slippery: bool) -> TabularModel {
                             let r = (row as isize + dr).clamp(0, ROWS as isize - 1) as usize;
                             let c = (col as isize + dc).clamp(0, COLS as isize - 1) as usize;
                             if is_cliff(r, c) {
-                                Outcome { prob, next: START, reward: -100.0, terminated: false }
+                                Outcome {
+                                    prob,
+                                    next: START,
+                                    reward: -100.0,
+                                    terminated: false,
+                                }
                             } else {
                                 let next = r * COLS + c;
-                                Outcome { prob, next, reward: -1.0, terminated: next == GOAL }
+                                Outcome {
+                                    prob,
+                                    next,
+                                    reward: -1.0,
+                                    terminated: next == GOAL,
+                                }
                             }
                         })
                         .collect()
@@ -52,7 +62,9 @@ fn build_model(slippery: bool) -> TabularModel {
                 .collect()
         })
         .collect();
-    let initial = (0..ROWS * COLS).map(|s| if s == START { 1.0 } else { 0.0 }).collect();
+    let initial = (0..ROWS * COLS)
+        .map(|s| if s == START { 1.0 } else { 0.0 })
+        .collect();
     TabularModel::new(p, initial)
 }
 
@@ -72,7 +84,10 @@ impl CliffWalking {
             max_episode_steps: None,
             reward_threshold: None,
         };
-        Ok(GymEnv::new(Tabular::new(CliffWorld, build_model(slippery)), spec))
+        Ok(GymEnv::new(
+            Tabular::new(CliffWorld, build_model(slippery)),
+            spec,
+        ))
     }
 }
 
@@ -135,7 +150,10 @@ mod tests {
         assert_eq!(env.spec().max_episode_steps, None);
         assert_eq!(env.reset(Some(1)).as_discrete(), Some(START));
         let s = env.step(1); // right, into the cliff
-        assert_eq!((s.obs.as_discrete(), s.reward, s.terminated), (Some(START), -100.0, false));
+        assert_eq!(
+            (s.obs.as_discrete(), s.reward, s.terminated),
+            (Some(START), -100.0, false)
+        );
         for _ in 0..5000 {
             assert!(!env.step(3).truncated);
         }

@@ -29,7 +29,6 @@ pub enum EnvError {
     BadState { env: String, problem: String },
 }
 
-
 /// Reads a continuous state of exactly `N` finite components, or says what was wrong.
 pub(crate) fn expect_continuous<const N: usize>(
     env: &str,
@@ -48,10 +47,7 @@ pub(crate) fn expect_continuous<const N: usize>(
             out.copy_from_slice(v);
             Ok(out)
         }
-        EnvState::Continuous(v) => Err(bad(format!(
-            "a state has {N} components, got {}",
-            v.len()
-        ))),
+        EnvState::Continuous(v) => Err(bad(format!("a state has {N} components, got {}", v.len()))),
         EnvState::Discrete(_) => Err(bad(format!(
             "expects a continuous state of {N} numbers, got a state index"
         ))),

@@ -32,7 +32,12 @@ struct RewardSchedule {
     frozen: f64,
 }
 
-fn build_model(desc: &[Vec<u8>], slippery: bool, success_rate: f64, r: RewardSchedule) -> TabularModel {
+fn build_model(
+    desc: &[Vec<u8>],
+    slippery: bool,
+    success_rate: f64,
+    r: RewardSchedule,
+) -> TabularModel {
     let nrow = desc.len();
     let ncol = desc[0].len();
     let fail_rate = (1.0 - success_rate) / 2.0;
@@ -60,9 +65,8 @@ fn build_model(desc: &[Vec<u8>], slippery: bool, success_rate: f64, r: RewardSch
         }
     };
     let mut p = Vec::with_capacity(nrow * ncol);
-    for row in 0..nrow {
-        for col in 0..ncol {
-            let letter = desc[row][col];
+    for (row, line) in desc.iter().enumerate() {
+        for (col, &letter) in line.iter().enumerate() {
             let per_action = (0..4)
                 .map(|a| {
                     if letter == b'G' || letter == b'H' {
@@ -105,7 +109,13 @@ impl FrozenLake {
         let args = KwargReader::new(
             id,
             kwargs,
-            &["map_name", "desc", "is_slippery", "success_rate", "reward_schedule"],
+            &[
+                "map_name",
+                "desc",
+                "is_slippery",
+                "success_rate",
+                "reward_schedule",
+            ],
         )?;
         let big = id == "FrozenLake8x8-v1";
         let desc: Vec<Vec<u8>> = match args.strings("desc")? {
@@ -114,9 +124,9 @@ impl FrozenLake {
                 rows.into_iter().map(String::into_bytes).collect()
             }
             None => {
-                let name = args.string("map_name")?.unwrap_or_else(|| {
-                    if big { "8x8" } else { "4x4" }.to_string()
-                });
+                let name = args
+                    .string("map_name")?
+                    .unwrap_or_else(|| if big { "8x8" } else { "4x4" }.to_string());
                 let rows: &[&str] = match name.as_str() {
                     "4x4" => &MAP_4X4,
                     "8x8" => &MAP_8X8,
@@ -133,7 +143,9 @@ impl FrozenLake {
         };
         let slippery = args.bool("is_slippery", true)?;
         let success_rate = args.probability("success_rate", 1.0 / 3.0)?;
-        let schedule = args.numbers("reward_schedule", 3)?.unwrap_or(vec![1.0, 0.0, 0.0]);
+        let schedule = args
+            .numbers("reward_schedule", 3)?
+            .unwrap_or(vec![1.0, 0.0, 0.0]);
         let rewards = RewardSchedule {
             goal: schedule[0],
             hole: schedule[1],
@@ -162,10 +174,18 @@ fn check_desc(rows: &[String]) -> Result<(), String> {
         return Err("must be a non-empty list of rows such as [\"SFFF\", \"FHFH\", ...]".into());
     }
     if let Some(r) = rows.iter().find(|r| r.len() != width) {
-        return Err(format!("rows must all be {width} tiles wide, \"{r}\" is not"));
+        return Err(format!(
+            "rows must all be {width} tiles wide, \"{r}\" is not"
+        ));
     }
-    if let Some(c) = rows.iter().flat_map(|r| r.chars()).find(|c| !"SFHG".contains(*c)) {
-        return Err(format!("has tile '{c}'; tiles are S (start), F (frozen), H (hole), G (goal)"));
+    if let Some(c) = rows
+        .iter()
+        .flat_map(|r| r.chars())
+        .find(|c| !"SFHG".contains(*c))
+    {
+        return Err(format!(
+            "has tile '{c}'; tiles are S (start), F (frozen), H (hole), G (goal)"
+        ));
     }
     if !rows.iter().any(|r| r.contains('S')) {
         return Err("needs a start tile 'S'".into());
@@ -251,10 +271,14 @@ mod tests {
         let s = env.step(RIGHT);
         assert!(s.terminated && s.reward == 1.0);
         for bad in [json!(["SFX"]), json!(["SF", "F"]), json!(["FF"]), json!([])] {
-            let err = make("FrozenLake-v1", &kw(json!({"desc": bad}))).err().unwrap();
+            let err = make("FrozenLake-v1", &kw(json!({"desc": bad})))
+                .err()
+                .unwrap();
             assert!(err.to_string().contains("`desc`"), "{err}");
         }
-        let err = make("FrozenLake-v1", &kw(json!({"map_name": "5x5"}))).err().unwrap();
+        let err = make("FrozenLake-v1", &kw(json!({"map_name": "5x5"})))
+            .err()
+            .unwrap();
         assert!(err.to_string().contains("\"4x4\" or \"8x8\""), "{err}");
     }
 
@@ -266,7 +290,10 @@ mod tests {
         }
         env.set_state(&EnvState::Discrete(5)).unwrap();
         let s = env.step(DOWN);
-        assert_eq!((s.obs.as_discrete(), s.reward, s.terminated), (Some(5), 0.0, true));
+        assert_eq!(
+            (s.obs.as_discrete(), s.reward, s.terminated),
+            (Some(5), 0.0, true)
+        );
     }
 
     #[test]

@@ -53,7 +53,10 @@ pub fn decode(s: usize) -> ((usize, usize), usize) {
 }
 
 fn encode(cell: (usize, usize), mask: usize) -> usize {
-    let pos = POSITIONS.iter().position(|&p| p == cell).expect("an open cell");
+    let pos = POSITIONS
+        .iter()
+        .position(|&p| p == cell)
+        .expect("an open cell");
     8 * pos + INDEX_OF_MASK[mask]
 }
 
@@ -102,7 +105,9 @@ fn build_model(slip: f64) -> TabularModel {
                 .collect()
         })
         .collect();
-    let initial = (0..N_STATES).map(|s| if s == 0 { 1.0 } else { 0.0 }).collect();
+    let initial = (0..N_STATES)
+        .map(|s| if s == 0 { 1.0 } else { 0.0 })
+        .collect();
     TabularModel::new(p, initial)
 }
 
@@ -121,7 +126,10 @@ impl Maze {
             max_episode_steps: None,
             reward_threshold: None,
         };
-        Ok(GymEnv::new(Tabular::new(MazeWorld, build_model(slip)), spec))
+        Ok(GymEnv::new(
+            Tabular::new(MazeWorld, build_model(slip)),
+            spec,
+        ))
     }
 }
 

@@ -34,7 +34,7 @@ pub use gym_env::GymEnv;
 pub use maze::Maze;
 pub use model::{Outcome, TabularModel};
 pub use mountain_car::MountainCar;
-pub use registry::{EnvId, Kwargs, closest, did_you_mean, known_ids, make};
+pub use registry::{EnvId, EnvVisitor, Kwargs, closest, did_you_mean, known_ids, make, make_with};
 pub use spaces::{BoxObs, MAX_OBS_DIM, Obs, Space};
 pub use spec::EnvSpec;
 pub use tabular::{Tabular, TabularWorld};

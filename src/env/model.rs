@@ -17,14 +17,31 @@ pub struct Outcome {
     pub terminated: bool,
 }
 
+/// Longest outcome list whose shared profile is kept in a fixed array (FrozenLake and
+/// CliffWalking slip three ways, the Maze two), so the draw compiles to straight-line code.
+const PROFILE_SLOTS: usize = 4;
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct TabularModel {
     n_states: usize,
     n_actions: usize,
-    /// `offsets[s * n_actions + a]..offsets[s * n_actions + a + 1]` indexes `outcomes`.
-    offsets: Vec<u32>,
-    outcomes: Vec<Outcome>,
+    /// Slots per `(state, action)`: one more than the longest outcome list, or 1 when every
+    /// transition is deterministic. A fixed stride saves the offset lookup on every step.
+    stride: usize,
+    /// Real outcome count of each `(state, action)`.
+    lens: Vec<u8>,
+    /// `stride` slots per `(state, action)`; slots past the real outcomes repeat the first one.
+    slots: Vec<Outcome>,
+    /// Running probability of each slot within its list (padding: +inf), so a draw is a count
+    /// of comparisons rather than a chain of unpredictable branches.
+    cumulative: Vec<f64>,
+    /// The running probabilities shared by every stochastic `(state, action)`, when they all
+    /// share one (slippery FrozenLake, the Maze). The draw then no longer depends on the state,
+    /// which takes the probability lookup off the step-to-step dependency chain.
+    shared_profile: Option<[f64; PROFILE_SLOTS]>,
     initial: Vec<f64>,
+    /// The start state when the reset distribution puts all its mass on one state.
+    fixed_start: Option<usize>,
     /// Running sums of `initial`, so a reset is one scan and no additions.
     initial_cdf: Vec<f64>,
 }
@@ -33,35 +50,48 @@ impl TabularModel {
     /// Builds the table from `p[state][action] = [outcomes...]` and the reset distribution.
     ///
     /// # Panics
-    /// If the nesting is ragged in states or actions; the environments build it from loops.
+    /// If the nesting is ragged in states or actions, or a list is empty or longer than 255;
+    /// the environments build it from loops.
     pub fn new(p: Vec<Vec<Vec<Outcome>>>, initial: Vec<f64>) -> Self {
         let n_states = p.len();
         let n_actions = p.first().map_or(0, Vec::len);
         assert_eq!(initial.len(), n_states, "initial distribution per state");
-        let mut offsets = Vec::with_capacity(n_states * n_actions + 1);
-        let mut outcomes = Vec::new();
-        offsets.push(0);
+        let longest = p.iter().flatten().map(Vec::len).max().unwrap_or(1);
+        let stride = if longest == 1 { 1 } else { longest + 1 };
+        let mut lens = Vec::with_capacity(n_states * n_actions);
+        let mut slots = Vec::with_capacity(n_states * n_actions * stride);
+        let mut cumulative = Vec::with_capacity(slots.capacity());
         for per_state in p {
             assert_eq!(per_state.len(), n_actions, "every state has every action");
             for list in per_state {
-                outcomes.extend(list);
-                offsets.push(outcomes.len() as u32);
+                assert!(
+                    (1..=255).contains(&list.len()),
+                    "1 to 255 outcomes per action"
+                );
+                lens.push(list.len() as u8);
+                cumulative.extend(running_sum(list.iter().map(|o| o.prob)));
+                cumulative.resize(cumulative.len() + stride - list.len(), f64::INFINITY);
+                let first = list[0];
+                slots.extend(list);
+                slots.resize(lens.len() * stride, first);
             }
         }
-        let mut acc = 0.0;
-        let initial_cdf = initial
-            .iter()
-            .map(|p| {
-                acc += p;
-                acc
-            })
-            .collect();
+        let shared_profile = shared_profile(&lens, &cumulative, stride);
+        let initial_cdf = running_sum(initial.iter().copied());
+        let fixed_start = match initial.iter().filter(|&&p| p != 0.0).count() {
+            1 => initial.iter().position(|&p| p == 1.0),
+            _ => None,
+        };
         TabularModel {
             n_states,
             n_actions,
-            offsets,
-            outcomes,
+            stride,
+            lens,
+            slots,
+            cumulative,
+            shared_profile,
             initial,
+            fixed_start,
             initial_cdf,
         }
     }
@@ -78,7 +108,8 @@ impl TabularModel {
     #[inline]
     pub fn outcomes(&self, state: usize, action: usize) -> &[Outcome] {
         let i = state * self.n_actions + action;
-        &self.outcomes[self.offsets[i] as usize..self.offsets[i + 1] as usize]
+        let base = i * self.stride;
+        &self.slots[base..base + self.lens[i] as usize]
     }
 
     /// Gymnasium's reset distribution (`initial_state_distrib`).
@@ -89,28 +120,74 @@ impl TabularModel {
     /// Draws one outcome as Gymnasium's `categorical_sample` does: the first outcome whose
     /// running probability exceeds a uniform draw, or the first one if rounding leaves none.
     /// A deterministic transition draws nothing.
-    #[inline]
+    #[inline(always)]
     pub fn sample(&self, state: usize, action: usize, rng: &mut Rng) -> &Outcome {
-        let outs = self.outcomes(state, action);
-        if outs.len() == 1 {
-            return &outs[0];
+        let base = (state * self.n_actions + action) * self.stride;
+        if self.stride == 1 {
+            return &self.slots[base];
         }
         let u: f64 = rng.random();
-        let mut acc = 0.0;
-        for o in outs {
-            acc += o.prob;
-            if acc > u {
-                return o;
-            }
+        if let Some(profile) = &self.shared_profile {
+            // Single-outcome entries repeat their outcome in every slot, so any index fits them.
+            let k = profile.iter().map(|&c| (c <= u) as usize).sum::<usize>();
+            debug_assert!(k < self.stride);
+            return &self.slots[base + k];
         }
-        &outs[0]
+        // Running sums never decrease, so the first one above `u` comes right after those at
+        // or below it: their count is the index. When rounding leaves none above `u`, the
+        // count lands on padding, which repeats the first outcome, as Gymnasium picks it.
+        let below = self.cumulative[base..base + self.stride]
+            .iter()
+            .map(|&c| (c <= u) as usize)
+            .sum::<usize>();
+        &self.slots[base + below]
     }
 
-    /// Draws a start state from the reset distribution, with the same inverse-CDF rule.
+    /// Draws a start state from the reset distribution, with the same inverse-CDF rule; a
+    /// distribution on one state draws nothing.
+    #[inline]
     pub fn sample_initial(&self, rng: &mut Rng) -> usize {
+        if let Some(s) = self.fixed_start {
+            return s;
+        }
         let u: f64 = rng.random();
         self.initial_cdf.iter().position(|&c| c > u).unwrap_or(0)
     }
+}
+
+/// The running probabilities of the stochastic entries if they are all the same, padded to
+/// the stride with +inf.
+fn shared_profile(lens: &[u8], cumulative: &[f64], stride: usize) -> Option<[f64; PROFILE_SLOTS]> {
+    if stride > PROFILE_SLOTS {
+        return None;
+    }
+    let mut profile: Option<&[f64]> = None;
+    for (i, &len) in lens.iter().enumerate() {
+        if len > 1 {
+            let cum = &cumulative[i * stride..(i + 1) * stride];
+            match profile {
+                None => profile = Some(cum),
+                Some(p) if p.iter().zip(cum).all(|(a, b)| a.to_bits() == b.to_bits()) => {}
+                Some(_) => return None,
+            }
+        }
+    }
+    profile.map(|p| {
+        let mut fixed = [f64::INFINITY; PROFILE_SLOTS];
+        fixed[..p.len()].copy_from_slice(p);
+        fixed
+    })
+}
+
+/// Left-to-right running sums, as numpy's `cumsum`.
+fn running_sum(values: impl Iterator<Item = f64>) -> Vec<f64> {
+    let mut acc = 0.0;
+    values
+        .map(|p| {
+            acc += p;
+            acc
+        })
+        .collect()
 }
 
 #[cfg(test)]
@@ -140,7 +217,25 @@ mod tests {
         let frac = ones as f64 / 40_000.0;
         assert!((frac - 0.75).abs() < 0.01, "got {frac}");
         assert_eq!(m.sample(1, 0, &mut rng).next, 1);
-        let starts = (0..10_000).filter(|_| m.sample_initial(&mut rng) == 1).count();
+        let starts = (0..10_000)
+            .filter(|_| m.sample_initial(&mut rng) == 1)
+            .count();
+        assert_eq!(m.outcomes(0, 0).len(), 2);
+        assert_eq!(m.outcomes(1, 0), &[o(1.0, 1)]);
         assert!((4_500..5_500).contains(&starts), "got {starts}");
+        assert_eq!(m.outcomes(0, 0).len(), 2);
+        assert_eq!(m.outcomes(1, 0), &[o(1.0, 1)]);
+    }
+
+    #[test]
+    fn probability_left_over_by_rounding_goes_to_the_first_outcome() {
+        // Gymnasium's `argmax(cumsum > u)` is 0 when no running sum exceeds u.
+        let m = TabularModel::new(vec![vec![vec![o(0.3, 1), o(0.3, 2), o(0.3, 3)]]], vec![1.0]);
+        let mut rng = Rng::seed_from_u64(3);
+        let firsts = (0..100_000)
+            .filter(|_| m.sample(0, 0, &mut rng).next == 1)
+            .count() as f64
+            / 100_000.0;
+        assert!((firsts - 0.4).abs() < 0.01, "{firsts}");
     }
 }

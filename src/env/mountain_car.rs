@@ -1,7 +1,7 @@
 //! MountainCar-v0 (ENVIRONMENTS.md §3): the increment is formed once, then added; velocity is
 //! clipped before the car moves; the left wall stops the car.
 
-use rand::RngExt;
+use rand::distr::{Distribution, Uniform};
 
 use super::error::expect_continuous;
 use super::registry::{KwargReader, Kwargs};
@@ -18,8 +18,8 @@ pub struct MountainCar {
     position: f64,
     velocity: f64,
     goal_velocity: f64,
-    reset_low: f64,
-    reset_high: f64,
+    /// Gymnasium's reset range (its `options` low/high), drawn per component.
+    reset: Uniform<f64>,
 }
 
 impl MountainCar {
@@ -28,7 +28,7 @@ impl MountainCar {
     pub fn make(id: &str, kwargs: &Kwargs) -> Result<GymEnv<MountainCar>, EnvError> {
         let args = KwargReader::new(id, kwargs, &["goal_velocity", "reset_low", "reset_high"])?;
         let goal_velocity = args.f64("goal_velocity", 0.0)?;
-        let (reset_low, reset_high) = args.range("reset_low", "reset_high", -0.6, -0.4)?;
+        let reset = args.range("reset_low", "reset_high", -0.6, -0.4)?;
         let spec = EnvSpec {
             id: id.to_string(),
             kwargs: args.resolved(),
@@ -46,8 +46,7 @@ impl MountainCar {
             position: -0.5,
             velocity: 0.0,
             goal_velocity,
-            reset_low,
-            reset_high,
+            reset,
         };
         Ok(GymEnv::new(dynamics, spec))
     }
@@ -60,7 +59,7 @@ impl MountainCar {
 
 impl Dynamics for MountainCar {
     fn reset(&mut self, rng: &mut Rng) -> Obs {
-        self.position = rng.random_range(self.reset_low..self.reset_high);
+        self.position = self.reset.sample(rng);
         self.velocity = 0.0;
         self.obs()
     }
@@ -125,7 +124,8 @@ mod tests {
     #[test]
     fn left_wall_stops_the_car_and_idling_truncates_at_200() {
         let mut env = make("MountainCar-v0", &Kwargs::new()).unwrap();
-        env.set_state(&EnvState::Continuous(vec![-1.19, -0.05])).unwrap();
+        env.set_state(&EnvState::Continuous(vec![-1.19, -0.05]))
+            .unwrap();
         let s = env.step(0);
         assert_eq!(env.state(), EnvState::Continuous(vec![-1.2, 0.0]));
         assert_eq!(s.reward, -1.0);
@@ -137,7 +137,8 @@ mod tests {
     #[test]
     fn goal_needs_position_and_non_negative_velocity_and_stepping_on_is_allowed() {
         let mut env = make("MountainCar-v0", &Kwargs::new()).unwrap();
-        env.set_state(&EnvState::Continuous(vec![0.49, 0.02])).unwrap();
+        env.set_state(&EnvState::Continuous(vec![0.49, 0.02]))
+            .unwrap();
         let s = env.step(2);
         assert!(s.terminated);
         // Gymnasium leaves stepping past the end undefined but allowed; the dynamics go on.
@@ -146,7 +147,8 @@ mod tests {
         let mut kw = Kwargs::new();
         kw.insert("goal_velocity".into(), serde_json::json!(0.05));
         let mut env = make("MountainCar-v0", &kw).unwrap();
-        env.set_state(&EnvState::Continuous(vec![0.49, 0.02])).unwrap();
+        env.set_state(&EnvState::Continuous(vec![0.49, 0.02]))
+            .unwrap();
         assert!(!env.step(2).terminated);
     }
 }

@@ -1,10 +1,9 @@
 //! Environment ids, their aliases and constructor arguments: the counterpart of `gym.make`.
 
+use rand::distr::Uniform;
 use serde_json::Value;
 
-use super::{
-    Acrobot, CartPole, CliffWalking, Env, EnvError, FrozenLake, Maze, MountainCar, Taxi,
-};
+use super::{Acrobot, CartPole, CliffWalking, Env, EnvError, FrozenLake, Maze, MountainCar, Taxi};
 
 /// Constructor arguments, as `gym.make(id, **kwargs)` takes them. JSON values so that TOML
 /// configs, fixtures and the command line all convert to one neutral form.
@@ -70,14 +69,37 @@ pub fn known_ids() -> Vec<&'static str> {
 
 /// Makes an environment by id with Gymnasium's constructor arguments and time limit.
 pub fn make(id: &str, kwargs: &Kwargs) -> Result<Box<dyn Env>, EnvError> {
+    struct Boxed;
+    impl EnvVisitor for Boxed {
+        type Output = Box<dyn Env>;
+        fn visit<E: Env + 'static>(self, env: E) -> Box<dyn Env> {
+            Box::new(env)
+        }
+    }
+    make_with(id, kwargs, Boxed)
+}
+
+/// Code that wants the concrete environment type, so its loop is compiled for that type with
+/// no dynamic call per step (benchmarks, the training hot path).
+pub trait EnvVisitor {
+    type Output;
+    fn visit<E: Env + 'static>(self, env: E) -> Self::Output;
+}
+
+/// Makes an environment and hands it, with its concrete type, to `visitor`.
+pub fn make_with<V: EnvVisitor>(
+    id: &str,
+    kwargs: &Kwargs,
+    visitor: V,
+) -> Result<V::Output, EnvError> {
     Ok(match EnvId::parse(id)? {
-        EnvId::CartPole => Box::new(CartPole::make(id, kwargs)?),
-        EnvId::MountainCar => Box::new(MountainCar::make(id, kwargs)?),
-        EnvId::Acrobot => Box::new(Acrobot::make(id, kwargs)?),
-        EnvId::Taxi => Box::new(Taxi::make(id, kwargs)?),
-        EnvId::FrozenLake => Box::new(FrozenLake::make(id, kwargs)?),
-        EnvId::CliffWalking => Box::new(CliffWalking::make(id, kwargs)?),
-        EnvId::Maze => Box::new(Maze::make(id, kwargs)?),
+        EnvId::CartPole => visitor.visit(CartPole::make(id, kwargs)?),
+        EnvId::MountainCar => visitor.visit(MountainCar::make(id, kwargs)?),
+        EnvId::Acrobot => visitor.visit(Acrobot::make(id, kwargs)?),
+        EnvId::Taxi => visitor.visit(Taxi::make(id, kwargs)?),
+        EnvId::FrozenLake => visitor.visit(FrozenLake::make(id, kwargs)?),
+        EnvId::CliffWalking => visitor.visit(CliffWalking::make(id, kwargs)?),
+        EnvId::Maze => visitor.visit(Maze::make(id, kwargs)?),
     })
 }
 
@@ -195,14 +217,14 @@ impl<'a> KwargReader<'a> {
         Ok(v)
     }
 
-    /// A `low`/`high` pair for a reset range, checked `low < high`.
+    /// A uniform reset range `[low, high)` from a `low`/`high` pair, checked `low < high`.
     pub fn range(
         &self,
         low_key: &str,
         high_key: &str,
         low: f64,
         high: f64,
-    ) -> Result<(f64, f64), EnvError> {
+    ) -> Result<Uniform<f64>, EnvError> {
         let low = self.f64(low_key, low)?;
         let high = self.f64(high_key, high)?;
         if low >= high {
@@ -211,7 +233,7 @@ impl<'a> KwargReader<'a> {
                 format!("must be below {high_key} ({low} >= {high})"),
             ));
         }
-        Ok((low, high))
+        Uniform::new(low, high).map_err(|e| self.bad(low_key, e.to_string()))
     }
 
     pub fn string(&self, key: &str) -> Result<Option<String>, EnvError> {
@@ -254,7 +276,9 @@ impl<'a> KwargReader<'a> {
                 self.record(key, serde_json::json!(vals));
                 Ok(Some(vals))
             }
-            Some(other) => Err(self.bad(key, format!("must be a list of {len} numbers, got {other}"))),
+            Some(other) => {
+                Err(self.bad(key, format!("must be a list of {len} numbers, got {other}")))
+            }
         }
     }
 
@@ -279,14 +303,23 @@ mod tests {
     #[test]
     fn aliases_resolve_to_the_same_family() {
         assert_eq!(EnvId::parse("Taxi-v3").unwrap(), EnvId::Taxi);
-        assert_eq!(EnvId::parse("CliffWalking-v0").unwrap(), EnvId::CliffWalking);
+        assert_eq!(
+            EnvId::parse("CliffWalking-v0").unwrap(),
+            EnvId::CliffWalking
+        );
         assert_eq!(EnvId::parse("FrozenLake8x8-v1").unwrap(), EnvId::FrozenLake);
     }
 
     #[test]
     fn unknown_id_names_the_closest_and_lists_the_rest() {
-        let err = make("CartPole-v2", &Kwargs::new()).err().unwrap().to_string();
-        assert!(err.contains("unknown environment id `CartPole-v2`"), "{err}");
+        let err = make("CartPole-v2", &Kwargs::new())
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(
+            err.contains("unknown environment id `CartPole-v2`"),
+            "{err}"
+        );
         assert!(err.contains("did you mean `CartPole-v1`?"), "{err}");
         assert!(err.contains("MountainCar-v0"), "{err}");
         assert!(!err.contains('\n'));

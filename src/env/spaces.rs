@@ -20,7 +20,10 @@ impl BoxObs {
     /// If `vals` is longer than [`MAX_OBS_DIM`]: only environment code builds these.
     #[inline]
     pub fn new(vals: &[f32]) -> Self {
-        assert!(vals.len() <= MAX_OBS_DIM, "observation wider than MAX_OBS_DIM");
+        assert!(
+            vals.len() <= MAX_OBS_DIM,
+            "observation wider than MAX_OBS_DIM"
+        );
         let mut buf = [0.0; MAX_OBS_DIM];
         buf[..vals.len()].copy_from_slice(vals);
         BoxObs {
@@ -32,7 +35,10 @@ impl BoxObs {
     /// Rounds each f64 component to f32 (nearest-even), as numpy's `astype(float32)` does.
     #[inline]
     pub fn from_f64(vals: &[f64]) -> Self {
-        assert!(vals.len() <= MAX_OBS_DIM, "observation wider than MAX_OBS_DIM");
+        assert!(
+            vals.len() <= MAX_OBS_DIM,
+            "observation wider than MAX_OBS_DIM"
+        );
         let mut buf = [0.0; MAX_OBS_DIM];
         for (b, v) in buf.iter_mut().zip(vals) {
             *b = *v as f32;

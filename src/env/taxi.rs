@@ -244,7 +244,10 @@ mod tests {
         let mut kw = Kwargs::new();
         kw.insert("is_rainy".into(), true.into());
         let err = make("Taxi-v4", &kw).err().unwrap().to_string();
-        assert!(err.contains("is_rainy") && err.contains("set it to false"), "{err}");
+        assert!(
+            err.contains("is_rainy") && err.contains("set it to false"),
+            "{err}"
+        );
     }
 
     #[test]
