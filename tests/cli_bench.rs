@@ -12,10 +12,22 @@ fn rltui(args: &[&str]) -> std::process::Output {
 #[test]
 fn bench_json_maps_each_env_to_its_rate() {
     let out = rltui(&[
-        "bench", "--json", "--env", "Taxi-v3", "--env", "CartPole-v1", "--seconds", "0.01",
-        "--repeats", "1",
+        "bench",
+        "--json",
+        "--env",
+        "Taxi-v3",
+        "--env",
+        "CartPole-v1",
+        "--seconds",
+        "0.01",
+        "--repeats",
+        "1",
     ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let map = v.as_object().unwrap();
     assert_eq!(map.len(), 2);
@@ -30,7 +42,10 @@ fn bench_table_lists_every_env() {
     assert!(out.status.success());
     let table = String::from_utf8(out.stdout).unwrap();
     for id in rltui::bench::DEFAULT_ENVS {
-        assert!(table.lines().any(|l| l.starts_with(id)), "{id} missing:\n{table}");
+        assert!(
+            table.lines().any(|l| l.starts_with(id)),
+            "{id} missing:\n{table}"
+        );
     }
 }
 
@@ -40,7 +55,10 @@ fn unknown_env_is_one_line_and_exit_2() {
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8(out.stderr).unwrap();
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
-    assert!(err.contains("unknown environment id `CartPole-v9`"), "{err}");
+    assert!(
+        err.contains("unknown environment id `CartPole-v9`"),
+        "{err}"
+    );
     assert!(err.contains("did you mean `CartPole-v1`?"), "{err}");
     assert!(!err.contains("panicked"));
 }

@@ -31,9 +31,36 @@ pub struct Acrobot {
 }
 
 /// The C library's `pow(v, 2.0)`; `black_box` keeps LLVM from rewriting it into `v * v`.
+#[inline(never)]
+fn libc_pow2(v: f64) -> f64 {
+    v.powf(black_box(2.0))
+}
+
+/// Bit for bit the C library's `pow(v, 2.0)`, without calling it when the answer is certain.
+///
+/// glibc's `pow` is accurate to 0.54 ulp in the worst case (its source says so), so when the
+/// exact square lies within 0.4 ulp of the rounded product `v * v`, no other double is within
+/// 0.54 ulp of it and `pow` must return that product. The exact error of the product comes from
+/// Dekker's splitting (no FMA, so no call either). Near a rounding boundary, at a power of two
+/// or at extreme magnitudes, the real `pow` is called. About four calls in five are saved.
 #[inline(always)]
 fn pow2(v: f64) -> f64 {
-    v.powf(black_box(2.0))
+    let a = v.abs();
+    if !(1e-140..=1e140).contains(&a) {
+        return libc_pow2(v);
+    }
+    let p = v * v;
+    let c = 134_217_729.0 * v; // 2^27 + 1
+    let hi = c - (c - v);
+    let lo = v - hi;
+    let err = ((hi * hi - p) + 2.0 * hi * lo) + lo * lo; // v * v - p, exactly
+    let bits = p.to_bits();
+    let ulp = f64::from_bits(bits & 0x7ff0_0000_0000_0000) * f64::EPSILON;
+    if bits & 0x000f_ffff_ffff_ffff != 0 && err.abs() <= 0.4 * ulp {
+        p
+    } else {
+        libc_pow2(v)
+    }
 }
 
 /// The time derivative of `[θ1, θ2, ω1, ω2]` under torque `a`, grouped exactly as Gymnasium's
@@ -199,6 +226,27 @@ mod tests {
         assert_ne!(GRAVITY_1, 14.7);
         assert_eq!(GRAVITY_2, 4.9);
         assert_eq!(DT / 6.0, 0.03333333333333333);
+    }
+
+    #[test]
+    fn fast_square_is_bit_identical_to_the_c_library_pow() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = Rng::seed_from_u64(42);
+        let mut called = 0usize;
+        let n = 2_000_000;
+        for i in 0..n {
+            // Magnitudes across the range the dynamics see, and far beyond it.
+            let scale = 10f64.powi((i % 17) as i32 - 8);
+            let v: f64 = rng.random_range(-1.0..1.0) * scale;
+            let want = libc_pow2(v);
+            assert_eq!(pow2(v).to_bits(), want.to_bits(), "v = {v:e}");
+            called += (v * v != want) as usize;
+        }
+        // Some inputs do differ from v * v, and those went through pow.
+        assert!(called > 0);
+        for v in [0.0, -0.0, 1.0, 2.0, 0.5, 1e-300, 1e300, f64::MAX, 3.0, 1.75] {
+            assert_eq!(pow2(v).to_bits(), libc_pow2(v).to_bits(), "v = {v:e}");
+        }
     }
 
     #[test]

@@ -5,6 +5,12 @@ use rand::SeedableRng;
 
 use super::{Dynamics, Env, EnvError, EnvSpec, EnvState, Obs, Rng, Step, TabularModel, View};
 
+const NO_ACTION: u32 = u32::MAX;
+
+fn limit_of(max_episode_steps: Option<u32>) -> u64 {
+    max_episode_steps.map_or(u64::MAX, u64::from)
+}
+
 /// An environment with Gymnasium's `TimeLimit` semantics: the counter starts at 0 on reset,
 /// every step increments it after the dynamics ran, and `truncated` is `counter >= limit`, so an
 /// episode can end terminated and truncated on the same step.
@@ -16,21 +22,24 @@ pub struct GymEnv<D> {
     spec: EnvSpec,
     n_actions: usize,
     rng: Rng,
-    elapsed: u32,
-    limit: Option<u32>,
-    last_action: Option<usize>,
+    /// Steps since reset; u64 so it never wraps, even without a limit.
+    elapsed: u64,
+    /// The limit, `u64::MAX` for none: one comparison per step and no branch on `Option`.
+    limit: u64,
+    /// The last action, `NO_ACTION` after a reset (kept plain for the same reason).
+    last_action: u32,
 }
 
 impl<D: Dynamics> GymEnv<D> {
     pub fn new(dynamics: D, spec: EnvSpec) -> Self {
         let mut env = GymEnv {
             n_actions: spec.n_actions(),
-            limit: spec.max_episode_steps,
+            limit: limit_of(spec.max_episode_steps),
             dynamics,
             spec,
             rng: Rng::seed_from_u64(0),
             elapsed: 0,
-            last_action: None,
+            last_action: NO_ACTION,
         };
         env.reset(Some(0));
         env
@@ -52,7 +61,7 @@ impl<D: Dynamics> Env for GymEnv<D> {
             self.rng = Rng::seed_from_u64(seed);
         }
         self.elapsed = 0;
-        self.last_action = None;
+        self.last_action = NO_ACTION;
         self.dynamics.reset(&mut self.rng)
     }
 
@@ -65,12 +74,9 @@ impl<D: Dynamics> Env for GymEnv<D> {
             self.n_actions
         );
         let (obs, reward, terminated) = self.dynamics.step(action, &mut self.rng);
-        self.elapsed = self.elapsed.saturating_add(1);
-        let truncated = match self.limit {
-            Some(limit) => self.elapsed >= limit,
-            None => false,
-        };
-        self.last_action = Some(action);
+        self.elapsed += 1;
+        let truncated = self.elapsed >= self.limit;
+        self.last_action = action as u32;
         Step {
             obs,
             reward,
@@ -86,16 +92,16 @@ impl<D: Dynamics> Env for GymEnv<D> {
     fn set_state(&mut self, state: &EnvState) -> Result<Obs, EnvError> {
         let obs = self.dynamics.set_state(state)?;
         self.elapsed = 0;
-        self.last_action = None;
+        self.last_action = NO_ACTION;
         Ok(obs)
     }
 
-    fn elapsed_steps(&self) -> u32 {
+    fn elapsed_steps(&self) -> u64 {
         self.elapsed
     }
 
     fn set_max_episode_steps(&mut self, limit: Option<u32>) {
-        self.limit = limit;
+        self.limit = limit_of(limit);
         self.spec.max_episode_steps = limit;
     }
 
@@ -108,7 +114,8 @@ impl<D: Dynamics> Env for GymEnv<D> {
     }
 
     fn render_ansi(&self) -> Option<String> {
-        self.dynamics.render_ansi(self.last_action)
+        let last = (self.last_action != NO_ACTION).then_some(self.last_action as usize);
+        self.dynamics.render_ansi(last)
     }
 
     fn action_mask(&self) -> Option<Vec<bool>> {

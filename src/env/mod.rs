@@ -113,7 +113,7 @@ pub trait Env: Send {
     /// state, as a fixture replay does after `reset()`.
     fn set_state(&mut self, state: &EnvState) -> Result<Obs, EnvError>;
     /// Steps taken since the last reset (the time-limit wrapper's counter).
-    fn elapsed_steps(&self) -> u32;
+    fn elapsed_steps(&self) -> u64;
     /// Changes the time limit (`None` removes it), like `gym.make(..., max_episode_steps=N)`.
     fn set_max_episode_steps(&mut self, limit: Option<u32>);
     fn view(&self) -> View;
@@ -139,7 +139,7 @@ impl<E: Env + ?Sized> Env for Box<E> {
     fn set_state(&mut self, state: &EnvState) -> Result<Obs, EnvError> {
         (**self).set_state(state)
     }
-    fn elapsed_steps(&self) -> u32 {
+    fn elapsed_steps(&self) -> u64 {
         (**self).elapsed_steps()
     }
     fn set_max_episode_steps(&mut self, limit: Option<u32>) {

@@ -4,7 +4,7 @@
 //! looking it up: at a hundred million steps per second, a `Vec<Vec<Vec<_>>>` walk would be
 //! the bottleneck. Policy and value iteration read the same table.
 
-use rand::RngExt;
+use rand::Rng as _;
 
 use super::Rng;
 
@@ -20,6 +20,8 @@ pub struct Outcome {
 /// Longest outcome list whose shared profile is kept in a fixed array (FrozenLake and
 /// CliffWalking slip three ways, the Maze two), so the draw compiles to straight-line code.
 const PROFILE_SLOTS: usize = 4;
+/// 2^-53, the spacing of uniform draws on [0, 1).
+const UNIT: f64 = 1.0 / (1u64 << 53) as f64;
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct TabularModel {
@@ -32,13 +34,16 @@ pub struct TabularModel {
     lens: Vec<u8>,
     /// `stride` slots per `(state, action)`; slots past the real outcomes repeat the first one.
     slots: Vec<Outcome>,
+    /// Where each slot's next state's row of slots starts (`next * n_actions * stride`), so
+    /// stepping chains one load per step instead of two multiplications and a load.
+    next_row: Vec<usize>,
     /// Running probability of each slot within its list (padding: +inf), so a draw is a count
     /// of comparisons rather than a chain of unpredictable branches.
     cumulative: Vec<f64>,
     /// The running probabilities shared by every stochastic `(state, action)`, when they all
     /// share one (slippery FrozenLake, the Maze). The draw then no longer depends on the state,
     /// which takes the probability lookup off the step-to-step dependency chain.
-    shared_profile: Option<[f64; PROFILE_SLOTS]>,
+    shared_profile: Option<[u64; PROFILE_SLOTS]>,
     initial: Vec<f64>,
     /// The start state when the reset distribution puts all its mass on one state.
     fixed_start: Option<usize>,
@@ -77,6 +82,7 @@ impl TabularModel {
             }
         }
         let shared_profile = shared_profile(&lens, &cumulative, stride);
+        let next_row = slots.iter().map(|o| o.next * n_actions * stride).collect();
         let initial_cdf = running_sum(initial.iter().copied());
         let fixed_start = match initial.iter().filter(|&&p| p != 0.0).count() {
             1 => initial.iter().position(|&p| p == 1.0),
@@ -88,6 +94,7 @@ impl TabularModel {
             stride,
             lens,
             slots,
+            next_row,
             cumulative,
             shared_profile,
             initial,
@@ -119,28 +126,46 @@ impl TabularModel {
 
     /// Draws one outcome as Gymnasium's `categorical_sample` does: the first outcome whose
     /// running probability exceeds a uniform draw, or the first one if rounding leaves none.
-    /// A deterministic transition draws nothing.
-    #[inline(always)]
+    /// A deterministic model draws nothing.
+    #[inline]
     pub fn sample(&self, state: usize, action: usize, rng: &mut Rng) -> &Outcome {
-        let base = (state * self.n_actions + action) * self.stride;
-        if self.stride == 1 {
-            return &self.slots[base];
-        }
-        let u: f64 = rng.random();
-        if let Some(profile) = &self.shared_profile {
-            // Single-outcome entries repeat their outcome in every slot, so any index fits them.
-            let k = profile.iter().map(|&c| (c <= u) as usize).sum::<usize>();
-            debug_assert!(k < self.stride);
-            return &self.slots[base + k];
-        }
-        // Running sums never decrease, so the first one above `u` comes right after those at
-        // or below it: their count is the index. When rounding leaves none above `u`, the
-        // count lands on padding, which repeats the first outcome, as Gymnasium picks it.
-        let below = self.cumulative[base..base + self.stride]
-            .iter()
-            .map(|&c| (c <= u) as usize)
-            .sum::<usize>();
-        &self.slots[base + below]
+        self.sample_row(self.row(state), action, rng).0
+    }
+
+    /// The start of `state`'s row of slots, the cursor [`Self::sample_row`] steps with.
+    #[inline]
+    pub fn row(&self, state: usize) -> usize {
+        state * self.n_actions * self.stride
+    }
+
+    /// [`Self::sample`] from a row cursor; also returns the next state's cursor.
+    #[inline(always)]
+    pub fn sample_row(&self, row: usize, action: usize, rng: &mut Rng) -> (&Outcome, usize) {
+        let base = row + action * self.stride;
+        let slot = if self.stride == 1 {
+            base
+        } else {
+            // u = m / 2^53 with m uniform on 53 bits, as rand's and numpy's `random()`.
+            let m = rng.next_u64() >> 11;
+            if let Some(profile) = &self.shared_profile {
+                // In integer units of 2^-53: `c <= u` is `ceil(c * 2^53) <= m`. Single-outcome
+                // entries repeat their outcome in every slot, so any index fits them.
+                let k = profile.iter().map(|&t| (t <= m) as usize).sum::<usize>();
+                debug_assert!(k < self.stride);
+                base + k
+            } else {
+                let u = m as f64 * UNIT;
+                // Running sums never decrease, so the first one above `u` comes right after
+                // those at or below it: their count is the index. When rounding leaves none
+                // above `u`, the count lands on padding, which repeats the first outcome, as
+                // Gymnasium picks it.
+                base + self.cumulative[base..base + self.stride]
+                    .iter()
+                    .map(|&c| (c <= u) as usize)
+                    .sum::<usize>()
+            }
+        };
+        (&self.slots[slot], self.next_row[slot])
     }
 
     /// Draws a start state from the reset distribution, with the same inverse-CDF rule; a
@@ -150,14 +175,14 @@ impl TabularModel {
         if let Some(s) = self.fixed_start {
             return s;
         }
-        let u: f64 = rng.random();
+        let u = (rng.next_u64() >> 11) as f64 * UNIT;
         self.initial_cdf.iter().position(|&c| c > u).unwrap_or(0)
     }
 }
 
 /// The running probabilities of the stochastic entries if they are all the same, padded to
 /// the stride with +inf.
-fn shared_profile(lens: &[u8], cumulative: &[f64], stride: usize) -> Option<[f64; PROFILE_SLOTS]> {
+fn shared_profile(lens: &[u8], cumulative: &[f64], stride: usize) -> Option<[u64; PROFILE_SLOTS]> {
     if stride > PROFILE_SLOTS {
         return None;
     }
@@ -172,9 +197,14 @@ fn shared_profile(lens: &[u8], cumulative: &[f64], stride: usize) -> Option<[f64
             }
         }
     }
+    // Thresholds in units of 2^-53 (exact: scaling by a power of two), +inf never reached.
     profile.map(|p| {
-        let mut fixed = [f64::INFINITY; PROFILE_SLOTS];
-        fixed[..p.len()].copy_from_slice(p);
+        let mut fixed = [u64::MAX; PROFILE_SLOTS];
+        for (t, c) in fixed.iter_mut().zip(p) {
+            if c.is_finite() {
+                *t = (c / UNIT).ceil() as u64;
+            }
+        }
         fixed
     })
 }
@@ -225,6 +255,17 @@ mod tests {
         assert!((4_500..5_500).contains(&starts), "got {starts}");
         assert_eq!(m.outcomes(0, 0).len(), 2);
         assert_eq!(m.outcomes(1, 0), &[o(1.0, 1)]);
+    }
+
+    #[test]
+    fn integer_thresholds_decide_exactly_as_float_comparisons() {
+        let lateral = (1.0 - 1.0 / 3.0) / 2.0;
+        for c in [1.0 / 3.0, 1.0 / 3.0 + lateral, 0.9, 0.1, 1.0, 0.3 + 0.3] {
+            let t = (c / UNIT).ceil() as u64;
+            for m in t.saturating_sub(3)..t + 3 {
+                assert_eq!(c <= m as f64 * UNIT, t <= m, "c {c} m {m}");
+            }
+        }
     }
 
     #[test]

@@ -23,6 +23,8 @@ pub struct Tabular<W> {
     world: W,
     model: Arc<TabularModel>,
     s: usize,
+    /// `model.row(s)`, kept so a step needs no multiplication on its critical path.
+    row: usize,
 }
 
 impl<W: TabularWorld> Tabular<W> {
@@ -31,6 +33,7 @@ impl<W: TabularWorld> Tabular<W> {
             world,
             model: Arc::new(model),
             s: 0,
+            row: 0,
         }
     }
 
@@ -47,13 +50,15 @@ impl<W: TabularWorld> Tabular<W> {
 impl<W: TabularWorld> Dynamics for Tabular<W> {
     fn reset(&mut self, rng: &mut Rng) -> Obs {
         self.s = self.model.sample_initial(rng);
+        self.row = self.model.row(self.s);
         Obs::Discrete(self.s)
     }
 
     #[inline]
     fn step(&mut self, action: usize, rng: &mut Rng) -> (Obs, f64, bool) {
-        let o = self.model.sample(self.s, action, rng);
+        let (o, row) = self.model.sample_row(self.row, action, rng);
         self.s = o.next;
+        self.row = row;
         (Obs::Discrete(o.next), o.reward, o.terminated)
     }
 
@@ -63,6 +68,7 @@ impl<W: TabularWorld> Dynamics for Tabular<W> {
 
     fn set_state(&mut self, state: &EnvState) -> Result<Obs, EnvError> {
         self.s = expect_discrete(W::NAME, state, self.model.n_states())?;
+        self.row = self.model.row(self.s);
         Ok(Obs::Discrete(self.s))
     }
 
