@@ -236,7 +236,7 @@ mod tests {
         let n = 2_000_000;
         for i in 0..n {
             // Magnitudes across the range the dynamics see, and far beyond it.
-            let scale = 10f64.powi((i % 17) as i32 - 8);
+            let scale = 10f64.powi(i % 17 - 8);
             let v: f64 = rng.random_range(-1.0..1.0) * scale;
             let want = libc_pow2(v);
             assert_eq!(pow2(v).to_bits(), want.to_bits(), "v = {v:e}");
