@@ -8,17 +8,53 @@ use clap::{Args, Parser, Subcommand};
     version,
     about = "Train reinforcement-learning agents on Gymnasium-exact environments and watch them learn"
 )]
+#[command(args_conflicts_with_subcommands = true)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Option<Command>,
+    /// With no subcommand: train (the same options as `rltui train`)
+    #[command(flatten)]
+    pub train: TrainArgs,
 }
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Train an agent (the default): watch it in the terminal, or --headless
+    Train(TrainArgs),
+    /// List the presets with a one-line description each
+    Presets,
     /// Raw environment stepping speed with pre-drawn random actions
     Bench(BenchArgs),
     /// List the environment ids rltui knows
     Envs,
+}
+
+#[derive(Debug, Args, Default)]
+pub struct TrainArgs {
+    /// A preset from `rltui presets`, such as mountaincar_q
+    #[arg(long, value_name = "NAME", conflicts_with = "config")]
+    pub preset: Option<String>,
+    /// A TOML run configuration file
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<std::path::PathBuf>,
+    /// Override a config key, with a dotted name: --set agent.alpha=0.2 (repeatable)
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+    /// The training seed (train.seed)
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// The training budget in episodes (train.episodes)
+    #[arg(long)]
+    pub episodes: Option<u64>,
+    /// Train without the screen: progress on stderr, the run folder on disk
+    #[arg(long)]
+    pub headless: bool,
+    /// The run folder (default runs/<preset>-<timestamp>)
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<String>,
+    /// Print the summary to stdout as one JSON object
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(Debug, Args)]

@@ -1,5 +1,13 @@
 //! rltui: reinforcement learning on Gymnasium-exact classic environments, watched and steered
 //! live in the terminal.
 
+pub mod agent;
 pub mod bench;
+pub mod config;
+pub mod discretize;
 pub mod env;
+pub mod headless;
+pub mod io;
+pub mod presets;
+pub mod schedule;
+pub mod train;

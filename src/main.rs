@@ -7,9 +7,11 @@ use std::process::ExitCode;
 use anyhow::Result;
 use clap::{CommandFactory, Parser};
 
-use cli::{BenchArgs, Cli, Command};
+use cli::{BenchArgs, Cli, Command, TrainArgs};
 use rltui::bench::{self, BenchOptions};
-use rltui::env;
+use rltui::config::{self, Overrides, Source};
+use rltui::io::RunDir;
+use rltui::{env, headless, presets, train};
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
@@ -25,17 +27,53 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Some(Command::Bench(args)) => run_bench(args),
+        Some(Command::Train(args)) => run_train(args),
+        Some(Command::Presets) => {
+            for name in presets::names() {
+                println!("{name:<26} {}", presets::description(name));
+            }
+            Ok(())
+        }
         Some(Command::Envs) => {
             for id in env::known_ids() {
                 println!("{id}");
             }
             Ok(())
         }
-        None => {
+        None if cli.train.preset.is_none() && cli.train.config.is_none() => {
             Cli::command().print_help()?;
             Ok(())
         }
+        None => run_train(cli.train),
     }
+}
+
+fn run_train(args: TrainArgs) -> Result<()> {
+    let overrides = Overrides {
+        sets: args.sets.clone(),
+        seed: args.seed,
+        episodes: args.episodes,
+        out: args.out.clone(),
+    };
+    let config = match (&args.preset, &args.config) {
+        (Some(name), None) => config::load(Source::Preset(name), &overrides)?,
+        (None, Some(path)) => config::load(Source::File(path), &overrides)?,
+        _ => {
+            anyhow::bail!("say what to train: --preset NAME (see `rltui presets`) or --config FILE")
+        }
+    };
+    let dir = match &config.output.dir {
+        Some(d) => std::path::PathBuf::from(d),
+        None => RunDir::default_path(&config.name()),
+    };
+    let run = RunDir::create(&dir)?;
+    let handle = train::spawn(config, run)?;
+    let summary = headless::follow(handle)?;
+    eprintln!("{}", headless::describe(&summary));
+    if args.json {
+        println!("{}", serde_json::to_string(&summary)?);
+    }
+    Ok(())
 }
 
 fn run_bench(args: BenchArgs) -> Result<()> {

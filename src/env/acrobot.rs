@@ -12,7 +12,9 @@ use rand::distr::{Distribution, Uniform};
 
 use super::error::expect_continuous;
 use super::registry::{KwargReader, Kwargs};
-use super::{BoxObs, Dynamics, EnvError, EnvSpec, EnvState, GymEnv, Obs, Rng, Space, View};
+use super::{
+    BoxObs, Dynamics, EnvError, EnvSpec, EnvState, GymEnv, Obs, Rng, Space, SuccessRule, View,
+};
 
 const DT: f64 = 0.2;
 const MAX_VEL_1: f64 = 4.0 * PI;
@@ -137,6 +139,8 @@ impl Acrobot {
             ],
             max_episode_steps: Some(500),
             reward_threshold: Some(-100.0),
+            success: SuccessRule::Terminated,
+            penalty_reward: None,
         };
         let dynamics = Acrobot {
             state: [0.0; 4],

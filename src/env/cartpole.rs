@@ -8,7 +8,8 @@ use rand::distr::{Distribution, Uniform};
 use super::error::expect_continuous;
 use super::registry::{KwargReader, Kwargs};
 use super::{
-    BoxObs, Dynamics, EnvError, EnvSpec, EnvState, GymEnv, Obs, Rng, Space, TabularModel, View,
+    BoxObs, Dynamics, EnvError, EnvSpec, EnvState, GymEnv, Obs, Rng, Space, SuccessRule,
+    TabularModel, View,
 };
 
 const GRAVITY: f64 = 9.8;
@@ -63,6 +64,8 @@ impl CartPole {
             obs_names: vec!["x", "x_dot", "theta", "theta_dot"],
             max_episode_steps: Some(limit),
             reward_threshold: Some(if sutton_barto_reward { 0.0 } else { threshold }),
+            success: SuccessRule::Survived,
+            penalty_reward: None,
         };
         let dynamics = CartPole {
             state: [0.0; 4],

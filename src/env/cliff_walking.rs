@@ -4,7 +4,7 @@
 
 use super::registry::{KwargReader, Kwargs};
 use super::tabular::{Tabular, TabularWorld};
-use super::{EnvError, EnvSpec, GridView, GymEnv, Outcome, Space, TabularModel, View};
+use super::{EnvError, EnvSpec, GridView, GymEnv, Outcome, Space, SuccessRule, TabularModel, View};
 
 pub const ROWS: usize = 4;
 pub const COLS: usize = 12;
@@ -83,6 +83,8 @@ impl CliffWalking {
             obs_names: vec!["state"],
             max_episode_steps: None,
             reward_threshold: None,
+            success: SuccessRule::Terminated,
+            penalty_reward: None,
         };
         Ok(GymEnv::new(
             Tabular::new(CliffWorld, build_model(slippery)),

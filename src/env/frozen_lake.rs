@@ -5,7 +5,7 @@
 use super::ansi::{Color, colorize};
 use super::registry::{KwargReader, Kwargs};
 use super::tabular::{Tabular, TabularWorld};
-use super::{EnvError, EnvSpec, GridView, GymEnv, Outcome, Space, TabularModel, View};
+use super::{EnvError, EnvSpec, GridView, GymEnv, Outcome, Space, SuccessRule, TabularModel, View};
 
 pub const MAP_4X4: [&str; 4] = ["SFFF", "FHFH", "FFFH", "HFFG"];
 pub const MAP_8X8: [&str; 8] = [
@@ -161,6 +161,8 @@ impl FrozenLake {
             obs_names: vec!["state"],
             max_episode_steps: Some(if big { 200 } else { 100 }),
             reward_threshold: Some(if big { 0.85 } else { 0.70 }),
+            success: SuccessRule::TerminatedWithReward,
+            penalty_reward: None,
         };
         let model = build_model(&desc, slippery, success_rate, rewards);
         Ok(GymEnv::new(Tabular::new(LakeWorld { desc }, model), spec))

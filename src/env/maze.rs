@@ -4,7 +4,7 @@
 use super::ansi::{Color, colorize};
 use super::registry::{KwargReader, Kwargs};
 use super::tabular::{Tabular, TabularWorld};
-use super::{EnvError, EnvSpec, GridView, GymEnv, Outcome, Space, TabularModel, View};
+use super::{EnvError, EnvSpec, GridView, GymEnv, Outcome, Space, SuccessRule, TabularModel, View};
 
 pub const MAP: [&str; 4] = ["SWFWG", "OOOOO", "WOOOW", "FOWFW"];
 const ROWS: usize = 4;
@@ -125,6 +125,8 @@ impl Maze {
             obs_names: vec!["state"],
             max_episode_steps: None,
             reward_threshold: None,
+            success: SuccessRule::Terminated,
+            penalty_reward: None,
         };
         Ok(GymEnv::new(
             Tabular::new(MazeWorld, build_model(slip)),

@@ -36,7 +36,7 @@ pub use model::{Outcome, TabularModel};
 pub use mountain_car::MountainCar;
 pub use registry::{EnvId, EnvVisitor, Kwargs, closest, did_you_mean, known_ids, make, make_with};
 pub use spaces::{BoxObs, MAX_OBS_DIM, Obs, Space};
-pub use spec::EnvSpec;
+pub use spec::{EnvSpec, SuccessRule};
 pub use tabular::{Tabular, TabularWorld};
 pub use taxi::{Taxi, TaxiWorld};
 pub use view::{GridView, TaxiView, View};

@@ -176,7 +176,11 @@ impl TabularModel {
             return s;
         }
         let u = (rng.next_u64() >> 11) as f64 * UNIT;
-        self.initial_cdf.iter().position(|&c| c > u).unwrap_or(0)
+        // The first running sum above u (sums never decrease, so a binary search finds it).
+        match self.initial_cdf.partition_point(|&c| c <= u) {
+            i if i == self.initial_cdf.len() => 0,
+            i => i,
+        }
     }
 }
 

@@ -5,7 +5,9 @@ use rand::distr::{Distribution, Uniform};
 
 use super::error::expect_continuous;
 use super::registry::{KwargReader, Kwargs};
-use super::{BoxObs, Dynamics, EnvError, EnvSpec, EnvState, GymEnv, Obs, Rng, Space, View};
+use super::{
+    BoxObs, Dynamics, EnvError, EnvSpec, EnvState, GymEnv, Obs, Rng, Space, SuccessRule, View,
+};
 
 pub const MIN_POSITION: f64 = -1.2;
 pub const MAX_POSITION: f64 = 0.6;
@@ -41,6 +43,8 @@ impl MountainCar {
             obs_names: vec!["position", "velocity"],
             max_episode_steps: Some(200),
             reward_threshold: Some(-110.0),
+            success: SuccessRule::Terminated,
+            penalty_reward: None,
         };
         let dynamics = MountainCar {
             position: -0.5,

@@ -21,6 +21,23 @@ pub struct EnvSpec {
     pub max_episode_steps: Option<u32>,
     /// Gymnasium's "solved" threshold, informational.
     pub reward_threshold: Option<f64>,
+    /// What counts as a successful episode when evaluating.
+    pub success: SuccessRule,
+    /// A reward that marks a penalised action (Taxi's illegal pickup or drop-off, -10), which
+    /// evaluation counts per episode.
+    pub penalty_reward: Option<f64>,
+}
+
+/// How an evaluation decides that an episode succeeded.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SuccessRule {
+    /// The episode terminated: the goal was reached (MountainCar, Acrobot, Taxi, Maze,
+    /// CliffWalking).
+    Terminated,
+    /// The episode terminated with a positive last reward (FrozenLake: the goal, not a hole).
+    TerminatedWithReward,
+    /// The episode lasted until the time limit without terminating (CartPole).
+    Survived,
 }
 
 impl EnvSpec {

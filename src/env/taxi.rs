@@ -4,7 +4,7 @@
 use super::ansi::{Color, colorize};
 use super::registry::{KwargReader, Kwargs};
 use super::tabular::{Tabular, TabularWorld};
-use super::{EnvError, EnvSpec, GymEnv, Outcome, Space, TabularModel, TaxiView, View};
+use super::{EnvError, EnvSpec, GymEnv, Outcome, Space, SuccessRule, TabularModel, TaxiView, View};
 
 /// Gymnasium's map: `:` is a passage, `|` a wall.
 pub const MAP: [&str; 7] = [
@@ -151,6 +151,8 @@ impl Taxi {
             obs_names: vec!["state"],
             max_episode_steps: Some(200),
             reward_threshold: Some(8.0),
+            success: SuccessRule::Terminated,
+            penalty_reward: Some(-10.0),
         };
         Ok(GymEnv::new(Tabular::new(TaxiWorld, build_model()), spec))
     }

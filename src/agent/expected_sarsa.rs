@@ -1,0 +1,45 @@
+//! Expected SARSA: bootstrap on the expected value of the next state under the
+//! epsilon-greedy policy, which removes SARSA's sampling noise.
+
+use super::QTable;
+
+/// The expectation of `Q[s2, .]` under epsilon-greedy: `(1 - eps) * Q[s2, greedy] + eps *
+/// mean(Q[s2, .])`.
+#[inline]
+pub fn expected_value(q: &QTable, s2: usize, epsilon: f64) -> f64 {
+    let row = q.row(s2);
+    let greedy = row[super::qtable::argmax(row)];
+    let mean = row.iter().sum::<f64>() / row.len() as f64;
+    (1.0 - epsilon) * greedy + epsilon * mean
+}
+
+#[inline]
+pub fn update(
+    q: &mut QTable,
+    (s, a, r, s2): (usize, usize, f64, usize),
+    terminated: bool,
+    alpha: f64,
+    gamma: f64,
+    epsilon: f64,
+) {
+    let target = if terminated {
+        r
+    } else {
+        r + gamma * expected_value(q, s2, epsilon)
+    };
+    let v = q.get_mut(s, a);
+    *v += alpha * (target - *v);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn expectation_blends_greedy_and_uniform() {
+        let q = QTable::from_values(1, 2, vec![1.0, 3.0]).unwrap();
+        assert_eq!(expected_value(&q, 0, 0.0), 3.0);
+        assert_eq!(expected_value(&q, 0, 1.0), 2.0);
+        assert_eq!(expected_value(&q, 0, 0.5), 2.5);
+    }
+}

@@ -1,0 +1,75 @@
+//! Agents: what acts in an environment and learns from it. They see state indices and action
+//! counts only, never the channel or the screen.
+
+mod double_q;
+mod expected_sarsa;
+pub mod planning;
+mod q_learning;
+pub mod qtable;
+mod sarsa;
+mod td;
+
+use serde::{Deserialize, Serialize};
+
+pub use qtable::QTable;
+pub use td::TdAgent;
+
+/// The agents a config can name (`agent.kind`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AgentKind {
+    Random,
+    QLearning,
+    Sarsa,
+    ExpectedSarsa,
+    DoubleQ,
+    PolicyIteration,
+    ValueIteration,
+}
+
+impl AgentKind {
+    pub const ALL: [AgentKind; 7] = [
+        AgentKind::Random,
+        AgentKind::QLearning,
+        AgentKind::Sarsa,
+        AgentKind::ExpectedSarsa,
+        AgentKind::DoubleQ,
+        AgentKind::PolicyIteration,
+        AgentKind::ValueIteration,
+    ];
+
+    /// The config name (`q_learning`, ...).
+    pub fn name(self) -> &'static str {
+        match self {
+            AgentKind::Random => "random",
+            AgentKind::QLearning => "q_learning",
+            AgentKind::Sarsa => "sarsa",
+            AgentKind::ExpectedSarsa => "expected_sarsa",
+            AgentKind::DoubleQ => "double_q",
+            AgentKind::PolicyIteration => "policy_iteration",
+            AgentKind::ValueIteration => "value_iteration",
+        }
+    }
+
+    /// A name for people (`Q-learning`, ...).
+    pub fn title(self) -> &'static str {
+        match self {
+            AgentKind::Random => "random",
+            AgentKind::QLearning => "Q-learning",
+            AgentKind::Sarsa => "SARSA",
+            AgentKind::ExpectedSarsa => "Expected SARSA",
+            AgentKind::DoubleQ => "Double Q-learning",
+            AgentKind::PolicyIteration => "policy iteration",
+            AgentKind::ValueIteration => "value iteration",
+        }
+    }
+
+    pub fn parse(name: &str) -> Option<AgentKind> {
+        Self::ALL.into_iter().find(|k| k.name() == name)
+    }
+
+    /// Planners solve the environment's model instead of learning from episodes.
+    pub fn is_planning(self) -> bool {
+        matches!(self, AgentKind::PolicyIteration | AgentKind::ValueIteration)
+    }
+}

@@ -1,0 +1,110 @@
+//! The action-value table every tabular agent learns: one row per state, one column per action.
+
+use serde::{Deserialize, Serialize};
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct QTable {
+    n_states: usize,
+    n_actions: usize,
+    values: Vec<f64>,
+}
+
+impl QTable {
+    pub fn new(n_states: usize, n_actions: usize, init: f64) -> Self {
+        QTable {
+            n_states,
+            n_actions,
+            values: vec![init; n_states * n_actions],
+        }
+    }
+
+    /// A table from row-major values, `None` if the length does not fit.
+    pub fn from_values(n_states: usize, n_actions: usize, values: Vec<f64>) -> Option<Self> {
+        (values.len() == n_states * n_actions).then_some(QTable {
+            n_states,
+            n_actions,
+            values,
+        })
+    }
+
+    pub fn n_states(&self) -> usize {
+        self.n_states
+    }
+
+    pub fn n_actions(&self) -> usize {
+        self.n_actions
+    }
+
+    /// Row-major values, `[state][action]`.
+    pub fn values(&self) -> &[f64] {
+        &self.values
+    }
+
+    #[inline]
+    pub fn row(&self, s: usize) -> &[f64] {
+        &self.values[s * self.n_actions..(s + 1) * self.n_actions]
+    }
+
+    #[inline]
+    pub fn get(&self, s: usize, a: usize) -> f64 {
+        self.values[s * self.n_actions + a]
+    }
+
+    #[inline]
+    pub fn get_mut(&mut self, s: usize, a: usize) -> &mut f64 {
+        &mut self.values[s * self.n_actions + a]
+    }
+
+    /// The best action, the first one on ties (numpy's `argmax`, which the reports use).
+    #[inline]
+    pub fn argmax(&self, s: usize) -> usize {
+        argmax(self.row(s))
+    }
+
+    /// The largest value of row `s` (a plain comparison chain: Q values are never NaN while
+    /// a run is healthy, and this is on every update's path).
+    #[inline]
+    pub fn max(&self, s: usize) -> f64 {
+        let row = self.row(s);
+        let mut m = row[0];
+        for &v in &row[1..] {
+            m = if v > m { v } else { m };
+        }
+        m
+    }
+
+    /// Whether every value is finite (a diverging run shows up here first).
+    pub fn all_finite(&self) -> bool {
+        self.values.iter().all(|v| v.is_finite())
+    }
+}
+
+/// Index of the first maximum; NaN never wins. Written as selects, not branches: which
+/// action is best is unpredictable, and a mispredicted branch costs more than the compare.
+#[inline]
+pub fn argmax(row: &[f64]) -> usize {
+    let mut best = 0;
+    let mut best_v = row[0];
+    for (i, &v) in row.iter().enumerate().skip(1) {
+        let better = v > best_v;
+        best = if better { i } else { best };
+        best_v = if better { v } else { best_v };
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn argmax_takes_the_first_of_ties_like_numpy() {
+        assert_eq!(argmax(&[0.0, 0.0, 0.0]), 0);
+        assert_eq!(argmax(&[1.0, 3.0, 3.0]), 1);
+        assert_eq!(argmax(&[-1.0, -0.5]), 1);
+        let mut q = QTable::new(2, 3, 0.0);
+        *q.get_mut(1, 2) = 5.0;
+        assert_eq!((q.argmax(1), q.max(1), q.argmax(0)), (2, 5.0, 0));
+        assert!(QTable::from_values(2, 3, vec![0.0; 5]).is_none());
+    }
+}

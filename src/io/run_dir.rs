@@ -1,0 +1,188 @@
+//! The run folder: `config.toml`, `metrics.csv`, `events.csv`, `eval.csv`, `summary.json` and
+//! `qtable.npy`. The CSV files are streamed (a row per episode or window, a row per change), so
+//! memory stays flat however long the run; the others are written atomically.
+
+use std::fs::{self, File};
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+
+use super::{npy, utc_stamp, write_atomic};
+
+/// One line of `metrics.csv`: one episode, or a window of them (means, and min/max of return).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MetricsRow {
+    /// Episodes finished so far (the window's last episode).
+    pub episode: u64,
+    /// Environment steps so far.
+    pub steps: u64,
+    pub ret: f64,
+    pub ret_min: f64,
+    pub ret_max: f64,
+    pub length: f64,
+    /// Fraction of the window's episodes that succeeded.
+    pub success: f64,
+    pub epsilon: f64,
+    pub alpha: f64,
+    /// The latest evaluation, on the row of the episode it happened in.
+    pub eval_return: Option<f64>,
+    pub eval_success: Option<f64>,
+    pub q_rmse: Option<f64>,
+    pub wall_s: f64,
+}
+
+pub const METRICS_HEADER: &str = "episode,steps,return,return_min,return_max,length,success,epsilon,alpha,eval_return,eval_success,q_rmse,wall_s";
+pub const EVENTS_HEADER: &str = "episode,steps,event,key,old,new,wall_s";
+pub const EVAL_HEADER: &str =
+    "episode,steps,episodes,mean_return,std_return,mean_length,success_rate,q_rmse,wall_s";
+
+pub struct RunDir {
+    path: PathBuf,
+    metrics: BufWriter<File>,
+    events: BufWriter<File>,
+    eval: BufWriter<File>,
+}
+
+fn opt(v: Option<f64>) -> String {
+    v.map(|x| x.to_string()).unwrap_or_default()
+}
+
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+impl RunDir {
+    /// `runs/<name>-<UTC timestamp>`, with a suffix if that folder exists already.
+    pub fn default_path(name: &str) -> PathBuf {
+        let base = Path::new("runs").join(format!("{name}-{}", utc_stamp()));
+        let mut path = base.clone();
+        let mut n = 2;
+        while path.exists() {
+            path = PathBuf::from(format!("{}-{n}", base.display()));
+            n += 1;
+        }
+        path
+    }
+
+    /// Creates the folder and its streamed files. A folder that already holds a run is
+    /// refused rather than overwritten.
+    pub fn create(path: &Path) -> Result<RunDir> {
+        if path.join("metrics.csv").exists() {
+            bail!(
+                "{} already holds a run; choose another --out folder or remove that one",
+                path.display()
+            );
+        }
+        fs::create_dir_all(path)
+            .with_context(|| format!("cannot create the run folder {}", path.display()))?;
+        let open = |name: &str, header: &str| -> Result<BufWriter<File>> {
+            let p = path.join(name);
+            let mut w = BufWriter::new(
+                File::create(&p).with_context(|| format!("cannot create {}", p.display()))?,
+            );
+            writeln!(w, "{header}").with_context(|| format!("cannot write {}", p.display()))?;
+            Ok(w)
+        };
+        Ok(RunDir {
+            metrics: open("metrics.csv", METRICS_HEADER)?,
+            events: open("events.csv", EVENTS_HEADER)?,
+            eval: open("eval.csv", EVAL_HEADER)?,
+            path: path.to_path_buf(),
+        })
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    pub fn write_config(&self, toml: &str) -> Result<()> {
+        write_atomic(&self.path.join("config.toml"), toml.as_bytes())
+    }
+
+    pub fn metrics_row(&mut self, r: &MetricsRow) -> Result<()> {
+        writeln!(
+            self.metrics,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{:.6}",
+            r.episode,
+            r.steps,
+            r.ret,
+            r.ret_min,
+            r.ret_max,
+            r.length,
+            r.success,
+            r.epsilon,
+            r.alpha,
+            opt(r.eval_return),
+            opt(r.eval_success),
+            opt(r.q_rmse),
+            r.wall_s
+        )
+        .context("cannot write metrics.csv")
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    pub fn event(
+        &mut self,
+        episode: u64,
+        steps: u64,
+        event: &str,
+        key: &str,
+        old: &str,
+        new: &str,
+        wall_s: f64,
+    ) -> Result<()> {
+        writeln!(
+            self.events,
+            "{episode},{steps},{},{},{},{},{wall_s:.6}",
+            csv_field(event),
+            csv_field(key),
+            csv_field(old),
+            csv_field(new)
+        )
+        .context("cannot write events.csv")?;
+        self.events.flush().context("cannot write events.csv")
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    pub fn eval_row(
+        &mut self,
+        episode: u64,
+        steps: u64,
+        episodes: u64,
+        mean: f64,
+        std: f64,
+        length: f64,
+        success: f64,
+        q_rmse: Option<f64>,
+        wall_s: f64,
+    ) -> Result<()> {
+        writeln!(
+            self.eval,
+            "{episode},{steps},{episodes},{mean},{std},{length},{success},{},{wall_s:.6}",
+            opt(q_rmse)
+        )
+        .context("cannot write eval.csv")
+    }
+
+    pub fn flush(&mut self) -> Result<()> {
+        self.metrics.flush().context("cannot write metrics.csv")?;
+        self.events.flush().context("cannot write events.csv")?;
+        self.eval.flush().context("cannot write eval.csv")
+    }
+
+    pub fn write_summary(&self, json: &str) -> Result<()> {
+        write_atomic(&self.path.join("summary.json"), json.as_bytes())
+    }
+
+    /// Writes the table as `name` (`qtable.npy`) and returns where.
+    pub fn write_npy(&self, name: &str, shape: &[usize], values: &[f64]) -> Result<PathBuf> {
+        let path = self.path.join(name);
+        write_atomic(&path, &npy::to_bytes(shape, values))?;
+        Ok(path)
+    }
+}

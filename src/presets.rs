@@ -1,0 +1,99 @@
+//! The presets in `presets/*.toml`, embedded in the binary so `--preset` works from any folder.
+
+/// Every preset: name and TOML text, in name order.
+pub const PRESETS: &[(&str, &str)] = &[
+    ("acrobot_q", include_str!("../presets/acrobot_q.toml")),
+    ("cartpole_q", include_str!("../presets/cartpole_q.toml")),
+    (
+        "cartpole_q_linear_decay",
+        include_str!("../presets/cartpole_q_linear_decay.toml"),
+    ),
+    (
+        "cartpole_sarsa",
+        include_str!("../presets/cartpole_sarsa.toml"),
+    ),
+    (
+        "cliffwalking_q",
+        include_str!("../presets/cliffwalking_q.toml"),
+    ),
+    (
+        "cliffwalking_sarsa",
+        include_str!("../presets/cliffwalking_sarsa.toml"),
+    ),
+    (
+        "frozenlake8x8_vi",
+        include_str!("../presets/frozenlake8x8_vi.toml"),
+    ),
+    ("frozenlake_q", include_str!("../presets/frozenlake_q.toml")),
+    ("maze_pi", include_str!("../presets/maze_pi.toml")),
+    ("maze_q", include_str!("../presets/maze_q.toml")),
+    (
+        "maze_q_visits",
+        include_str!("../presets/maze_q_visits.toml"),
+    ),
+    ("maze_vi", include_str!("../presets/maze_vi.toml")),
+    (
+        "mountaincar_q",
+        include_str!("../presets/mountaincar_q.toml"),
+    ),
+    (
+        "mountaincar_q_round",
+        include_str!("../presets/mountaincar_q_round.toml"),
+    ),
+    (
+        "mountaincar_q_window",
+        include_str!("../presets/mountaincar_q_window.toml"),
+    ),
+    (
+        "mountaincar_sarsa",
+        include_str!("../presets/mountaincar_sarsa.toml"),
+    ),
+    ("taxi_q", include_str!("../presets/taxi_q.toml")),
+    ("taxi_random", include_str!("../presets/taxi_random.toml")),
+];
+
+/// The TOML text of a preset.
+pub fn find(name: &str) -> Option<&'static str> {
+    PRESETS.iter().find(|(n, _)| *n == name).map(|(_, t)| *t)
+}
+
+pub fn names() -> Vec<&'static str> {
+    PRESETS.iter().map(|(n, _)| *n).collect()
+}
+
+/// A preset's one-line description (its `description` key).
+pub fn description(name: &str) -> String {
+    find(name)
+        .and_then(|t| t.parse::<toml::Table>().ok())
+        .and_then(|t| {
+            t.get("description")
+                .and_then(|d| d.as_str())
+                .map(str::to_string)
+        })
+        .unwrap_or_default()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::{Overrides, Source, load};
+
+    #[test]
+    fn every_file_in_presets_is_embedded_and_loads() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("presets");
+        let mut files: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+            .filter(|n| n.ends_with(".toml"))
+            .map(|n| n.trim_end_matches(".toml").to_string())
+            .collect();
+        files.sort();
+        assert_eq!(files, names());
+        for name in names() {
+            let c = load(Source::Preset(name), &Overrides::default())
+                .unwrap_or_else(|e| panic!("preset {name}: {e}"));
+            assert_eq!(c.preset.as_deref(), Some(name));
+            assert!(!description(name).is_empty(), "{name} has no description");
+        }
+    }
+}

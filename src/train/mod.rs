@@ -1,0 +1,15 @@
+//! The training engine: a worker thread that owns environment, agent and schedules, takes
+//! commands, writes the run folder, and reports events to whoever watches (the TUI, or a
+//! line printer when headless).
+
+pub mod eval;
+pub mod protocol;
+mod state_map;
+pub mod stats;
+pub mod summary;
+mod worker;
+
+pub use protocol::{Budget, Change, Command, Event, Param, Progress, RunInfo, RunState};
+pub use state_map::StateMap;
+pub use summary::Summary;
+pub use worker::{Handle, spawn};

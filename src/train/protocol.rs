@@ -1,0 +1,137 @@
+//! The only language between the worker and whoever watches it: commands in, events out.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use super::eval::EvalResult;
+use super::stats::Chunk;
+use super::summary::Summary;
+use crate::agent::QTable;
+use crate::env::{EnvSpec, View};
+
+/// A hyperparameter that can change while training runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Param {
+    Alpha,
+    Gamma,
+    Epsilon,
+}
+
+impl Param {
+    pub fn name(self) -> &'static str {
+        match self {
+            Param::Alpha => "alpha",
+            Param::Gamma => "gamma",
+            Param::Epsilon => "epsilon",
+        }
+    }
+
+    /// The values a parameter may take, inclusive.
+    pub fn range(self) -> (f64, f64) {
+        match self {
+            Param::Alpha => (1e-6, 1.0),
+            Param::Gamma | Param::Epsilon => (0.0, 1.0),
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum Command {
+    Pause,
+    Resume,
+    /// Run one episode, then pause again.
+    StepEpisode,
+    /// Set a parameter from the next episode on (a schedule becomes that constant).
+    Set(Param, f64),
+    /// Add episodes (or steps, with a step budget) to the budget.
+    ExtendBudget(u64),
+    /// Write the Q-table into the run folder now.
+    Save,
+    /// Send the current Q-table.
+    Snapshot,
+    /// Play one greedy episode with the current table and send its frames.
+    Replay,
+    Quit,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RunState {
+    Running,
+    Paused,
+    Done,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Budget {
+    Episodes(u64),
+    Steps(u64),
+    /// Planners have no training budget.
+    None,
+}
+
+/// What the run is, sent once at the start.
+#[derive(Clone, Debug)]
+pub struct RunInfo {
+    pub name: String,
+    pub agent: String,
+    pub spec: EnvSpec,
+    /// Q-table shape without the action axis.
+    pub shape: Vec<usize>,
+    pub budget: Budget,
+    pub run_dir: PathBuf,
+    pub seed: u64,
+    /// Schedules as text, for the parameter panel.
+    pub alpha_schedule: String,
+    pub epsilon_schedule: String,
+}
+
+/// Training so far, sent a few dozen times a second at most.
+#[derive(Clone, Debug)]
+pub struct Progress {
+    pub episodes: u64,
+    pub steps: u64,
+    /// The episodes finished since the previous progress event.
+    pub chunk: Chunk,
+    pub epsilon: f64,
+    pub alpha: f64,
+    pub gamma: f64,
+    pub mean_last100: Option<f64>,
+    pub steps_per_s: f64,
+    pub wall_s: f64,
+    pub state: RunState,
+    pub budget: Budget,
+}
+
+/// A change applied to the run, with when it took effect.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Change {
+    pub episode: u64,
+    pub steps: u64,
+    pub what: String,
+    pub old: String,
+    pub new: String,
+}
+
+#[derive(Clone, Debug)]
+pub struct EvalPoint {
+    pub episode: u64,
+    pub steps: u64,
+    pub result: EvalResult,
+    pub q_rmse: Option<f64>,
+}
+
+#[derive(Clone, Debug)]
+pub enum Event {
+    Started(Box<RunInfo>),
+    Progress(Progress),
+    Snapshot(Arc<QTable>),
+    /// A greedy episode, frame by frame, for the animation.
+    Frames(Vec<View>),
+    Applied(Change),
+    Evaluated(EvalPoint),
+    Saved(PathBuf),
+    Log(String),
+    Finished(Box<Summary>),
+    /// The run stopped on an error (the message names it).
+    Failed(String),
+}

@@ -1,0 +1,129 @@
+//! Running figures that stay the same size however long a run goes.
+
+use std::collections::VecDeque;
+
+/// Figures over a group of episodes, merged as they come: what a progress event carries.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Chunk {
+    pub episodes: u64,
+    pub ret_sum: f64,
+    pub ret_min: f64,
+    pub ret_max: f64,
+    pub len_sum: f64,
+    pub successes: u64,
+}
+
+impl Default for Chunk {
+    fn default() -> Self {
+        Chunk {
+            episodes: 0,
+            ret_sum: 0.0,
+            ret_min: f64::INFINITY,
+            ret_max: f64::NEG_INFINITY,
+            len_sum: 0.0,
+            successes: 0,
+        }
+    }
+}
+
+impl Chunk {
+    pub fn push(&mut self, ret: f64, len: u64, success: bool) {
+        self.episodes += 1;
+        self.ret_sum += ret;
+        self.ret_min = self.ret_min.min(ret);
+        self.ret_max = self.ret_max.max(ret);
+        self.len_sum += len as f64;
+        self.successes += success as u64;
+    }
+
+    pub fn merge(&mut self, other: &Chunk) {
+        self.episodes += other.episodes;
+        self.ret_sum += other.ret_sum;
+        self.ret_min = self.ret_min.min(other.ret_min);
+        self.ret_max = self.ret_max.max(other.ret_max);
+        self.len_sum += other.len_sum;
+        self.successes += other.successes;
+    }
+
+    pub fn mean(&self) -> f64 {
+        self.ret_sum / self.episodes.max(1) as f64
+    }
+
+    pub fn mean_length(&self) -> f64 {
+        self.len_sum / self.episodes.max(1) as f64
+    }
+
+    pub fn success_rate(&self) -> f64 {
+        self.successes as f64 / self.episodes.max(1) as f64
+    }
+}
+
+/// The mean of the last `n` values.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Rolling {
+    values: VecDeque<f64>,
+    cap: usize,
+    sum: f64,
+}
+
+impl Rolling {
+    pub fn new(cap: usize) -> Self {
+        Rolling {
+            values: VecDeque::with_capacity(cap.max(1)),
+            cap: cap.max(1),
+            sum: 0.0,
+        }
+    }
+
+    pub fn push(&mut self, v: f64) {
+        if self.values.len() == self.cap
+            && let Some(old) = self.values.pop_front()
+        {
+            self.sum -= old;
+        }
+        self.values.push_back(v);
+        self.sum += v;
+    }
+
+    pub fn is_full(&self) -> bool {
+        self.values.len() == self.cap
+    }
+
+    pub fn len(&self) -> usize {
+        self.values.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.values.is_empty()
+    }
+
+    /// The mean, recomputed from the values (a running sum drifts over millions of pushes).
+    pub fn mean(&self) -> Option<f64> {
+        (!self.values.is_empty())
+            .then(|| self.values.iter().sum::<f64>() / self.values.len() as f64)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn chunks_merge_and_rolling_forgets() {
+        let mut a = Chunk::default();
+        a.push(1.0, 10, true);
+        let mut b = Chunk::default();
+        b.push(-3.0, 20, false);
+        a.merge(&b);
+        assert_eq!(
+            (a.episodes, a.ret_min, a.ret_max, a.mean(), a.success_rate()),
+            (2, -3.0, 1.0, -1.0, 0.5)
+        );
+        let mut r = Rolling::new(3);
+        for v in 1..=5 {
+            r.push(v as f64);
+        }
+        assert_eq!(r.mean(), Some(4.0));
+        assert!(r.is_full());
+    }
+}

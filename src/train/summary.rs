@@ -1,0 +1,37 @@
+//! `summary.json`: the figures scripts read after a run. Key names are stable.
+
+use serde::{Deserialize, Serialize};
+
+use super::eval::EvalResult;
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    pub preset: Option<String>,
+    pub env: String,
+    pub agent: String,
+    pub seed: u64,
+    /// Training episodes finished.
+    pub episodes: u64,
+    /// Training environment steps.
+    pub steps: u64,
+    /// Training wall time (evaluation excluded).
+    pub wall_s: f64,
+    pub steps_per_s: f64,
+    pub train_mean_return_last100: Option<f64>,
+    /// Why training ended: `budget`, `stop_mean`, `quit` or `planned`.
+    pub stopped: String,
+    pub eval: Option<EvalResult>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub planning: Option<PlanningSummary>,
+    pub run_dir: String,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlanningSummary {
+    /// V at the start, averaged over the reset distribution.
+    pub v_start: f64,
+    pub iterations: u64,
+    pub sweeps: u64,
+    pub converged: bool,
+    pub wall_s: f64,
+}

@@ -1,0 +1,837 @@
+//! The training worker: one thread that owns the environment, the agent and the schedules.
+//!
+//! The step loop is compiled for the concrete environment type (through `make_with`), and
+//! looks at commands, the clock and the event channel only every few dozen episodes, so a
+//! million episodes a second are possible and a slow screen never slows training: events go
+//! out with `try_send` and are merged while the channel is full.
+
+use std::sync::Arc;
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result};
+use crossbeam_channel::{Receiver, Sender, TryRecvError, TrySendError, bounded, unbounded};
+use rand::SeedableRng;
+
+use super::StateMap;
+use super::eval::{EvalResult, Policy, evaluate, rmse};
+use super::protocol::{
+    Budget, Change, Command, EvalPoint, Event, Param, Progress, RunInfo, RunState,
+};
+use super::stats::{Chunk, Rolling};
+use super::summary::{PlanningSummary, Summary};
+use crate::agent::planning::{self, Plan};
+use crate::agent::{AgentKind, QTable, TdAgent};
+use crate::config::RunConfig;
+use crate::env::{Env, EnvSpec, EnvVisitor, Rng, View, make_with};
+use crate::io::{MetricsRow, RunDir};
+use crate::schedule::Schedule;
+
+/// Episodes between looks at the clock, the command channel and the event channel.
+const CHECK_EVERY_EPISODES: u64 = 64;
+/// Steps after which an episode is interrupted for the same look (long episodes).
+const CHECK_EVERY_STEPS: u64 = 1 << 18;
+/// Progress events at most this often.
+const PROGRESS_PERIOD: Duration = Duration::from_millis(40);
+/// A replayed episode keeps at most this many frames.
+const MAX_FRAMES: usize = 5_000;
+/// Salts that give the agent and the environment different streams from one seed.
+const AGENT_SALT: u64 = 0xA6E7_5A17;
+
+/// A running worker: send it commands, read its events, join it for the summary.
+pub struct Handle {
+    pub commands: Sender<Command>,
+    pub events: Receiver<Event>,
+    pub thread: JoinHandle<Result<Summary>>,
+}
+
+/// Starts training `config` into `run` on a new thread.
+pub fn spawn(config: RunConfig, run: RunDir) -> Result<Handle> {
+    let (cmd_tx, cmd_rx) = unbounded();
+    let (evt_tx, evt_rx) = bounded(1024);
+    let thread = std::thread::Builder::new()
+        .name("rltui-worker".into())
+        .spawn(move || {
+            let result = run_worker(config, run, cmd_rx, evt_tx.clone());
+            if let Err(e) = &result {
+                let _ = evt_tx.send(Event::Failed(format!("{e:#}")));
+            }
+            result
+        })
+        .context("cannot start the training thread")?;
+    Ok(Handle {
+        commands: cmd_tx,
+        events: evt_rx,
+        thread,
+    })
+}
+
+fn run_worker(
+    config: RunConfig,
+    run: RunDir,
+    cmd: Receiver<Command>,
+    events: Sender<Event>,
+) -> Result<Summary> {
+    let kwargs = config.env_kwargs()?;
+    let id = config.env.id.clone();
+    let visitor = Start {
+        config,
+        run,
+        cmd,
+        events,
+    };
+    make_with(&id, &kwargs, visitor)?
+}
+
+struct Start {
+    config: RunConfig,
+    run: RunDir,
+    cmd: Receiver<Command>,
+    events: Sender<Event>,
+}
+
+impl EnvVisitor for Start {
+    type Output = Result<Summary>;
+
+    fn visit<E: Env + 'static>(self, mut env: E) -> Result<Summary> {
+        if let Some(limit) = self.config.env.max_episode_steps {
+            env.set_max_episode_steps((limit > 0).then_some(limit));
+        }
+        let mut t = Trainer::new(self.config, &env, self.run, self.cmd, self.events)?;
+        t.run(&mut env)
+    }
+}
+
+/// The episode in progress: it can be interrupted (a step budget, an evaluation every N
+/// steps, a look at the commands) and resumed where it stood.
+#[derive(Default)]
+struct Episode {
+    active: bool,
+    s: usize,
+    a: usize,
+    ret: f64,
+    len: u64,
+}
+
+/// Everything the training loop owns except the environment.
+struct Trainer {
+    config: RunConfig,
+    spec: EnvSpec,
+    agent: TdAgent,
+    map: StateMap,
+    alpha: Schedule,
+    epsilon: Schedule,
+    /// Whether alpha or epsilon change within an episode (per step or per state visit).
+    dynamic: bool,
+    rng: Rng,
+    episodes: u64,
+    steps: u64,
+    budget: Budget,
+    last100: Rolling,
+    stop_window: Rolling,
+    progress_chunk: Chunk,
+    row_chunk: Chunk,
+    metrics_every: u64,
+    pending_eval: Option<(f64, f64, Option<f64>)>,
+    next_eval: u64,
+    q_star: Option<QTable>,
+    eval_env: Box<dyn Env>,
+    eval_seed: u64,
+    run: RunDir,
+    cmd: Receiver<Command>,
+    events: Sender<Event>,
+    /// A progress event that did not fit in the channel, merged until it does.
+    unsent: Option<Progress>,
+    started: Instant,
+    train_time: Duration,
+    segment: Instant,
+    last_progress: Instant,
+    since_check: (u64, u64),
+    paused: bool,
+    step_once: bool,
+    stopped: Option<&'static str>,
+    last_success: bool,
+}
+
+impl Trainer {
+    fn new<E: Env>(
+        config: RunConfig,
+        env: &E,
+        run: RunDir,
+        cmd: Receiver<Command>,
+        events: Sender<Event>,
+    ) -> Result<Trainer> {
+        let spec = env.spec().clone();
+        let map = match config.discretizer(&spec)? {
+            Some(d) => StateMap::Bins(d),
+            None => StateMap::Identity {
+                n_states: spec.n_states().unwrap_or(1),
+            },
+        };
+        let a = &config.agent;
+        let alpha = Schedule::new(a.alpha.clone());
+        let epsilon = Schedule::new(a.epsilon.clone());
+        let track_visits = a.alpha.per_visit() || a.epsilon.per_visit();
+        let dynamic = track_visits || a.alpha.per_step() || a.epsilon.per_step();
+        let kind = if a.kind.is_planning() {
+            AgentKind::QLearning
+        } else {
+            a.kind
+        };
+        let agent = TdAgent::new(
+            kind,
+            map.n_states(),
+            spec.n_actions(),
+            a.q_init,
+            a.gamma,
+            track_visits,
+        );
+        let budget = match (
+            config.agent.kind.is_planning(),
+            config.train.episodes,
+            config.train.steps,
+        ) {
+            (true, _, _) => Budget::None,
+            (_, Some(e), _) => Budget::Episodes(e),
+            (_, None, Some(s)) => Budget::Steps(s),
+            _ => Budget::None,
+        };
+        let metrics_every = match (config.output.metrics_every, budget) {
+            (0, Budget::Episodes(e)) if e > 10_000 => e.div_ceil(10_000),
+            (0, _) => 1,
+            (n, _) => n,
+        };
+        let eval_env = config.make_env()?;
+        let now = Instant::now();
+        run.write_config(&config.to_toml())?;
+        Ok(Trainer {
+            rng: Rng::seed_from_u64(config.train.seed ^ AGENT_SALT),
+            eval_seed: config.eval.seed_for(config.train.seed),
+            next_eval: config.eval.every,
+            stop_window: Rolling::new(config.train.stop_window as usize),
+            config,
+            spec,
+            agent,
+            map,
+            alpha,
+            epsilon,
+            dynamic,
+            episodes: 0,
+            steps: 0,
+            budget,
+            last100: Rolling::new(100),
+            progress_chunk: Chunk::default(),
+            row_chunk: Chunk::default(),
+            metrics_every,
+            pending_eval: None,
+            q_star: None,
+            eval_env,
+            run,
+            cmd,
+            events,
+            unsent: None,
+            started: now,
+            train_time: Duration::ZERO,
+            segment: now,
+            last_progress: now,
+            since_check: (0, 0),
+            paused: false,
+            step_once: false,
+            stopped: None,
+            last_success: false,
+        })
+    }
+
+    fn info(&self) -> RunInfo {
+        RunInfo {
+            name: self.config.name(),
+            agent: self.config.agent.kind.title().to_string(),
+            spec: self.spec.clone(),
+            shape: self.map.shape(),
+            budget: self.budget,
+            run_dir: self.run.path().to_path_buf(),
+            seed: self.config.train.seed,
+            alpha_schedule: self.config.agent.alpha.describe(),
+            epsilon_schedule: self.config.agent.epsilon.describe(),
+        }
+    }
+
+    fn run<E: Env>(&mut self, env: &mut E) -> Result<Summary> {
+        let _ = self.events.send(Event::Started(Box::new(self.info())));
+        self.record("start", "seed", "", &self.config.train.seed.to_string())?;
+        if self.config.agent.kind.is_planning() {
+            return self.plan();
+        }
+        self.train(env)?;
+        self.finish(None)
+    }
+
+    // ------------------------------------------------------------------------ the hot path
+
+    fn train<E: Env>(&mut self, env: &mut E) -> Result<()> {
+        let mut ep = Episode::default();
+        loop {
+            if !ep.active {
+                self.boundary(env)?;
+                if self.stopped.is_some() {
+                    break;
+                }
+                self.alpha.begin_episode(self.episodes, self.steps);
+                self.epsilon.begin_episode(self.episodes, self.steps);
+            }
+            let cap = self.step_cap();
+            let seed = (self.episodes == 0 && !ep.active).then_some(self.config.train.seed);
+            if advance(env, self, &mut ep, seed, cap) {
+                self.end_episode(&ep)?;
+            } else {
+                self.since_check.1 = CHECK_EVERY_STEPS;
+            }
+            if let Budget::Steps(total) = self.budget
+                && self.steps >= total
+            {
+                self.stopped = Some("budget");
+            }
+            if self.config.eval.every > 0
+                && matches!(self.budget, Budget::Steps(_))
+                && self.steps >= self.next_eval
+            {
+                self.periodic_eval()?;
+                self.next_eval += self.config.eval.every;
+            }
+            if self.stopped.is_some() {
+                break;
+            }
+            if ep.active && self.since_check.1 >= CHECK_EVERY_STEPS {
+                // A long episode: look at the commands without waiting for its end.
+                self.look(env, true)?;
+                if self.stopped.is_some() {
+                    break;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// How many steps the current stretch may take: up to the budget, the next step-based
+    /// evaluation, or the next look at the commands.
+    fn step_cap(&self) -> u64 {
+        let mut cap = CHECK_EVERY_STEPS;
+        if let Budget::Steps(total) = self.budget {
+            cap = cap.min(total.saturating_sub(self.steps));
+            if self.config.eval.every > 0 {
+                cap = cap.min(self.next_eval.saturating_sub(self.steps).max(1));
+            }
+        }
+        cap.max(1)
+    }
+
+    fn end_episode(&mut self, ep: &Episode) -> Result<()> {
+        self.episodes += 1;
+        let success = self.last_success;
+        self.progress_chunk.push(ep.ret, ep.len, success);
+        self.row_chunk.push(ep.ret, ep.len, success);
+        self.last100.push(ep.ret);
+        self.stop_window.push(ep.ret);
+        if self.row_chunk.episodes >= self.metrics_every {
+            self.write_row()?;
+        }
+        if let Budget::Episodes(total) = self.budget {
+            if self.config.eval.every > 0 && self.episodes.is_multiple_of(self.config.eval.every) {
+                self.periodic_eval()?;
+            }
+            if self.episodes >= total {
+                self.stopped = Some("budget");
+            }
+        }
+        if let Some(target) = self.config.train.stop_mean
+            && self.stop_window.is_full()
+            && self.stop_window.mean().is_some_and(|m| m >= target)
+        {
+            self.stopped = Some("stop_mean");
+        }
+        if self.step_once {
+            self.step_once = false;
+            self.paused = true;
+            self.send_progress(true);
+        }
+        self.since_check.0 += 1;
+        Ok(())
+    }
+
+    fn write_row(&mut self) -> Result<()> {
+        let c = std::mem::take(&mut self.row_chunk);
+        let eval = self.pending_eval.take();
+        self.run.metrics_row(&MetricsRow {
+            episode: self.episodes,
+            steps: self.steps,
+            ret: c.mean(),
+            ret_min: c.ret_min,
+            ret_max: c.ret_max,
+            length: c.mean_length(),
+            success: c.success_rate(),
+            epsilon: self.epsilon.value(),
+            alpha: self.alpha.value(),
+            eval_return: eval.map(|e| e.0),
+            eval_success: eval.map(|e| e.1),
+            q_rmse: eval.and_then(|e| e.2),
+            wall_s: self.started.elapsed().as_secs_f64(),
+        })
+    }
+
+    // ------------------------------------------------------------------------ boundaries
+
+    /// At an episode boundary: every few dozen episodes, or when paused, look at the clock
+    /// and the commands.
+    fn boundary<E: Env>(&mut self, env: &mut E) -> Result<()> {
+        if self.paused && !self.step_once
+            || self.since_check.0 >= CHECK_EVERY_EPISODES
+            || self.since_check.1 >= CHECK_EVERY_STEPS
+        {
+            self.look(env, false)?;
+        }
+        Ok(())
+    }
+
+    /// Sends progress if it is time, and applies the commands waiting (blocking while paused,
+    /// unless in the middle of an episode).
+    fn look<E: Env>(&mut self, env: &mut E, mid_episode: bool) -> Result<()> {
+        self.since_check = (0, 0);
+        let now = Instant::now();
+        if now.duration_since(self.last_progress) >= PROGRESS_PERIOD || self.unsent.is_some() {
+            self.send_progress(false);
+        }
+        loop {
+            let waiting = self.paused && !self.step_once && !mid_episode && self.stopped.is_none();
+            let cmd = if waiting {
+                self.pause_clock();
+                let c = self.cmd.recv().unwrap_or(Command::Quit);
+                self.segment = Instant::now();
+                c
+            } else {
+                match self.cmd.try_recv() {
+                    Ok(c) => c,
+                    Err(TryRecvError::Empty) => break,
+                    Err(TryRecvError::Disconnected) => Command::Quit,
+                }
+            };
+            self.apply(cmd, env)?;
+            if self.stopped.is_some() {
+                break;
+            }
+        }
+        Ok(())
+    }
+
+    fn apply<E: Env>(&mut self, cmd: Command, _env: &mut E) -> Result<()> {
+        match cmd {
+            Command::Pause => {
+                if !self.paused {
+                    self.paused = true;
+                    self.send_progress(true);
+                }
+            }
+            Command::Resume => {
+                self.paused = false;
+                self.step_once = false;
+                self.send_progress(true);
+            }
+            Command::StepEpisode => {
+                if self.paused {
+                    self.step_once = true;
+                }
+            }
+            Command::Set(param, value) => self.set_param(param, value)?,
+            Command::ExtendBudget(n) => {
+                let old = self.budget;
+                self.budget = match old {
+                    Budget::Episodes(e) => Budget::Episodes(e.saturating_add(n)),
+                    Budget::Steps(s) => Budget::Steps(s.saturating_add(n)),
+                    Budget::None => Budget::None,
+                };
+                let (o, n) = (budget_text(old), budget_text(self.budget));
+                self.record("extend", "budget", &o, &n)?;
+                self.send_progress(true);
+            }
+            Command::Save => {
+                let path = self.save_table()?;
+                self.record("save", "qtable", "", &path.display().to_string())?;
+                let _ = self.events.try_send(Event::Saved(path));
+            }
+            Command::Snapshot => {
+                let q = Arc::new(self.agent.q_table().into_owned());
+                let _ = self.events.try_send(Event::Snapshot(q));
+            }
+            Command::Replay => {
+                let frames = self.replay();
+                let _ = self.events.try_send(Event::Frames(frames));
+            }
+            Command::Quit => {
+                self.stopped = Some("quit");
+                self.record("quit", "", "", "")?;
+            }
+        }
+        Ok(())
+    }
+
+    fn set_param(&mut self, param: Param, value: f64) -> Result<()> {
+        let (lo, hi) = param.range();
+        let value = value.clamp(lo, hi);
+        let old = match param {
+            Param::Alpha => {
+                let old = self.alpha.value();
+                self.alpha.set_constant(value);
+                old
+            }
+            Param::Epsilon => {
+                let old = self.epsilon.value();
+                self.epsilon.set_constant(value);
+                old
+            }
+            Param::Gamma => std::mem::replace(&mut self.agent.gamma, value),
+        };
+        if matches!(param, Param::Alpha | Param::Epsilon) {
+            self.dynamic = self.alpha.spec().per_step()
+                || self.alpha.spec().per_visit()
+                || self.epsilon.spec().per_step()
+                || self.epsilon.spec().per_visit();
+        }
+        self.record("set", param.name(), &old.to_string(), &value.to_string())?;
+        self.send_progress(true);
+        Ok(())
+    }
+
+    /// Writes a change to `events.csv` and tells the watcher.
+    fn record(&mut self, what: &str, key: &str, old: &str, new: &str) -> Result<()> {
+        let wall = self.started.elapsed().as_secs_f64();
+        self.run
+            .event(self.episodes, self.steps, what, key, old, new, wall)?;
+        let change = Change {
+            episode: self.episodes,
+            steps: self.steps,
+            what: if key.is_empty() {
+                what.to_string()
+            } else {
+                format!("{what} {key}")
+            },
+            old: old.to_string(),
+            new: new.to_string(),
+        };
+        let _ = self.events.try_send(Event::Applied(change));
+        Ok(())
+    }
+
+    fn pause_clock(&mut self) {
+        self.train_time += self.segment.elapsed();
+        self.segment = Instant::now();
+    }
+
+    fn train_seconds(&self) -> f64 {
+        (self.train_time + self.segment.elapsed()).as_secs_f64()
+    }
+
+    fn progress(&self, chunk: Chunk) -> Progress {
+        let secs = self.train_seconds();
+        Progress {
+            episodes: self.episodes,
+            steps: self.steps,
+            chunk,
+            epsilon: self.epsilon.value(),
+            alpha: self.alpha.value(),
+            gamma: self.agent.gamma,
+            mean_last100: self.last100.mean(),
+            steps_per_s: if secs > 0.0 {
+                self.steps as f64 / secs
+            } else {
+                0.0
+            },
+            wall_s: self.started.elapsed().as_secs_f64(),
+            state: if self.stopped.is_some() {
+                RunState::Done
+            } else if self.paused && !self.step_once {
+                RunState::Paused
+            } else {
+                RunState::Running
+            },
+            budget: self.budget,
+        }
+    }
+
+    /// Sends the episodes since the last event; if the channel is full, keeps them for the
+    /// next try (so none are lost and training never waits). `state_change` sends even an
+    /// empty chunk.
+    fn send_progress(&mut self, state_change: bool) {
+        let chunk = std::mem::take(&mut self.progress_chunk);
+        let mut p = self.progress(chunk);
+        if let Some(old) = self.unsent.take() {
+            let mut merged = old.chunk;
+            merged.merge(&p.chunk);
+            p.chunk = merged;
+        }
+        if p.chunk.episodes == 0 && !state_change {
+            self.last_progress = Instant::now();
+            return;
+        }
+        match self.events.try_send(Event::Progress(p)) {
+            Ok(()) => {}
+            Err(TrySendError::Full(Event::Progress(p))) => self.unsent = Some(p),
+            Err(_) => {}
+        }
+        self.last_progress = Instant::now();
+    }
+
+    // ------------------------------------------------------------------------ evaluation
+
+    fn evaluate_now(&mut self, episodes: u64) -> EvalResult {
+        let q = self.agent.q_table();
+        let policy = Policy {
+            kind: self.agent.kind(),
+            q: &q,
+            epsilon: self.config.eval.epsilon,
+        };
+        evaluate(
+            self.eval_env.as_mut(),
+            &self.map,
+            &policy,
+            episodes,
+            self.config.eval.max_steps,
+            self.eval_seed,
+        )
+    }
+
+    fn periodic_eval(&mut self) -> Result<()> {
+        self.pause_clock();
+        let episodes = self
+            .config
+            .eval
+            .periodic_episodes
+            .unwrap_or(self.config.eval.episodes)
+            .max(1);
+        let result = self.evaluate_now(episodes);
+        if self.q_star.is_none()
+            && let Some(model) = self.eval_env.model()
+        {
+            let plan = planning::value_iteration(model, self.agent.gamma, 1e-10, 100_000);
+            self.q_star = Some(plan.q);
+        }
+        let q_rmse = self
+            .q_star
+            .as_ref()
+            .map(|q_star| rmse(&self.agent.q_table(), q_star));
+        self.run.eval_row(
+            self.episodes,
+            self.steps,
+            result.episodes,
+            result.mean_return,
+            result.std_return,
+            result.mean_length,
+            result.success_rate,
+            q_rmse,
+            self.started.elapsed().as_secs_f64(),
+        )?;
+        self.pending_eval = Some((result.mean_return, result.success_rate, q_rmse));
+        let _ = self.events.try_send(Event::Evaluated(EvalPoint {
+            episode: self.episodes,
+            steps: self.steps,
+            result,
+            q_rmse,
+        }));
+        self.segment = Instant::now();
+        Ok(())
+    }
+
+    /// One greedy episode with the current table, frame by frame.
+    fn replay(&mut self) -> Vec<View> {
+        let q = self.agent.q_table().into_owned();
+        let env = self.eval_env.as_mut();
+        let mut obs = env.reset(None);
+        let mut frames = vec![env.view()];
+        while frames.len() < MAX_FRAMES {
+            let a = if self.agent.kind() == AgentKind::Random {
+                use rand::RngExt;
+                self.rng.random_range(0..q.n_actions())
+            } else {
+                q.argmax(self.map.index(&obs))
+            };
+            let step = env.step(a);
+            frames.push(env.view());
+            if step.done() {
+                break;
+            }
+            obs = step.obs;
+        }
+        frames
+    }
+
+    fn save_table(&self) -> Result<std::path::PathBuf> {
+        let q = self.agent.q_table();
+        let mut shape = self.map.shape();
+        shape.push(q.n_actions());
+        self.run.write_npy("qtable.npy", &shape, q.values())
+    }
+
+    // ------------------------------------------------------------------------ endings
+
+    fn plan(&mut self) -> Result<Summary> {
+        let model = self
+            .eval_env
+            .model()
+            .context("this environment has no transition model")?
+            .clone();
+        let a = self.config.agent.clone();
+        let plan: Plan = match a.kind {
+            AgentKind::PolicyIteration => {
+                planning::policy_iteration(&model, a.gamma, a.theta, a.max_iterations)
+            }
+            _ => planning::value_iteration(&model, a.gamma, a.theta, a.max_iterations),
+        };
+        let v_start = planning::start_value(&model, &plan.v);
+        self.record(
+            "planned",
+            a.kind.name(),
+            "",
+            &format!("{} iterations, V(start) {v_start}", plan.iterations),
+        )?;
+        self.agent = TdAgent::from_table(a.kind, plan.q.clone(), a.gamma);
+        self.stopped = Some("planned");
+        let planning = PlanningSummary {
+            v_start,
+            iterations: plan.iterations,
+            sweeps: plan.sweeps,
+            converged: plan.converged,
+            wall_s: plan.wall_s,
+        };
+        self.finish(Some(planning))
+    }
+
+    fn finish(&mut self, planning: Option<PlanningSummary>) -> Result<Summary> {
+        self.pause_clock();
+        if self.row_chunk.episodes > 0 {
+            self.write_row()?;
+        }
+        let eval =
+            (self.config.eval.episodes > 0).then(|| self.evaluate_now(self.config.eval.episodes));
+        self.save_table()?;
+        let secs = self.train_time.as_secs_f64();
+        let summary = Summary {
+            preset: self.config.preset.clone(),
+            env: self.spec.id.clone(),
+            agent: self.config.agent.kind.name().to_string(),
+            seed: self.config.train.seed,
+            episodes: self.episodes,
+            steps: self.steps,
+            wall_s: secs,
+            steps_per_s: if secs > 0.0 {
+                self.steps as f64 / secs
+            } else {
+                0.0
+            },
+            train_mean_return_last100: self.last100.mean(),
+            stopped: self.stopped.unwrap_or("budget").to_string(),
+            eval,
+            planning,
+            run_dir: self.run.path().display().to_string(),
+        };
+        let stopped = summary.stopped.clone();
+        self.record("finish", "stopped", "", &stopped)?;
+        self.run.flush()?;
+        self.run
+            .write_summary(&(serde_json::to_string_pretty(&summary)? + "\n"))?;
+        self.send_progress(true);
+        let _ = self.events.send(Event::Finished(Box::new(summary.clone())));
+        Ok(summary)
+    }
+}
+
+fn budget_text(b: Budget) -> String {
+    match b {
+        Budget::Episodes(e) => format!("{e} episodes"),
+        Budget::Steps(s) => format!("{s} steps"),
+        Budget::None => "none".to_string(),
+    }
+}
+
+/// Runs the episode `ep` for at most `max_steps` steps (starting it if needed); returns whether
+/// it ended. This is the loop every training step goes through.
+#[inline(never)]
+fn advance<E: Env>(
+    env: &mut E,
+    t: &mut Trainer,
+    ep: &mut Episode,
+    seed: Option<u64>,
+    max_steps: u64,
+) -> bool {
+    let dynamic = t.dynamic;
+    let before = t.agent.chooses_before_update();
+    let mut eps = t.epsilon.value();
+    let mut alpha = t.alpha.value();
+    if !ep.active {
+        let obs = env.reset(seed);
+        ep.s = t.map.index(&obs);
+        if dynamic {
+            eps = schedule_at(&t.epsilon, t.agent.visits(ep.s), t.steps);
+        }
+        ep.a = t.agent.act(ep.s, eps, &mut t.rng);
+        ep.ret = 0.0;
+        ep.len = 0;
+        ep.active = true;
+    }
+    let (mut s, mut a) = (ep.s, ep.a);
+    let mut n = 0u64;
+    let ended = loop {
+        let step = env.step(a);
+        n += 1;
+        ep.ret += step.reward;
+        let s2 = t.map.index(&step.obs);
+        if dynamic {
+            let steps = t.steps + n;
+            eps = schedule_at(&t.epsilon, t.agent.visits(s2), steps);
+            alpha = schedule_at(&t.alpha, t.agent.visits(s), steps);
+        }
+        let tr = (s, a, step.reward, s2);
+        let a2 = if before {
+            let a2 = t.agent.act(s2, eps, &mut t.rng);
+            t.agent
+                .learn(tr, a2, step.terminated, alpha, eps, &mut t.rng);
+            a2
+        } else {
+            t.agent
+                .learn(tr, 0, step.terminated, alpha, eps, &mut t.rng);
+            t.agent.act(s2, eps, &mut t.rng)
+        };
+        s = s2;
+        a = a2;
+        if step.done() {
+            t.last_success = match t.spec.success {
+                crate::env::SuccessRule::Terminated => step.terminated,
+                crate::env::SuccessRule::TerminatedWithReward => {
+                    step.terminated && step.reward > 0.0
+                }
+                crate::env::SuccessRule::Survived => step.truncated && !step.terminated,
+            };
+            break true;
+        }
+        if n >= max_steps {
+            break false;
+        }
+    };
+    ep.len += n;
+    t.steps += n;
+    t.since_check.1 += n;
+    if ended {
+        ep.active = false;
+    } else {
+        ep.s = s;
+        ep.a = a;
+    }
+    ended
+}
+
+/// A schedule's value for a state with `visits` visits at total step `steps`.
+#[inline]
+fn schedule_at(s: &Schedule, visits: u32, steps: u64) -> f64 {
+    if s.spec().per_visit() {
+        s.at_visits(visits)
+    } else {
+        s.at_step(steps)
+    }
+}
