@@ -52,7 +52,7 @@ impl Axis {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn bin(&self, x: f64) -> usize {
         match self {
             Axis::Edges {
@@ -245,7 +245,7 @@ impl Discretizer {
     }
 
     /// The table row of an observation (f32 compared in f64, as numpy upcasts).
-    #[inline]
+    #[inline(always)]
     pub fn index(&self, obs: &[f32]) -> usize {
         let mut idx = 0;
         for ((axis, stride), x) in self.axes.iter().zip(&self.strides).zip(obs) {

@@ -81,8 +81,14 @@ impl QTable {
 
 /// Index of the first maximum; NaN never wins. Written as selects, not branches: which
 /// action is best is unpredictable, and a mispredicted branch costs more than the compare.
-#[inline]
+#[inline(always)]
 pub fn argmax(row: &[f64]) -> usize {
+    argmax_max(row).0
+}
+
+/// The first maximum's index and value, in one pass.
+#[inline(always)]
+pub fn argmax_max(row: &[f64]) -> (usize, f64) {
     let mut best = 0;
     let mut best_v = row[0];
     for (i, &v) in row.iter().enumerate().skip(1) {
@@ -90,7 +96,7 @@ pub fn argmax(row: &[f64]) -> usize {
         best = if better { i } else { best };
         best_v = if better { v } else { best_v };
     }
-    best
+    (best, best_v)
 }
 
 #[cfg(test)]

@@ -5,6 +5,7 @@ use std::borrow::Cow;
 
 use rand::RngExt;
 
+use super::qtable::argmax_max;
 use super::{AgentKind, QTable, double_q, expected_sarsa, q_learning, sarsa};
 use crate::env::Rng;
 
@@ -78,7 +79,7 @@ impl TdAgent {
 
     /// Epsilon-greedy: a uniform action with probability `epsilon`, else the greedy one. The
     /// random baseline is always uniform. Counts the visit.
-    #[inline]
+    #[inline(always)]
     pub fn act(&mut self, s: usize, epsilon: f64, rng: &mut Rng) -> usize {
         if self.track_visits {
             self.visits[s] = self.visits[s].saturating_add(1);
@@ -141,6 +142,61 @@ impl TdAgent {
                 }
             }
             AgentKind::Random | AgentKind::PolicyIteration | AgentKind::ValueIteration => {}
+        }
+    }
+
+    /// One training step after a transition: learns from it and returns the next action,
+    /// in the order the reports' loops use (SARSA picks the next action first, the others
+    /// update first). Q-learning reads the next state's row once for both its bootstrap and
+    /// its greedy choice; only when the update touched that very row is the choice redone.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub fn step(
+        &mut self,
+        tr: (usize, usize, f64, usize),
+        terminated: bool,
+        alpha: f64,
+        epsilon: f64,
+        rng: &mut Rng,
+    ) -> usize {
+        let (s, a, r, s2) = tr;
+        match self.kind {
+            AgentKind::QLearning => {
+                let (mut best, best_v) = argmax_max(self.q.row(s2));
+                let target = if terminated {
+                    r
+                } else {
+                    r + self.gamma * best_v
+                };
+                let v = self.q.get_mut(s, a);
+                *v += alpha * (target - *v);
+                if s == s2 {
+                    best = self.q.argmax(s2);
+                }
+                self.choose(s2, best, epsilon, rng)
+            }
+            AgentKind::Sarsa => {
+                let a2 = self.act(s2, epsilon, rng);
+                self.learn(tr, a2, terminated, alpha, epsilon, rng);
+                a2
+            }
+            _ => {
+                self.learn(tr, 0, terminated, alpha, epsilon, rng);
+                self.act(s2, epsilon, rng)
+            }
+        }
+    }
+
+    /// Epsilon-greedy given the greedy action already known.
+    #[inline(always)]
+    fn choose(&mut self, s: usize, greedy: usize, epsilon: f64, rng: &mut Rng) -> usize {
+        if self.track_visits {
+            self.visits[s] = self.visits[s].saturating_add(1);
+        }
+        if rng.random::<f64>() < epsilon {
+            rng.random_range(0..self.q.n_actions())
+        } else {
+            greedy
         }
     }
 

@@ -11,7 +11,7 @@ pub enum StateMap {
 }
 
 impl StateMap {
-    #[inline]
+    #[inline(always)]
     pub fn index(&self, obs: &Obs) -> usize {
         match (self, obs) {
             (_, Obs::Discrete(s)) => *s,

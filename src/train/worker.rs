@@ -761,7 +761,6 @@ fn advance<E: Env>(
     max_steps: u64,
 ) -> bool {
     let dynamic = t.dynamic;
-    let before = t.agent.chooses_before_update();
     let mut eps = t.epsilon.value();
     let mut alpha = t.alpha.value();
     if !ep.active {
@@ -787,17 +786,13 @@ fn advance<E: Env>(
             eps = schedule_at(&t.epsilon, t.agent.visits(s2), steps);
             alpha = schedule_at(&t.alpha, t.agent.visits(s), steps);
         }
-        let tr = (s, a, step.reward, s2);
-        let a2 = if before {
-            let a2 = t.agent.act(s2, eps, &mut t.rng);
-            t.agent
-                .learn(tr, a2, step.terminated, alpha, eps, &mut t.rng);
-            a2
-        } else {
-            t.agent
-                .learn(tr, 0, step.terminated, alpha, eps, &mut t.rng);
-            t.agent.act(s2, eps, &mut t.rng)
-        };
+        let a2 = t.agent.step(
+            (s, a, step.reward, s2),
+            step.terminated,
+            alpha,
+            eps,
+            &mut t.rng,
+        );
         s = s2;
         a = a2;
         if step.done() {
