@@ -1,0 +1,240 @@
+//! Headless training through the real binary: the run folder, the summary, determinism and
+//! what the presets learn.
+
+mod common;
+use common::*;
+
+use std::path::Path;
+
+fn run(preset: &str, dir: &Path, extra: &[&str]) -> serde_json::Value {
+    let out = dir.to_str().unwrap();
+    let mut args = vec!["--preset", preset, "--out", out];
+    args.extend_from_slice(extra);
+    train_json(&args)
+}
+
+fn without_wall(csv: &str) -> Vec<String> {
+    csv.lines()
+        .map(|l| l.rsplit_once(',').map_or(l, |(head, _)| head).to_string())
+        .collect()
+}
+
+#[test]
+fn a_run_folder_holds_config_metrics_events_summary_and_table() {
+    let dir = temp_dir("run_folder").join("mc");
+    let s = run("mountaincar_q", &dir, &["--episodes", "300"]);
+    for key in [
+        "preset",
+        "env",
+        "agent",
+        "seed",
+        "episodes",
+        "steps",
+        "wall_s",
+        "steps_per_s",
+        "train_mean_return_last100",
+        "eval",
+    ] {
+        assert!(s.get(key).is_some(), "summary lacks {key}: {s}");
+    }
+    assert_eq!(s["episodes"], 300);
+    assert_eq!(s["env"], "MountainCar-v0");
+    for key in [
+        "episodes",
+        "mean_return",
+        "std_return",
+        "mean_length",
+        "success_rate",
+    ] {
+        assert!(s["eval"].get(key).is_some(), "eval lacks {key}");
+    }
+    for f in [
+        "config.toml",
+        "metrics.csv",
+        "events.csv",
+        "eval.csv",
+        "summary.json",
+        "qtable.npy",
+    ] {
+        assert!(dir.join(f).exists(), "{f} missing");
+    }
+    let metrics = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
+    assert!(metrics.starts_with("episode,steps,return,"));
+    assert_eq!(metrics.lines().count(), 301);
+    // The table: numpy's format, shape [20, 20, 3].
+    let bytes = std::fs::read(dir.join("qtable.npy")).unwrap();
+    let (shape, values) = rltui::io::npy::from_bytes(&bytes).unwrap();
+    assert_eq!(shape, vec![20, 20, 3]);
+    assert!(values.iter().any(|v| *v != 0.0));
+    // The resolved config runs again as a config file, to the same table.
+    let again = dir.parent().unwrap().join("again");
+    let cfg = dir.join("config.toml");
+    let out = rltui(&[
+        "--headless",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        again.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_eq!(std::fs::read(again.join("qtable.npy")).unwrap(), bytes);
+}
+
+#[test]
+fn same_config_and_seed_give_the_same_metrics_but_wall_time() {
+    let base = temp_dir("determinism");
+    let a = run(
+        "cartpole_sarsa",
+        &base.join("a"),
+        &["--episodes", "400", "--seed", "7"],
+    );
+    let b = run(
+        "cartpole_sarsa",
+        &base.join("b"),
+        &["--episodes", "400", "--seed", "7"],
+    );
+    let c = run(
+        "cartpole_sarsa",
+        &base.join("c"),
+        &["--episodes", "400", "--seed", "8"],
+    );
+    let read = |d: &str| std::fs::read_to_string(base.join(d).join("metrics.csv")).unwrap();
+    assert_eq!(without_wall(&read("a")), without_wall(&read("b")));
+    assert_ne!(without_wall(&read("a")), without_wall(&read("c")));
+    assert_eq!(a["eval"], b["eval"]);
+    assert_ne!(a["steps"], c["steps"]);
+}
+
+#[test]
+fn a_looping_greedy_policy_cannot_hang_evaluation() {
+    let dir = temp_dir("eval_cut").join("t");
+    // One episode of training leaves Taxi's greedy policy going round in circles, and the
+    // preset has no time limit.
+    let s = run(
+        "taxi_q",
+        &dir,
+        &[
+            "--episodes",
+            "1",
+            "--set",
+            "eval.max_steps=50",
+            "--set",
+            "eval.episodes=5",
+        ],
+    );
+    assert_eq!(s["eval"]["cut_at_max_steps"], 5);
+    assert_eq!(s["eval"]["success_rate"], 0.0);
+}
+
+#[test]
+fn periodic_evaluation_every_n_steps_goes_into_the_metrics() {
+    let dir = temp_dir("periodic").join("m");
+    let s = run("maze_q", &dir, &["--set", "train.steps=2000"]);
+    assert_eq!(s["steps"], 2000);
+    let eval = std::fs::read_to_string(dir.join("eval.csv")).unwrap();
+    assert_eq!(eval.lines().count(), 1 + 2000 / 50);
+    assert!(
+        eval.lines()
+            .nth(1)
+            .unwrap()
+            .split(',')
+            .nth(7)
+            .unwrap()
+            .parse::<f64>()
+            .unwrap()
+            > 0.0
+    );
+    let metrics = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
+    assert!(
+        metrics
+            .lines()
+            .skip(1)
+            .any(|l| l.split(',').nth(11).is_some_and(|q| !q.is_empty()))
+    );
+}
+
+#[test]
+fn early_stop_on_the_mean_return() {
+    let dir = temp_dir("early_stop").join("c");
+    let s = run(
+        "cartpole_q",
+        &dir,
+        &[
+            "--set",
+            "train.stop_mean=30",
+            "--set",
+            "train.stop_window=20",
+        ],
+    );
+    assert_eq!(s["stopped"], "stop_mean");
+    assert!(s["episodes"].as_u64().unwrap() < 2000);
+}
+
+fn mean_over_seeds(preset: &str, name: &str, f: impl Fn(&serde_json::Value) -> f64) -> f64 {
+    let base = temp_dir(&format!("learning_{preset}_{name}"));
+    let values: Vec<f64> = (0..3)
+        .map(|seed| {
+            let s = run(
+                preset,
+                &base.join(seed.to_string()),
+                &["--seed", &seed.to_string()],
+            );
+            f(&s)
+        })
+        .collect();
+    let mean = values.iter().sum::<f64>() / 3.0;
+    println!("{preset} {name}: seeds 0,1,2 {values:?}, mean {mean}");
+    mean
+}
+
+#[test]
+fn taxi_q_learns_the_tutorials_policy() {
+    let steps = mean_over_seeds("taxi_q", "steps", |s| {
+        s["eval"]["mean_length"].as_f64().unwrap()
+    });
+    let pen = mean_over_seeds("taxi_q", "penalties", |s| {
+        s["eval"]["penalties_per_episode"].as_f64().unwrap()
+    });
+    let solved = mean_over_seeds("taxi_q", "solved", |s| {
+        s["eval"]["success_rate"].as_f64().unwrap()
+    });
+    assert!(steps <= 14.0, "{steps}");
+    assert_eq!(pen, 0.0);
+    assert_eq!(solved, 1.0);
+}
+
+#[test]
+fn cartpole_q_balances_as_the_course_report() {
+    let ret = mean_over_seeds("cartpole_q", "return", |s| {
+        s["eval"]["mean_return"].as_f64().unwrap()
+    });
+    assert!(ret >= 130.0, "{ret}");
+}
+
+#[test]
+fn mountaincar_q_reaches_the_flag() {
+    let ret = mean_over_seeds("mountaincar_q", "return", |s| {
+        s["eval"]["mean_return"].as_f64().unwrap()
+    });
+    let ok = mean_over_seeds("mountaincar_q", "success", |s| {
+        s["eval"]["success_rate"].as_f64().unwrap()
+    });
+    assert!(ret >= -165.0, "{ret}");
+    assert!(ok >= 0.85, "{ok}");
+}
+
+#[test]
+fn maze_planners_and_learner_score_like_the_course() {
+    for preset in ["maze_vi", "maze_pi"] {
+        let dir = temp_dir(preset).join("r");
+        let s = run(preset, &dir, &[]);
+        let v = s["planning"]["v_start"].as_f64().unwrap();
+        assert!((v - 0.52919).abs() < 1e-5, "{preset} V*(0) = {v}");
+        let score = s["eval"]["mean_return"].as_f64().unwrap();
+        assert!((1.9..=2.0).contains(&score), "{preset} scores {score}");
+    }
+    let score = mean_over_seeds("maze_q", "score", |s| {
+        s["eval"]["mean_return"].as_f64().unwrap()
+    });
+    assert!(score >= 1.9, "{score}");
+}

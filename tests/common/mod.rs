@@ -1,0 +1,41 @@
+//! Helpers for tests that run the real binary.
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+pub fn rltui(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rltui"))
+        .args(args)
+        .output()
+        .expect("run rltui")
+}
+
+/// A fresh folder for one test, under cargo's per-project temporary folder.
+pub fn temp_dir(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+pub fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).to_string()
+}
+
+pub fn stdout(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stdout).to_string()
+}
+
+/// Runs headless with `--json` and returns the summary.
+pub fn train_json(args: &[&str]) -> serde_json::Value {
+    let mut all = vec!["train", "--headless", "--json"];
+    all.extend_from_slice(args);
+    let out = rltui(&all);
+    assert!(
+        out.status.success(),
+        "rltui {all:?} failed: {}",
+        stderr(&out)
+    );
+    serde_json::from_str(stdout(&out).trim()).expect("summary JSON on stdout")
+}

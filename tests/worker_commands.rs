@@ -1,0 +1,129 @@
+//! The worker as a screen drives it: commands in, events out, every change on disk.
+
+mod common;
+
+use std::time::Duration;
+
+use rltui::config::{Overrides, Source, load};
+use rltui::io::RunDir;
+use rltui::train::{Command, Event, Param, RunState, spawn};
+
+fn start(name: &str, preset: &str, episodes: u64) -> (rltui::train::Handle, std::path::PathBuf) {
+    let dir = common::temp_dir(name).join("run");
+    let overrides = Overrides {
+        episodes: Some(episodes),
+        ..Default::default()
+    };
+    let config = load(Source::Preset(preset), &overrides).unwrap();
+    let run = RunDir::create(&dir).unwrap();
+    (spawn(config, run).unwrap(), dir)
+}
+
+fn wait_for(h: &rltui::train::Handle, mut pred: impl FnMut(&Event) -> bool) -> Event {
+    loop {
+        let e = h
+            .events
+            .recv_timeout(Duration::from_secs(30))
+            .expect("an event within 30 s");
+        if pred(&e) {
+            return e;
+        }
+    }
+}
+
+#[test]
+fn pause_set_step_resume_and_quit_are_applied_and_recorded() {
+    let (h, dir) = start("commands", "cartpole_q", 1_000_000);
+    h.commands.send(Command::Pause).unwrap();
+    let paused = wait_for(
+        &h,
+        |e| matches!(e, Event::Progress(p) if p.state == RunState::Paused),
+    );
+    let Event::Progress(p) = paused else {
+        unreachable!()
+    };
+    let at = p.episodes;
+
+    h.commands.send(Command::Set(Param::Alpha, 0.5)).unwrap();
+    h.commands.send(Command::Set(Param::Epsilon, 0.05)).unwrap();
+    let Event::Applied(change) = wait_for(&h, |e| matches!(e, Event::Applied(_))) else {
+        unreachable!()
+    };
+    assert_eq!(change.what, "set alpha");
+    assert_eq!(change.new, "0.5");
+    assert_eq!(
+        change.episode, at,
+        "applied while paused, at the episode it paused on"
+    );
+
+    // One episode, then paused again.
+    h.commands.send(Command::StepEpisode).unwrap();
+    let Event::Progress(p) = wait_for(
+        &h,
+        |e| matches!(e, Event::Progress(p) if p.episodes == at + 1),
+    ) else {
+        unreachable!()
+    };
+    assert_eq!(p.state, RunState::Paused);
+    assert_eq!((p.alpha, p.epsilon), (0.5, 0.05));
+
+    h.commands.send(Command::Snapshot).unwrap();
+    let Event::Snapshot(q) = wait_for(&h, |e| matches!(e, Event::Snapshot(_))) else {
+        unreachable!()
+    };
+    assert_eq!((q.n_states(), q.n_actions()), (1296, 2));
+    h.commands.send(Command::Replay).unwrap();
+    let Event::Frames(frames) = wait_for(&h, |e| matches!(e, Event::Frames(_))) else {
+        unreachable!()
+    };
+    assert!(frames.len() >= 2);
+
+    h.commands.send(Command::Resume).unwrap();
+    h.commands.send(Command::Quit).unwrap();
+    let Event::Finished(summary) = wait_for(&h, |e| matches!(e, Event::Finished(_))) else {
+        unreachable!()
+    };
+    assert_eq!(summary.stopped, "quit");
+    assert!(summary.episodes > at);
+    h.thread.join().unwrap().unwrap();
+
+    let events = std::fs::read_to_string(dir.join("events.csv")).unwrap();
+    let line = events
+        .lines()
+        .find(|l| l.contains(",set,alpha,"))
+        .expect("alpha change recorded");
+    assert!(line.starts_with(&format!("{at},")), "{line}");
+    assert!(line.contains(",0.1,0.5,"), "{line}");
+    assert!(events.contains(",set,epsilon,"));
+    assert!(events.contains(",quit,"));
+    // The folder is complete after a quit.
+    for f in ["summary.json", "qtable.npy", "config.toml", "metrics.csv"] {
+        assert!(dir.join(f).exists(), "{f}");
+    }
+}
+
+#[test]
+fn extending_the_budget_trains_longer() {
+    let (h, _dir) = start("extend", "taxi_q", 200);
+    h.commands.send(Command::ExtendBudget(300)).unwrap();
+    let Event::Finished(s) = wait_for(&h, |e| matches!(e, Event::Finished(_))) else {
+        unreachable!()
+    };
+    // The extension lands at the first look at the commands (within 64 episodes).
+    assert_eq!(s.episodes, 500);
+    h.thread.join().unwrap().unwrap();
+}
+
+#[test]
+fn save_writes_the_table_and_says_where() {
+    let (h, dir) = start("save", "mountaincar_q", 1_000_000);
+    h.commands.send(Command::Save).unwrap();
+    let Event::Saved(path) = wait_for(&h, |e| matches!(e, Event::Saved(_))) else {
+        unreachable!()
+    };
+    assert_eq!(path, dir.join("qtable.npy"));
+    assert!(path.exists());
+    h.commands.send(Command::Quit).unwrap();
+    wait_for(&h, |e| matches!(e, Event::Finished(_)));
+    h.thread.join().unwrap().unwrap();
+}
