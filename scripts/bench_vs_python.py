@@ -3,7 +3,8 @@
 
 Runs `rltui bench --json`, then the Python reference `a_stepping.py` (gym.make + pre-generated
 actions), then rltui again, and prints each env's rates and the ratio (rltui's mean of its two
-runs over Python's median). Needs a Python with gymnasium==1.4.0 and numpy==2.4.6:
+runs over Python's median). With --train: `rltui bench --train` against the Python training
+loops (plain and numba), shortened with --episodes where they would take minutes. Needs a Python with gymnasium==1.4.0 and numpy==2.4.6:
 
     python3 -m venv .venv-bench && .venv-bench/bin/pip install gymnasium==1.4.0 numpy==2.4.6
     python3 scripts/bench_vs_python.py --python .venv-bench/bin/python
@@ -29,6 +30,44 @@ def rltui(binary, envs):
     return json.loads(subprocess.run(args, check=True, capture_output=True, text=True).stdout)
 
 
+# Training workloads: rltui preset, Python script and arguments, Python figure's key, target.
+TRAIN = [
+    ("cartpole_q", ["b_cartpole_tabular.py", "--algo", "qlearning", "--variant", "natural",
+                    "--episodes", "300"], "train_steps_per_s", 300),
+    ("cartpole_q", ["b_cartpole_numba.py"], "total_steps_per_s", None),
+    ("mountaincar_q", ["c_mountaincar_tabular.py", "--algo", "qlearning", "--episodes", "300",
+                       "--test-episodes", "10"], "train_steps_per_s", 300),
+    ("taxi_q", ["e_taxi_tutorial.py", "--episodes", "3000"], "train_steps_per_s", 300),
+]
+
+
+def python_json(args, python, cwd):
+    out = subprocess.run([python, *args], cwd=cwd, check=True, capture_output=True, text=True)
+    return json.loads([l for l in out.stdout.splitlines() if l.strip().startswith("{")][-1])
+
+
+def train_main(args):
+    first = {r["preset"]: r for r in json.loads(subprocess.run(
+        [args.rltui, "bench", "--train", "--json"], check=True, capture_output=True,
+        text=True).stdout)}
+    rows = []
+    for preset, script, key, target in TRAIN:
+        py = python_json(script, args.python, args.bench_dir)
+        rows.append((preset, script[0], py[key], target))
+    second = {r["preset"]: r for r in json.loads(subprocess.run(
+        [args.rltui, "bench", "--train", "--json"], check=True, capture_output=True,
+        text=True).stdout)}
+    print(f"{'preset':<14} {'python loop':<26} {'python/s':>10} {'rltui/s':>10} {'ratio':>8} "
+          f"{'target':>7} {'raw env/s':>10} {'train/raw':>9}")
+    for preset, script, py, target in rows:
+        ours = (first[preset]["train_steps_per_s_median"] + second[preset]["train_steps_per_s_median"]) / 2
+        raw = (first[preset]["raw_steps_per_s"] + second[preset]["raw_steps_per_s"]) / 2
+        t = f"{target}x" if target else "above"
+        print(f"{preset:<14} {script:<26} {py:>10.3e} {ours:>10.3e} {ours / py:>7.1f}x {t:>7} "
+              f"{raw:>10.3e} {ours / raw:>9.2f}")
+    return 0
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--python", default=sys.executable, help="a Python with gymnasium 1.4.0")
@@ -36,7 +75,11 @@ def main():
     ap.add_argument("--rltui", default=os.path.join(ROOT, "target", "release", "rltui"))
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--envs", nargs="*", default=list(TARGETS))
+    ap.add_argument("--train", action="store_true",
+                    help="compare headless training with the reports' Python loops instead")
     args = ap.parse_args()
+    if args.train:
+        return train_main(args)
 
     first = rltui(args.rltui, args.envs)
     py = subprocess.run(

@@ -179,3 +179,94 @@ mod tests {
         assert_eq!(human(2.5e7), "25.0M");
     }
 }
+
+/// The presets `rltui bench --train` measures by default: the three workloads.
+pub const DEFAULT_TRAIN_PRESETS: &[&str] = &["cartpole_q", "mountaincar_q", "taxi_q"];
+
+/// Headless training throughput of one preset, beside raw stepping of its environment.
+#[derive(Clone, Debug, Serialize)]
+pub struct TrainBench {
+    pub preset: String,
+    pub env: String,
+    pub episodes: u64,
+    pub steps: u64,
+    pub train_steps_per_s_median: f64,
+    pub train_steps_per_s_min: f64,
+    pub train_steps_per_s_max: f64,
+    pub raw_steps_per_s: f64,
+    /// Training over raw stepping.
+    pub ratio_to_raw: f64,
+}
+
+/// Trains `preset` `repeats` times (into throw-away run folders, evaluation off) and measures
+/// raw stepping of its environment in the same sitting.
+pub fn bench_training(preset: &str, repeats: usize) -> anyhow::Result<TrainBench> {
+    use crate::config::{Overrides, Source, load};
+    let overrides = Overrides {
+        sets: vec!["eval.episodes=0".into()],
+        ..Default::default()
+    };
+    let config = load(Source::Preset(preset), &overrides)?;
+    let mut rates = Vec::new();
+    let mut last = None;
+    for i in 0..repeats.max(1) {
+        let dir = std::env::temp_dir().join(format!("rltui-bench-{}-{preset}-{i}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let run = crate::io::RunDir::create(&dir)?;
+        let handle = crate::train::spawn(config.clone(), run)?;
+        let mut summary = None;
+        for event in handle.events.iter() {
+            match event {
+                crate::train::Event::Finished(s) => {
+                    summary = Some(*s);
+                    break;
+                }
+                crate::train::Event::Failed(msg) => anyhow::bail!("{preset}: {msg}"),
+                _ => {}
+            }
+        }
+        drop(handle.commands);
+        let _ = handle.thread.join();
+        let _ = std::fs::remove_dir_all(&dir);
+        let s = summary.ok_or_else(|| anyhow::anyhow!("{preset}: the run ended without a summary"))?;
+        rates.push(s.steps_per_s);
+        last = Some(s);
+    }
+    rates.sort_by(f64::total_cmp);
+    let s = last.expect("at least one run");
+    let raw = bench_env(&config.env.id, &BenchOptions::default())?;
+    let median = rates[rates.len() / 2];
+    Ok(TrainBench {
+        preset: preset.to_string(),
+        env: s.env,
+        episodes: s.episodes,
+        steps: s.steps,
+        train_steps_per_s_median: median,
+        train_steps_per_s_min: rates[0],
+        train_steps_per_s_max: rates[rates.len() - 1],
+        raw_steps_per_s: raw.steps_per_s_median,
+        ratio_to_raw: median / raw.steps_per_s_median,
+    })
+}
+
+/// Formats training results as `rltui bench --train` prints them.
+pub fn format_train_table(results: &[TrainBench]) -> String {
+    let mut out = format!(
+        "{:<16} {:<16} {:>10} {:>12} {:>10} {:>10} {:>12} {:>8}\n",
+        "preset", "env", "episodes", "steps", "train/s", "min", "raw env/s", "ratio"
+    );
+    for r in results {
+        out.push_str(&format!(
+            "{:<16} {:<16} {:>10} {:>12} {:>10} {:>10} {:>12} {:>8.2}\n",
+            r.preset,
+            r.env,
+            r.episodes,
+            r.steps,
+            human(r.train_steps_per_s_median),
+            human(r.train_steps_per_s_min),
+            human(r.raw_steps_per_s),
+            r.ratio_to_raw
+        ));
+    }
+    out
+}

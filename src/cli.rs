@@ -65,6 +65,12 @@ pub struct BenchArgs {
     /// Environments to measure (repeatable); default: one of each family
     #[arg(long = "env", value_name = "ID")]
     pub envs: Vec<String>,
+    /// Measure headless training of presets instead (beside raw stepping of their envs)
+    #[arg(long)]
+    pub train: bool,
+    /// Presets to train with --train (repeatable); default: cartpole_q, mountaincar_q, taxi_q
+    #[arg(long = "preset", value_name = "NAME", requires = "train")]
+    pub presets: Vec<String>,
     /// Seconds aimed at for one timed run
     #[arg(long, default_value_t = 0.3, value_parser = positive_seconds)]
     pub seconds: f64,

@@ -48,6 +48,31 @@ fn run(cli: Cli) -> Result<()> {
     }
 }
 
+fn run_train_bench(args: BenchArgs) -> Result<()> {
+    let presets: Vec<String> = if args.presets.is_empty() {
+        bench::DEFAULT_TRAIN_PRESETS.iter().map(|s| s.to_string()).collect()
+    } else {
+        args.presets
+    };
+    for p in &presets {
+        config::load(Source::Preset(p), &Overrides::default())?;
+    }
+    let mut results = Vec::new();
+    for p in &presets {
+        if !args.json {
+            eprint!("training {p}...\r");
+        }
+        results.push(bench::bench_training(p, args.repeats as usize)?);
+    }
+    if args.json {
+        println!("{}", serde_json::to_string(&results)?);
+    } else {
+        eprint!("{:40}\r", "");
+        print!("{}", bench::format_train_table(&results));
+    }
+    Ok(())
+}
+
 fn run_train(args: TrainArgs) -> Result<()> {
     let overrides = Overrides {
         sets: args.sets.clone(),
@@ -77,6 +102,9 @@ fn run_train(args: TrainArgs) -> Result<()> {
 }
 
 fn run_bench(args: BenchArgs) -> Result<()> {
+    if args.train {
+        return run_train_bench(args);
+    }
     let ids: Vec<String> = if args.envs.is_empty() {
         bench::DEFAULT_ENVS.iter().map(|s| s.to_string()).collect()
     } else {

@@ -26,6 +26,8 @@ pub struct CartPole {
     state: [f64; 4],
     steps_beyond_terminated: Option<u32>,
     sutton_barto_reward: bool,
+    /// The reward of a step that does not terminate (1, or 0 with `sutton_barto_reward`).
+    alive_reward: f64,
     /// Gymnasium's reset range (its `options` low/high), drawn per component.
     reset: Uniform<f64>,
 }
@@ -71,9 +73,23 @@ impl CartPole {
             state: [0.0; 4],
             steps_beyond_terminated: None,
             sutton_barto_reward,
+            alive_reward: if sutton_barto_reward { 0.0 } else { 1.0 },
             reset,
         };
         Ok(GymEnv::new(dynamics, spec))
+    }
+
+    /// The reward of a terminating step, and of the undefined steps after it (Gymnasium: 0,
+    /// or -1 with `sutton_barto_reward`). Kept out of line: it runs once per episode.
+    #[cold]
+    fn terminal_reward(&mut self) -> f64 {
+        let first = self.steps_beyond_terminated.is_none();
+        self.steps_beyond_terminated = Some(self.steps_beyond_terminated.map_or(0, |n| n + 1));
+        match (self.sutton_barto_reward, first) {
+            (true, _) => -1.0,
+            (false, true) => 1.0,
+            (false, false) => 0.0,
+        }
     }
 
     #[inline]
@@ -113,14 +129,10 @@ impl Dynamics for CartPole {
             || x > X_THRESHOLD
             || theta < -THETA_THRESHOLD
             || theta > THETA_THRESHOLD;
-        let reward = if !terminated {
-            if self.sutton_barto_reward { 0.0 } else { 1.0 }
-        } else if self.steps_beyond_terminated.is_none() {
-            self.steps_beyond_terminated = Some(0);
-            if self.sutton_barto_reward { -1.0 } else { 1.0 }
+        let reward = if terminated {
+            self.terminal_reward()
         } else {
-            self.steps_beyond_terminated = self.steps_beyond_terminated.map(|n| n + 1);
-            if self.sutton_barto_reward { -1.0 } else { 0.0 }
+            self.alive_reward
         };
         (self.obs(), reward, terminated)
     }
