@@ -10,7 +10,7 @@ use std::time::Instant;
 use rand::{RngExt, SeedableRng};
 use serde::Serialize;
 
-use crate::env::{Env, EnvError, EnvVisitor, Kwargs, Rng, make_with};
+use crate::env::{Env, EnvError, EnvVisitor, Kwargs, Obs, Rng, make_with};
 
 /// The environments `rltui bench` measures by default: one per family, both FrozenLake maps.
 pub const DEFAULT_ENVS: &[&str] = &[
@@ -66,20 +66,33 @@ fn timed_run<E: Env>(env: &mut E, actions: &[u8], n: u64) -> (f64, u64) {
     env.reset(Some(0));
     let mut episodes = 0u64;
     let mut reward_sum = 0.0;
+    // Every observation is folded into this, so none can be optimised away; it is looked at
+    // once, after the clock stops (a `black_box` inside the loop would force every field of
+    // the environment back to memory on every step, which no real consumer does).
+    let mut seen = 0u32;
     let mask = actions.len() - 1;
     let start = Instant::now();
     for k in 0..n as usize {
         let step = env.step(actions[k & mask] as usize);
         reward_sum += step.reward;
+        seen ^= fold_obs(&step.obs);
         if step.done() {
-            black_box(step.obs);
-            env.reset(None);
+            seen ^= fold_obs(&env.reset(None));
             episodes += 1;
         }
     }
     let secs = start.elapsed().as_secs_f64();
-    black_box(reward_sum);
+    black_box((reward_sum, seen));
     (secs, episodes)
+}
+
+/// A cheap digest of an observation: its index, or the xor of its components' bits.
+#[inline(always)]
+fn fold_obs(obs: &Obs) -> u32 {
+    match obs {
+        Obs::Discrete(s) => *s as u32,
+        Obs::Box(b) => b.iter().fold(0, |acc, x| acc ^ x.to_bits()),
+    }
 }
 
 struct Measure<'a> {
@@ -210,7 +223,8 @@ pub fn bench_training(preset: &str, repeats: usize) -> anyhow::Result<TrainBench
     let mut rates = Vec::new();
     let mut last = None;
     for i in 0..repeats.max(1) {
-        let dir = std::env::temp_dir().join(format!("rltui-bench-{}-{preset}-{i}", std::process::id()));
+        let dir =
+            std::env::temp_dir().join(format!("rltui-bench-{}-{preset}-{i}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         let run = crate::io::RunDir::create(&dir)?;
         let handle = crate::train::spawn(config.clone(), run)?;
@@ -228,7 +242,8 @@ pub fn bench_training(preset: &str, repeats: usize) -> anyhow::Result<TrainBench
         drop(handle.commands);
         let _ = handle.thread.join();
         let _ = std::fs::remove_dir_all(&dir);
-        let s = summary.ok_or_else(|| anyhow::anyhow!("{preset}: the run ended without a summary"))?;
+        let s =
+            summary.ok_or_else(|| anyhow::anyhow!("{preset}: the run ended without a summary"))?;
         rates.push(s.steps_per_s);
         last = Some(s);
     }

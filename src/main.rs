@@ -50,7 +50,10 @@ fn run(cli: Cli) -> Result<()> {
 
 fn run_train_bench(args: BenchArgs) -> Result<()> {
     let presets: Vec<String> = if args.presets.is_empty() {
-        bench::DEFAULT_TRAIN_PRESETS.iter().map(|s| s.to_string()).collect()
+        bench::DEFAULT_TRAIN_PRESETS
+            .iter()
+            .map(|s| s.to_string())
+            .collect()
     } else {
         args.presets
     };
