@@ -18,6 +18,5 @@ pub fn update(
     } else {
         r + gamma * b_table.get(s2, a_table.argmax(s2))
     };
-    let v = a_table.get_mut(s, a);
-    *v += alpha * (target - *v);
+    a_table.nudge(s, a, target, alpha);
 }

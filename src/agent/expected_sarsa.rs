@@ -27,8 +27,7 @@ pub fn update(
     } else {
         r + gamma * expected_value(q, s2, epsilon)
     };
-    let v = q.get_mut(s, a);
-    *v += alpha * (target - *v);
+    q.nudge(s, a, target, alpha);
 }
 
 #[cfg(test)]

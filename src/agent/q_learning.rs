@@ -13,6 +13,5 @@ pub fn update(
     gamma: f64,
 ) {
     let target = if terminated { r } else { r + gamma * q.max(s2) };
-    let v = q.get_mut(s, a);
-    *v += alpha * (target - *v);
+    q.nudge(s, a, target, alpha);
 }

@@ -55,6 +55,13 @@ impl QTable {
         &mut self.values[s * self.n_actions + a]
     }
 
+    /// Moves `Q[s,a]` a step `alpha` toward `target`: every TD rule's last line.
+    #[inline(always)]
+    pub fn nudge(&mut self, s: usize, a: usize, target: f64, alpha: f64) {
+        let v = self.get_mut(s, a);
+        *v += alpha * (target - *v);
+    }
+
     /// The best action, the first one on ties (numpy's `argmax`, which the reports use).
     #[inline]
     pub fn argmax(&self, s: usize) -> usize {

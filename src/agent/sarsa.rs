@@ -17,6 +17,5 @@ pub fn update(
     } else {
         r + gamma * q.get(s2, a2)
     };
-    let v = q.get_mut(s, a);
-    *v += alpha * (target - *v);
+    q.nudge(s, a, target, alpha);
 }

@@ -168,8 +168,7 @@ impl TdAgent {
                 } else {
                     r + self.gamma * best_v
                 };
-                let v = self.q.get_mut(s, a);
-                *v += alpha * (target - *v);
+                self.q.nudge(s, a, target, alpha);
                 if s == s2 {
                     best = self.q.argmax(s2);
                 }
