@@ -65,12 +65,6 @@ impl TdAgent {
         self.kind
     }
 
-    /// SARSA needs the next action before it can update; the others update first, as the
-    /// reports' loops do (it matters when the next state is the current one).
-    pub fn chooses_before_update(&self) -> bool {
-        self.kind == AgentKind::Sarsa
-    }
-
     /// Visits of state `s` so far (0 when not tracked).
     #[inline]
     pub fn visits(&self, s: usize) -> u32 {
