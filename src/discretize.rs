@@ -19,8 +19,21 @@ pub enum Mode {
     Round,
 }
 
-/// Axes with at most this many edges are counted, not searched.
+/// Axes with fewer edges than this are searched in a padded array of this size.
 const SMALL: usize = 8;
+
+/// `np.digitize` over at most seven sorted edges padded with +inf: a branch-free binary
+/// search, three comparisons. NaN goes last, as numpy sorts it.
+#[inline(always)]
+fn small_bin(p: &[f64; SMALL], len: usize, x: f64) -> usize {
+    if x.is_nan() {
+        return len;
+    }
+    let mut k = if p[3] <= x { 4 } else { 0 };
+    k += if p[(k + 1) & 7] <= x { 2 } else { 0 };
+    k += if p[k & 7] <= x { 1 } else { 0 };
+    k
+}
 
 /// One dimension's cut points: bin `i` holds `edges[i-1] <= x < edges[i]`.
 #[derive(Clone, Debug, PartialEq)]
@@ -60,10 +73,7 @@ impl Axis {
                 edges,
                 ..
             } => {
-                if x.is_nan() {
-                    return edges.len(); // numpy sorts NaN last
-                }
-                padded.iter().map(|&e| (e <= x) as usize).sum()
+                small_bin(padded, edges.len(), x)
             }
             Axis::Edges {
                 edges,
@@ -142,6 +152,8 @@ fn linspace(start: f64, stop: f64, num: usize) -> Vec<f64> {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Discretizer {
     axes: Vec<Axis>,
+    /// When every axis is small: (padded edges, edge count, stride), the step loop's form.
+    small: Option<Vec<([f64; SMALL], usize, usize)>>,
     /// Row-major multipliers: index = sum(bin[d] * strides[d]).
     strides: Vec<usize>,
     n_states: usize,
@@ -196,7 +208,7 @@ impl Discretizer {
                         _ => return Err(bad(format!("edges must be at least 2, got {n}"))),
                     };
                     let step = (hi - lo) / if mode == Mode::Bins { n } else { n - 1 } as f64;
-                    let small = (edges.len() <= SMALL).then(|| {
+                    let small = (edges.len() < SMALL).then(|| {
                         let mut padded = [f64::INFINITY; SMALL];
                         padded[..edges.len()].copy_from_slice(&edges);
                         padded
@@ -237,8 +249,21 @@ impl Discretizer {
                     DiscretizeError::Shape("more than 100 million table rows".to_string())
                 })?;
         }
+        let small = axes
+            .iter()
+            .zip(&strides)
+            .map(|(axis, &stride)| match axis {
+                Axis::Edges {
+                    small: Some(p),
+                    edges,
+                    ..
+                } => Some((*p, edges.len(), stride)),
+                _ => None,
+            })
+            .collect();
         Ok(Discretizer {
             axes,
+            small,
             strides,
             n_states,
         })
@@ -247,6 +272,13 @@ impl Discretizer {
     /// The table row of an observation (f32 compared in f64, as numpy upcasts).
     #[inline(always)]
     pub fn index(&self, obs: &[f32]) -> usize {
+        if let Some(small) = &self.small {
+            let mut idx = 0;
+            for ((p, len, stride), &x) in small.iter().zip(obs) {
+                idx += small_bin(p, *len, x as f64) * stride;
+            }
+            return idx;
+        }
         let mut idx = 0;
         for ((axis, stride), x) in self.axes.iter().zip(&self.strides).zip(obs) {
             idx += axis.bin(*x as f64) * stride;
@@ -329,6 +361,20 @@ mod tests {
             vec![digitize(0.0, &edges0), digitize(0.0, &edges1)]
         );
         assert_eq!(d.index(&[f32::NAN, f32::NAN]), d.n_states() - 1);
+    }
+
+    #[test]
+    fn small_search_counts_like_digitize() {
+        for n in 0..SMALL {
+            let edges: Vec<f64> = (0..n).map(|i| i as f64).collect();
+            let mut p = [f64::INFINITY; SMALL];
+            p[..n].copy_from_slice(&edges);
+            for i in -4..(2 * n as i32 + 4) {
+                let x = i as f64 / 2.0 - 0.5;
+                assert_eq!(small_bin(&p, n, x), digitize(x, &edges), "n {n} x {x}");
+            }
+            assert_eq!(small_bin(&p, n, f64::NAN), n);
+        }
     }
 
     #[test]

@@ -107,7 +107,7 @@ impl Dynamics for CartPole {
         self.obs()
     }
 
-    #[inline]
+    #[inline(always)]
     fn step(&mut self, action: usize, _rng: &mut Rng) -> (Obs, f64, bool) {
         let [x, x_dot, theta, theta_dot] = self.state;
         let force = if action == 1 { FORCE_MAG } else { -FORCE_MAG };

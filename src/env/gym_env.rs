@@ -65,7 +65,7 @@ impl<D: Dynamics> Env for GymEnv<D> {
         self.dynamics.reset(&mut self.rng)
     }
 
-    #[inline]
+    #[inline(always)]
     fn step(&mut self, action: usize) -> Step {
         assert!(
             action < self.n_actions,

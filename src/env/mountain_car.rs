@@ -68,7 +68,7 @@ impl Dynamics for MountainCar {
         self.obs()
     }
 
-    #[inline]
+    #[inline(always)]
     fn step(&mut self, action: usize, _rng: &mut Rng) -> (Obs, f64, bool) {
         let inc = (action as f64 - 1.0) * FORCE + (3.0 * self.position).cos() * (-GRAVITY);
         let mut velocity = (self.velocity + inc).clamp(-MAX_SPEED, MAX_SPEED);

@@ -54,7 +54,7 @@ impl<W: TabularWorld> Dynamics for Tabular<W> {
         Obs::Discrete(self.s)
     }
 
-    #[inline]
+    #[inline(always)]
     fn step(&mut self, action: usize, rng: &mut Rng) -> (Obs, f64, bool) {
         let (o, row) = self.model.sample_row(self.row, action, rng);
         self.s = o.next;
