@@ -72,9 +72,7 @@ impl Axis {
                 small: Some(padded),
                 edges,
                 ..
-            } => {
-                small_bin(padded, edges.len(), x)
-            }
+            } => small_bin(padded, edges.len(), x),
             Axis::Edges {
                 edges,
                 first,

@@ -11,3 +11,4 @@ pub mod io;
 pub mod presets;
 pub mod schedule;
 pub mod train;
+pub mod tui;

@@ -11,7 +11,7 @@ use cli::{BenchArgs, Cli, Command, TrainArgs};
 use rltui::bench::{self, BenchOptions};
 use rltui::config::{self, Overrides, Source};
 use rltui::io::RunDir;
-use rltui::{env, headless, presets, train};
+use rltui::{env, headless, presets, train, tui};
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
@@ -95,8 +95,11 @@ fn run_train(args: TrainArgs) -> Result<()> {
         None => RunDir::default_path(&config.name()),
     };
     let run = RunDir::create(&dir)?;
-    let handle = train::spawn(config, run)?;
-    let summary = headless::follow(handle)?;
+    let summary = if args.headless {
+        headless::follow(train::spawn(config, run)?)?
+    } else {
+        tui::run(config, run)?
+    };
     eprintln!("{}", headless::describe(&summary));
     if args.json {
         println!("{}", serde_json::to_string(&summary)?);

@@ -52,6 +52,13 @@ pub fn decode(s: usize) -> ((usize, usize), usize) {
     (POSITIONS[s / 8], MASK_OF_INDEX[s % 8])
 }
 
+/// The state of standing on `cell` with flag set `flag_index` (the course's 0..7), or `None`
+/// for a wall.
+pub fn state_of(cell: (usize, usize), flag_index: usize) -> Option<usize> {
+    let pos = POSITIONS.iter().position(|&p| p == cell)?;
+    Some(8 * pos + flag_index % 8)
+}
+
 fn encode(cell: (usize, usize), mask: usize) -> usize {
     let pos = POSITIONS
         .iter()

@@ -41,6 +41,18 @@ pub use tabular::{Tabular, TabularWorld};
 pub use taxi::{Taxi, TaxiWorld};
 pub use view::{GridView, TaxiView, View};
 
+/// The state index of a grid cell, for drawing a table on the map: FrozenLake and CliffWalking
+/// number cells row by row; the Maze adds a flag set (`a`, 0..7); Taxi a passenger location
+/// (`a`, 0..4, 4 = aboard) and a destination (`b`, 0..3). `None` for a wall or another env.
+pub fn grid_state(view: &View, row: usize, col: usize, a: usize, b: usize) -> Option<usize> {
+    match view {
+        View::Taxi(_) => Some(taxi::encode(row, col, a % 5, b % 4)),
+        View::Grid(g) if g.tiles.contains(&b'W') => maze::state_of((row, col), a),
+        View::Grid(g) => Some(row * g.cols + col),
+        _ => None,
+    }
+}
+
 /// The one random generator type of a run: fast, `Clone`, serialisable for checkpoints, and
 /// seeded identically on every platform.
 pub type Rng = rand::rngs::Xoshiro256PlusPlus;

@@ -3,6 +3,7 @@
 
 mod atomic;
 pub mod npy;
+pub mod qtable_files;
 mod run_dir;
 mod timestamp;
 

@@ -47,6 +47,8 @@ pub enum Command {
     ExtendBudget(u64),
     /// Write the Q-table into the run folder now.
     Save,
+    /// Write the Q-table into the run folder as `qtable.<format>` (`npy`, `csv`, `json`).
+    Export(String),
     /// Send the current Q-table.
     Snapshot,
     /// Play one greedy episode with the current table and send its frames.
@@ -77,6 +79,8 @@ pub struct RunInfo {
     pub spec: EnvSpec,
     /// Q-table shape without the action axis.
     pub shape: Vec<usize>,
+    /// Bin centres per dimension of a discretised table (empty for tabular envs).
+    pub centres: Vec<Vec<f64>>,
     pub budget: Budget,
     pub run_dir: PathBuf,
     pub seed: u64,

@@ -248,6 +248,11 @@ impl Trainer {
             agent: self.config.agent.kind.title().to_string(),
             spec: self.spec.clone(),
             shape: self.map.shape(),
+            centres: self
+                .map
+                .discretizer()
+                .map(|d| (0..d.dims()).map(|i| d.centres(i)).collect())
+                .unwrap_or_default(),
             budget: self.budget,
             run_dir: self.run.path().to_path_buf(),
             seed: self.config.train.seed,
@@ -455,6 +460,11 @@ impl Trainer {
             Command::Save => {
                 let path = self.save_table()?;
                 self.record("save", "qtable", "", &path.display().to_string())?;
+                let _ = self.events.try_send(Event::Saved(path));
+            }
+            Command::Export(format) => {
+                let path = self.export_table(&format)?;
+                self.record("export", "qtable", "", &path.display().to_string())?;
                 let _ = self.events.try_send(Event::Saved(path));
             }
             Command::Snapshot => {
@@ -667,6 +677,52 @@ impl Trainer {
         let mut shape = self.map.shape();
         shape.push(q.n_actions());
         self.run.write_npy("qtable.npy", &shape, q.values())
+    }
+
+    fn export_table(&self, format: &str) -> Result<std::path::PathBuf> {
+        use crate::io::qtable_files::{TableMeta, to_csv, to_json};
+        if format == "npy" {
+            return self.save_table();
+        }
+        let q = self.agent.q_table();
+        let shape = self.map.shape();
+        let names: Vec<&str> = match self.map.discretizer() {
+            Some(_) => self.spec.obs_names.clone(),
+            None => vec!["state"],
+        };
+        let centres: Vec<Vec<f64>> = match self.map.discretizer() {
+            Some(d) => (0..d.dims()).map(|i| d.centres(i)).collect(),
+            None => Vec::new(),
+        };
+        let map = &self.map;
+        let coords = move |s: usize| -> Vec<f64> {
+            match map.discretizer() {
+                Some(d) => d
+                    .unravel(s)
+                    .iter()
+                    .enumerate()
+                    .map(|(i, b)| centres[i][*b])
+                    .collect(),
+                None => vec![s as f64],
+            }
+        };
+        let kwargs = self.config.env_kwargs()?;
+        let meta = TableMeta {
+            env: &self.spec.id,
+            kwargs: &kwargs,
+            action_names: &self.spec.action_names,
+            shape: &shape,
+            coord_names: &names,
+            coords: &coords,
+        };
+        let text = match format {
+            "csv" => to_csv(&q, &meta),
+            "json" => to_json(&q, &meta),
+            other => anyhow::bail!("cannot export to `{other}`; choose npy, csv or json"),
+        };
+        let path = self.run.path().join(format!("qtable.{format}"));
+        crate::io::write_atomic(&path, text.as_bytes())?;
+        Ok(path)
     }
 
     // ------------------------------------------------------------------------ endings

@@ -1,0 +1,443 @@
+//! The screen's state and how every key, worker event and tick changes it: plain data and one
+//! `update` function, so tests drive the whole interface without a terminal.
+
+use std::collections::VecDeque;
+use std::sync::Arc;
+
+use ratatui::crossterm::event::{KeyCode, KeyEvent};
+
+use super::history::History;
+use super::keymap::{Action, action};
+use crate::agent::QTable;
+use crate::env::View;
+use crate::train::{Budget, Command, Event, Param, Progress, RunInfo, RunState, Summary};
+
+/// Ticks per second of the render loop.
+pub const TICKS_PER_S: u64 = 30;
+/// Table snapshots are asked for this often (in ticks).
+const SNAPSHOT_EVERY: u64 = 10;
+/// A new greedy episode is asked for this long after the last one ended (in ticks).
+const REPLAY_EVERY: u64 = 2 * TICKS_PER_S;
+/// The sparkline keeps this many recent progress chunks.
+const RECENT: usize = 240;
+/// Animation speeds, frames per second.
+pub const SPEEDS: [u64; 6] = [2, 5, 10, 15, 30, 60];
+
+/// What a message to the app can be.
+#[derive(Debug)]
+pub enum Msg {
+    Key(KeyEvent),
+    Worker(Event),
+    Tick,
+}
+
+/// What the Q-table panel shows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum HeatMode {
+    /// max over actions of Q.
+    Value,
+    /// The greedy action.
+    Greedy,
+}
+
+/// The parameters the panel lists, in order.
+pub const PARAMS: [&str; 4] = ["alpha", "gamma", "epsilon", "budget"];
+
+#[derive(Debug)]
+pub struct App {
+    pub info: Option<RunInfo>,
+    pub progress: Option<Progress>,
+    pub history: History,
+    pub recent: VecDeque<f64>,
+    /// Episodes at which a parameter changed, with what changed.
+    pub markers: Vec<(u64, String)>,
+    pub q: Option<Arc<QTable>>,
+    pub heat_mode: HeatMode,
+    /// Which dimensions (or passenger/destination, or flag set) the table view holds.
+    pub view_a: usize,
+    pub view_b: usize,
+    pub frames: Vec<View>,
+    pub frame: usize,
+    pub speed: usize,
+    pub selected: usize,
+    pub editing: Option<String>,
+    pub status: String,
+    pub help: bool,
+    pub smoothing: f64,
+    pub quitting: bool,
+    pub finished: Option<Summary>,
+    pub failed: Option<String>,
+    pub ticks: u64,
+    frame_clock: u64,
+    replay_pending: bool,
+    idle_since: u64,
+    export_next: usize,
+}
+
+impl Default for App {
+    fn default() -> Self {
+        App {
+            info: None,
+            progress: None,
+            history: History::new(512, 1),
+            recent: VecDeque::with_capacity(RECENT),
+            markers: Vec::new(),
+            q: None,
+            heat_mode: HeatMode::Value,
+            view_a: 0,
+            view_b: 1,
+            frames: Vec::new(),
+            frame: 0,
+            speed: 3,
+            selected: 0,
+            editing: None,
+            status: "space pause · ↑↓ select · ←→ change · s save · ? help · q quit".into(),
+            help: false,
+            smoothing: 0.6,
+            quitting: false,
+            finished: None,
+            failed: None,
+            ticks: 0,
+            frame_clock: 0,
+            replay_pending: false,
+            idle_since: 0,
+            export_next: 0,
+        }
+    }
+}
+
+impl App {
+    pub fn state(&self) -> RunState {
+        if self.finished.is_some() || self.failed.is_some() {
+            RunState::Done
+        } else {
+            self.progress
+                .as_ref()
+                .map_or(RunState::Running, |p| p.state)
+        }
+    }
+
+    /// The frame the animation shows now.
+    pub fn current_frame(&self) -> Option<&View> {
+        self.frames
+            .get(self.frame.min(self.frames.len().saturating_sub(1)))
+    }
+
+    /// Whether the loop can end: the worker has finished after a quit (or on its own).
+    pub fn should_exit(&self) -> bool {
+        self.quitting && (self.finished.is_some() || self.failed.is_some())
+    }
+
+    fn param_value(&self, i: usize) -> Option<f64> {
+        let p = self.progress.as_ref()?;
+        Some(match i {
+            0 => p.alpha,
+            1 => p.gamma,
+            2 => p.epsilon,
+            _ => match p.budget {
+                Budget::Episodes(n) | Budget::Steps(n) => n as f64,
+                Budget::None => 0.0,
+            },
+        })
+    }
+
+    fn set(&mut self, i: usize, value: f64) -> Vec<Command> {
+        let param = match i {
+            0 => Param::Alpha,
+            1 => Param::Gamma,
+            2 => Param::Epsilon,
+            _ => {
+                let Some(current) = self.param_value(3) else {
+                    return vec![];
+                };
+                let more = (value - current).round();
+                if more <= 0.0 {
+                    self.status = "the budget can only grow".into();
+                    return vec![];
+                }
+                self.status = format!("budget +{more} from the next look at the commands");
+                return vec![Command::ExtendBudget(more as u64)];
+            }
+        };
+        let (lo, hi) = param.range();
+        if !value.is_finite() || value < lo || value > hi {
+            self.status = format!("{} must be in [{lo}, {hi}]", param.name());
+            return vec![];
+        }
+        self.status = format!("{} → {value} from the next episode", param.name());
+        vec![Command::Set(param, value)]
+    }
+
+    fn step_param(&mut self, up: bool) -> Vec<Command> {
+        let Some(v) = self.param_value(self.selected) else {
+            return vec![];
+        };
+        let next = match self.selected {
+            1 => (v + if up { 0.01 } else { -0.01 }).clamp(0.0, 1.0),
+            3 => {
+                if !up {
+                    self.status = "the budget can only grow".into();
+                    return vec![];
+                }
+                v + (v / 10.0).max(1.0).round()
+            }
+            _ => {
+                let (lo, hi) = if self.selected == 0 {
+                    Param::Alpha.range()
+                } else {
+                    Param::Epsilon.range()
+                };
+                let x = if up {
+                    if v <= 0.0 { 0.01 } else { v * 1.25 }
+                } else {
+                    v / 1.25
+                };
+                ((x * 1e6).round() / 1e6).clamp(lo.max(0.0), hi)
+            }
+        };
+        self.set(self.selected, next)
+    }
+
+    fn on_event(&mut self, e: Event) -> Vec<Command> {
+        match e {
+            Event::Started(info) => {
+                self.view_b = if info.shape.len() > 1 { 1 } else { 0 };
+                self.info = Some(*info);
+                return vec![Command::Snapshot, Command::Replay];
+            }
+            Event::Progress(p) => {
+                if p.chunk.episodes > 0 {
+                    self.history.push(p.episodes, &p.chunk, p.epsilon, p.alpha);
+                    if self.recent.len() == RECENT {
+                        self.recent.pop_front();
+                    }
+                    self.recent.push_back(p.chunk.mean());
+                }
+                self.progress = Some(p);
+            }
+            Event::Snapshot(q) => self.q = Some(q),
+            Event::Frames(frames) => {
+                self.frames = frames;
+                self.frame = 0;
+                self.frame_clock = 0;
+                self.replay_pending = false;
+            }
+            Event::Applied(c) => {
+                if c.what.starts_with("set") || c.what.starts_with("extend") {
+                    self.markers.push((c.episode, c.what.clone()));
+                    self.status =
+                        format!("{} {} → {} at episode {}", c.what, c.old, c.new, c.episode);
+                }
+            }
+            Event::Evaluated(p) => {
+                self.status = format!(
+                    "evaluation at episode {}: mean return {:.2}, success {:.2}",
+                    p.episode, p.result.mean_return, p.result.success_rate
+                );
+            }
+            Event::Saved(path) => self.status = format!("saved {}", path.display()),
+            Event::Log(line) => self.status = line,
+            Event::Finished(s) => {
+                self.status = format!(
+                    "finished ({}) · summary in {} · q to leave",
+                    s.stopped, s.run_dir
+                );
+                self.finished = Some(*s);
+            }
+            Event::Failed(msg) => {
+                self.status = format!("the run stopped: {msg}");
+                self.failed = Some(msg);
+            }
+        }
+        vec![]
+    }
+
+    fn on_edit_key(&mut self, key: KeyEvent) -> Vec<Command> {
+        let Some(buf) = self.editing.as_mut() else {
+            return vec![];
+        };
+        match key.code {
+            KeyCode::Esc => {
+                self.editing = None;
+                self.status = "edit cancelled".into();
+            }
+            KeyCode::Enter => {
+                let text = self.editing.take().unwrap_or_default();
+                return match text.trim().parse::<f64>() {
+                    Ok(v) => self.set(self.selected, v),
+                    Err(_) => {
+                        self.status = format!("`{text}` is not a number");
+                        vec![]
+                    }
+                };
+            }
+            KeyCode::Backspace => {
+                buf.pop();
+            }
+            KeyCode::Char(c)
+                if (c.is_ascii_digit() || matches!(c, '.' | '-' | 'e' | 'E' | '+'))
+                    && buf.len() < 24 =>
+            {
+                buf.push(c);
+            }
+            _ => {}
+        }
+        vec![]
+    }
+
+    fn on_key(&mut self, key: KeyEvent) -> Vec<Command> {
+        if self.editing.is_some() {
+            return self.on_edit_key(key);
+        }
+        let Some(act) = action(key) else {
+            return vec![];
+        };
+        if self.help && act != Action::Quit {
+            self.help = false;
+            if act == Action::Help {
+                return vec![];
+            }
+        }
+        match act {
+            Action::TogglePause => match self.state() {
+                RunState::Paused => {
+                    self.status = "resumed".into();
+                    vec![Command::Resume]
+                }
+                RunState::Running => {
+                    self.status = "paused".into();
+                    vec![Command::Pause]
+                }
+                RunState::Done => vec![],
+            },
+            Action::StepEpisode => {
+                if self.state() == RunState::Paused {
+                    vec![Command::StepEpisode]
+                } else {
+                    self.status = "n runs one episode while paused (space pauses)".into();
+                    vec![]
+                }
+            }
+            Action::SelectUp => {
+                self.selected = (self.selected + PARAMS.len() - 1) % PARAMS.len();
+                vec![]
+            }
+            Action::SelectDown => {
+                self.selected = (self.selected + 1) % PARAMS.len();
+                vec![]
+            }
+            Action::Increase => self.step_param(true),
+            Action::Decrease => self.step_param(false),
+            Action::Edit => {
+                self.editing = Some(String::new());
+                self.status = format!(
+                    "type a value for {}, enter to apply, esc to cancel",
+                    PARAMS[self.selected]
+                );
+                vec![]
+            }
+            Action::Save => vec![Command::Save],
+            Action::Export => {
+                let format = ["npy", "csv", "json"][self.export_next % 3];
+                self.export_next += 1;
+                vec![Command::Export(format.to_string())]
+            }
+            Action::Replay => {
+                self.replay_pending = true;
+                vec![Command::Replay]
+            }
+            Action::Slower => {
+                self.speed = self.speed.saturating_sub(1);
+                self.status = format!("animation {} frames/s", SPEEDS[self.speed]);
+                vec![]
+            }
+            Action::Faster => {
+                self.speed = (self.speed + 1).min(SPEEDS.len() - 1);
+                self.status = format!("animation {} frames/s", SPEEDS[self.speed]);
+                vec![]
+            }
+            Action::CycleView => {
+                self.heat_mode = match self.heat_mode {
+                    HeatMode::Value => HeatMode::Greedy,
+                    HeatMode::Greedy => HeatMode::Value,
+                };
+                vec![]
+            }
+            Action::NextA => {
+                self.view_a += 1;
+                vec![]
+            }
+            Action::NextB => {
+                self.view_b += 1;
+                vec![]
+            }
+            Action::SmoothLess => {
+                self.smoothing = ((self.smoothing - 0.1) * 10.0).round() / 10.0;
+                self.smoothing = self.smoothing.max(0.0);
+                self.status = format!("smoothing {:.1}", self.smoothing);
+                vec![]
+            }
+            Action::SmoothMore => {
+                self.smoothing = (((self.smoothing + 0.1) * 10.0).round() / 10.0).min(0.9);
+                self.status = format!("smoothing {:.1}", self.smoothing);
+                vec![]
+            }
+            Action::Help => {
+                self.help = true;
+                vec![]
+            }
+            Action::Quit => {
+                if self.quitting && self.state() != RunState::Done {
+                    return vec![];
+                }
+                self.quitting = true;
+                self.status = "finishing the run folder...".into();
+                vec![Command::Quit]
+            }
+        }
+    }
+
+    fn on_tick(&mut self) -> Vec<Command> {
+        self.ticks += 1;
+        let mut out = Vec::new();
+        // Advance the animation at its own speed.
+        let per_frame = (TICKS_PER_S / SPEEDS[self.speed]).max(1);
+        let steps = if SPEEDS[self.speed] > TICKS_PER_S {
+            SPEEDS[self.speed] / TICKS_PER_S
+        } else {
+            1
+        };
+        self.frame_clock += 1;
+        if self.frame_clock >= per_frame && !self.frames.is_empty() {
+            self.frame_clock = 0;
+            if self.frame + 1 < self.frames.len() {
+                self.frame = (self.frame + steps as usize).min(self.frames.len() - 1);
+                self.idle_since = self.ticks;
+            }
+        }
+        if self.state() == RunState::Done {
+            return out;
+        }
+        if self.ticks.is_multiple_of(SNAPSHOT_EVERY) {
+            out.push(Command::Snapshot);
+        }
+        let ended = self.frames.is_empty() || self.frame + 1 >= self.frames.len();
+        if ended
+            && !self.replay_pending
+            && self.ticks.saturating_sub(self.idle_since) >= REPLAY_EVERY
+        {
+            self.replay_pending = true;
+            out.push(Command::Replay);
+        }
+        out
+    }
+}
+
+/// Folds one message into the state; returns the commands for the worker.
+pub fn update(app: &mut App, msg: Msg) -> Vec<Command> {
+    match msg {
+        Msg::Key(k) => app.on_key(k),
+        Msg::Worker(e) => app.on_event(e),
+        Msg::Tick => app.on_tick(),
+    }
+}

@@ -1,0 +1,93 @@
+//! Keys to actions: one table, which the help overlay is generated from.
+
+use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Action {
+    TogglePause,
+    StepEpisode,
+    SelectUp,
+    SelectDown,
+    Decrease,
+    Increase,
+    Edit,
+    Save,
+    Export,
+    Replay,
+    Slower,
+    Faster,
+    CycleView,
+    NextA,
+    NextB,
+    SmoothLess,
+    SmoothMore,
+    Help,
+    Quit,
+}
+
+/// (keys as shown, what they do, the action).
+pub const KEYS: &[(&str, &str, Action)] = &[
+    ("space", "pause / resume", Action::TogglePause),
+    ("n", "one episode while paused", Action::StepEpisode),
+    ("↑ ↓", "select a parameter", Action::SelectUp),
+    (
+        "← → - +",
+        "change it (from the next episode)",
+        Action::Increase,
+    ),
+    ("enter", "type a value for it", Action::Edit),
+    ("s", "save the Q-table into the run folder", Action::Save),
+    (
+        "e",
+        "export the Q-table (npy, csv, json in turn)",
+        Action::Export,
+    ),
+    ("r", "replay a greedy episode now", Action::Replay),
+    ("[ ]", "animation slower / faster", Action::Faster),
+    ("tab", "cycle the Q-table view", Action::CycleView),
+    (
+        "a b",
+        "cycle what the view holds fixed (slice, passenger, flags...)",
+        Action::NextA,
+    ),
+    (
+        ", .",
+        "less / more smoothing of the curve",
+        Action::SmoothMore,
+    ),
+    ("?", "this help", Action::Help),
+    (
+        "q esc ^c",
+        "quit (the run folder is completed)",
+        Action::Quit,
+    ),
+];
+
+/// The action of a key press, if any.
+pub fn action(key: KeyEvent) -> Option<Action> {
+    if key.modifiers.contains(KeyModifiers::CONTROL) && key.code == KeyCode::Char('c') {
+        return Some(Action::Quit);
+    }
+    Some(match key.code {
+        KeyCode::Char(' ') => Action::TogglePause,
+        KeyCode::Char('n') => Action::StepEpisode,
+        KeyCode::Up => Action::SelectUp,
+        KeyCode::Down => Action::SelectDown,
+        KeyCode::Left | KeyCode::Char('-') => Action::Decrease,
+        KeyCode::Right | KeyCode::Char('+') | KeyCode::Char('=') => Action::Increase,
+        KeyCode::Enter => Action::Edit,
+        KeyCode::Char('s') => Action::Save,
+        KeyCode::Char('e') => Action::Export,
+        KeyCode::Char('r') => Action::Replay,
+        KeyCode::Char('[') => Action::Slower,
+        KeyCode::Char(']') => Action::Faster,
+        KeyCode::Tab => Action::CycleView,
+        KeyCode::Char('a') => Action::NextA,
+        KeyCode::Char('b') => Action::NextB,
+        KeyCode::Char(',') => Action::SmoothLess,
+        KeyCode::Char('.') => Action::SmoothMore,
+        KeyCode::Char('?') | KeyCode::Char('h') => Action::Help,
+        KeyCode::Char('q') | KeyCode::Esc => Action::Quit,
+        _ => return None,
+    })
+}

@@ -1,0 +1,133 @@
+//! The terminal screen: watch the agent learn and steer it from the keyboard.
+//!
+//! One loop waits on keys, worker events and a render tick at once, folds each into `App`
+//! with a pure `update`, and draws `App` with ratatui. The worker never waits for the screen.
+
+pub mod app;
+pub mod history;
+pub mod keymap;
+pub mod ui;
+pub mod widgets;
+
+use std::io::IsTerminal;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use anyhow::{Context, Result, bail};
+use crossbeam_channel::{Receiver, never, select, tick, unbounded};
+use ratatui::crossterm::event::{self, Event as TermEvent, KeyEventKind};
+
+use crate::config::RunConfig;
+use crate::io::RunDir;
+use crate::train::{self, Handle, Summary};
+use app::{App, Msg, TICKS_PER_S, update};
+
+/// Trains `config` into `run` with the screen attached; returns the summary once the user has
+/// left (the run folder is complete by then, as headless leaves it).
+pub fn run(config: RunConfig, run: RunDir) -> Result<Summary> {
+    if !std::io::stdout().is_terminal() {
+        bail!(
+            "there is no terminal on stdout to draw on; add --headless to train without the screen"
+        );
+    }
+    let handle = train::spawn(config, run)?;
+    let mut terminal = ratatui::try_init().context("cannot set up the terminal")?;
+    let stop = Arc::new(AtomicBool::new(false));
+    let keys = spawn_input(stop.clone());
+    let result = event_loop(&mut terminal, &handle, &keys);
+    stop.store(true, Ordering::Relaxed);
+    ratatui::restore();
+    let (summary, failure) = match result {
+        Ok(app) => (app.finished, app.failed),
+        Err(e) => {
+            let _ = handle.commands.send(train::Command::Quit);
+            (None, Some(format!("{e:#}")))
+        }
+    };
+    drop(handle.commands);
+    let joined = handle
+        .thread
+        .join()
+        .map_err(|_| anyhow::anyhow!("the training thread panicked"))?;
+    match (summary, failure, joined) {
+        (Some(s), _, _) => Ok(s),
+        (None, _, Err(e)) => Err(e),
+        (None, Some(msg), _) => bail!("{msg}"),
+        (None, None, Ok(s)) => Ok(s),
+    }
+}
+
+/// Reads terminal events on their own thread, so the loop can `select!` over them.
+fn spawn_input(stop: Arc<AtomicBool>) -> Receiver<TermEvent> {
+    let (tx, rx) = unbounded();
+    std::thread::spawn(move || {
+        while !stop.load(Ordering::Relaxed) {
+            match event::poll(Duration::from_millis(50)) {
+                Ok(true) => match event::read() {
+                    Ok(e) => {
+                        if tx.send(e).is_err() {
+                            break;
+                        }
+                    }
+                    Err(_) => break,
+                },
+                Ok(false) => {}
+                Err(_) => break,
+            }
+        }
+    });
+    rx
+}
+
+fn event_loop(
+    terminal: &mut ratatui::DefaultTerminal,
+    handle: &Handle,
+    keys: &Receiver<TermEvent>,
+) -> Result<App> {
+    let mut app = App::default();
+    let ticker = tick(Duration::from_millis(1000 / TICKS_PER_S));
+    let send = |cmds: Vec<train::Command>| {
+        for c in cmds {
+            // A finished worker no longer listens; that is fine.
+            let _ = handle.commands.send(c);
+        }
+    };
+    let mut events = handle.events.clone();
+    terminal.draw(|f| ui::draw(f, &app))?;
+    loop {
+        select! {
+            recv(keys) -> k => match k {
+                Ok(TermEvent::Key(k)) if k.kind == KeyEventKind::Press => send(update(&mut app, Msg::Key(k))),
+                Ok(TermEvent::Resize(_, _)) => { terminal.autoresize()?; terminal.draw(|f| ui::draw(f, &app))?; }
+                Ok(_) => {}
+                Err(_) => send(update(&mut app, Msg::Key(event::KeyEvent::from(event::KeyCode::Char('q'))))),
+            },
+            recv(events) -> e => match e {
+                Ok(e) => {
+                    send(update(&mut app, Msg::Worker(e)));
+                    // Take whatever else is waiting before the next draw.
+                    for e in handle.events.try_iter().take(1024) {
+                        send(update(&mut app, Msg::Worker(e)));
+                    }
+                }
+                Err(_) => {
+                    // The worker is gone; keep drawing until the user leaves.
+                    if app.finished.is_none() && app.failed.is_none() {
+                        app.failed = Some("the training thread stopped".into());
+                    }
+                    events = never();
+                }
+            },
+            recv(ticker) -> _ => {
+                send(update(&mut app, Msg::Tick));
+                terminal.draw(|f| ui::draw(f, &app))?;
+            }
+        }
+        if app.should_exit() {
+            terminal.draw(|f| ui::draw(f, &app))?;
+            break;
+        }
+    }
+    Ok(app)
+}

@@ -1,0 +1,59 @@
+//! The layout: header, return curve, schedules and parameters, Q-table and environment, and a
+//! status line; fits 80x24 and uses a larger terminal's space.
+
+use ratatui::Frame;
+use ratatui::layout::{Alignment, Constraint, Layout, Rect};
+use ratatui::style::{Color, Style};
+use ratatui::text::Line;
+use ratatui::widgets::Paragraph;
+
+use super::app::App;
+use super::widgets::{env_view, header, heatmap, help, params, reward_chart, schedule};
+
+pub const MIN_WIDTH: u16 = 80;
+pub const MIN_HEIGHT: u16 = 24;
+
+pub fn draw(f: &mut Frame, app: &App) {
+    let area = f.area();
+    if area.width < MIN_WIDTH || area.height < MIN_HEIGHT {
+        let msg = format!(
+            "enlarge the terminal to at least {MIN_WIDTH}x{MIN_HEIGHT} (it is {}x{}); training goes on",
+            area.width, area.height
+        );
+        let y = area.height / 2;
+        f.render_widget(
+            Paragraph::new(msg).alignment(Alignment::Center),
+            Rect::new(area.x, area.y + y, area.width, 1.min(area.height)),
+        );
+        return;
+    }
+    let [top_line, body, status] = Layout::vertical([
+        Constraint::Length(1),
+        Constraint::Min(10),
+        Constraint::Length(1),
+    ])
+    .areas(area);
+    header::render(f, top_line, app);
+    let [upper, lower] =
+        Layout::vertical([Constraint::Percentage(52), Constraint::Percentage(48)]).areas(body);
+    let [chart, side] =
+        Layout::horizontal([Constraint::Percentage(62), Constraint::Percentage(38)]).areas(upper);
+    let [sched, par] = Layout::vertical([Constraint::Min(4), Constraint::Length(6)]).areas(side);
+    reward_chart::render(f, chart, app);
+    schedule::render(f, sched, app);
+    params::render(f, par, app);
+    let [heat, env] =
+        Layout::horizontal([Constraint::Percentage(55), Constraint::Percentage(45)]).areas(lower);
+    heatmap::render(f, heat, app);
+    env_view::render(f, env, app);
+    f.render_widget(
+        Paragraph::new(Line::styled(
+            format!(" {}", app.status),
+            Style::default().fg(Color::Gray),
+        )),
+        status,
+    );
+    if app.help {
+        help::render(f, area);
+    }
+}

@@ -1,0 +1,219 @@
+//! The environment at human speed: a greedy episode with the current table, replayed frame by
+//! frame. Grid worlds and the taxi as coloured text, the cart, the car and the arm on a canvas.
+
+use ratatui::Frame;
+use ratatui::layout::Rect;
+use ratatui::style::{Color, Modifier, Style};
+use ratatui::symbols::Marker;
+use ratatui::text::{Line, Span};
+use ratatui::widgets::Paragraph;
+use ratatui::widgets::canvas::{Canvas, Circle, Line as CLine, Points, Rectangle};
+
+use super::panel;
+use crate::env::{GridView, TaxiView, View};
+use crate::tui::app::{App, SPEEDS};
+
+pub fn render(f: &mut Frame, area: Rect, app: &App) {
+    let title = format!(
+        " environment · greedy replay {}/{} · {} frames/s ",
+        (app.frame + 1).min(app.frames.len()),
+        app.frames.len(),
+        SPEEDS[app.speed]
+    );
+    let block = panel(title);
+    let Some(view) = app.current_frame() else {
+        f.render_widget(
+            Paragraph::new("waiting for a greedy episode...").block(block),
+            area,
+        );
+        return;
+    };
+    match view {
+        View::Grid(g) => f.render_widget(Paragraph::new(grid_lines(g)).block(block), area),
+        View::Taxi(t) => f.render_widget(Paragraph::new(taxi_lines(t)).block(block), area),
+        View::CartPole {
+            x,
+            theta,
+            x_threshold,
+            ..
+        } => {
+            let (x, theta, lim) = (*x, *theta, *x_threshold);
+            let canvas = Canvas::default()
+                .block(block)
+                .marker(Marker::Braille)
+                .x_bounds([-lim * 1.25, lim * 1.25])
+                .y_bounds([-0.4, 1.3])
+                .paint(move |ctx| {
+                    ctx.draw(&CLine::new(-lim, 0.0, lim, 0.0, Color::DarkGray));
+                    ctx.draw(&CLine::new(-lim, -0.1, -lim, 0.1, Color::Red));
+                    ctx.draw(&CLine::new(lim, -0.1, lim, 0.1, Color::Red));
+                    ctx.draw(&Rectangle {
+                        x: x - 0.25,
+                        y: 0.0,
+                        width: 0.5,
+                        height: 0.15,
+                        color: Color::Yellow,
+                    });
+                    let (tx, ty) = (x + theta.sin(), 0.15 + theta.cos());
+                    ctx.draw(&CLine::new(x, 0.15, tx, ty, Color::LightBlue));
+                });
+            f.render_widget(canvas, area);
+        }
+        View::MountainCar {
+            position,
+            min,
+            max,
+            goal,
+            ..
+        } => {
+            let (p, lo, hi, goal) = (*position, *min, *max, *goal);
+            let height = |x: f64| (3.0 * x).sin() * 0.45 + 0.55;
+            let hill: Vec<(f64, f64)> = (0..=200)
+                .map(|i| {
+                    let x = lo + (hi - lo) * i as f64 / 200.0;
+                    (x, height(x))
+                })
+                .collect();
+            let canvas = Canvas::default()
+                .block(block)
+                .marker(Marker::Braille)
+                .x_bounds([lo, hi])
+                .y_bounds([0.0, 1.15])
+                .paint(move |ctx| {
+                    ctx.draw(&Points {
+                        coords: &hill,
+                        color: Color::DarkGray,
+                    });
+                    let gy = height(goal);
+                    ctx.draw(&CLine::new(goal, gy, goal, gy + 0.15, Color::White));
+                    ctx.draw(&CLine::new(
+                        goal,
+                        gy + 0.15,
+                        goal + 0.06,
+                        gy + 0.12,
+                        Color::Red,
+                    ));
+                    ctx.draw(&Circle {
+                        x: p,
+                        y: height(p) + 0.04,
+                        radius: 0.03,
+                        color: Color::Yellow,
+                    });
+                });
+            f.render_widget(canvas, area);
+        }
+        View::Acrobot {
+            theta1,
+            theta2,
+            link1,
+            link2,
+        } => {
+            let (t1, t2, l1, l2) = (*theta1, *theta2, *link1, *link2);
+            let canvas = Canvas::default()
+                .block(block)
+                .marker(Marker::Braille)
+                .x_bounds([-2.3, 2.3])
+                .y_bounds([-2.3, 2.3])
+                .paint(move |ctx| {
+                    ctx.draw(&CLine::new(-2.2, 1.0, 2.2, 1.0, Color::DarkGray));
+                    let (x1, y1) = (l1 * t1.sin(), -l1 * t1.cos());
+                    let (x2, y2) = (x1 + l2 * (t1 + t2).sin(), y1 - l2 * (t1 + t2).cos());
+                    ctx.draw(&CLine::new(0.0, 0.0, x1, y1, Color::LightBlue));
+                    ctx.draw(&CLine::new(x1, y1, x2, y2, Color::LightGreen));
+                    ctx.draw(&Circle {
+                        x: x1,
+                        y: y1,
+                        radius: 0.06,
+                        color: Color::Yellow,
+                    });
+                });
+            f.render_widget(canvas, area);
+        }
+    }
+}
+
+fn tile_style(t: u8) -> (char, Style) {
+    match t {
+        b'H' => ('○', Style::default().fg(Color::Blue)),
+        b'C' => ('▒', Style::default().fg(Color::Red)),
+        b'G' => (
+            '◎',
+            Style::default()
+                .fg(Color::Green)
+                .add_modifier(Modifier::BOLD),
+        ),
+        b'S' => ('S', Style::default().fg(Color::DarkGray)),
+        b'W' => ('█', Style::default().fg(Color::Gray)),
+        b'F' => ('⚑', Style::default().fg(Color::Red)),
+        _ => ('·', Style::default().fg(Color::DarkGray)),
+    }
+}
+
+fn grid_lines(g: &GridView) -> Vec<Line<'static>> {
+    (0..g.rows)
+        .map(|r| {
+            Line::from(
+                (0..g.cols)
+                    .map(|c| {
+                        let (ch, style) = if (r, c) == g.agent {
+                            (
+                                '●',
+                                Style::default()
+                                    .fg(Color::Yellow)
+                                    .add_modifier(Modifier::BOLD),
+                            )
+                        } else if g.collected.contains(&(r, c)) {
+                            ('✓', Style::default().fg(Color::Green))
+                        } else {
+                            tile_style(g.tile(r, c))
+                        };
+                        Span::styled(format!("{ch} "), style)
+                    })
+                    .collect::<Vec<_>>(),
+            )
+        })
+        .collect()
+}
+
+fn taxi_lines(t: &TaxiView) -> Vec<Line<'static>> {
+    t.map
+        .iter()
+        .enumerate()
+        .map(|(i, row)| {
+            let spans: Vec<Span> = row
+                .chars()
+                .enumerate()
+                .map(|(j, ch)| {
+                    let cell = (i >= 1 && j % 2 == 1).then(|| (i - 1, (j - 1) / 2));
+                    let mut style = Style::default().fg(Color::DarkGray);
+                    let mut ch = ch;
+                    if let Some(cell) = cell {
+                        if t.passenger < 4 && cell == t.landmarks[t.passenger] {
+                            style = Style::default()
+                                .fg(Color::Blue)
+                                .add_modifier(Modifier::BOLD);
+                        }
+                        if cell == t.landmarks[t.destination] {
+                            style = style.fg(Color::Magenta).add_modifier(Modifier::BOLD);
+                        }
+                        if cell == (t.row, t.col) {
+                            let bg = if t.passenger == 4 {
+                                Color::Green
+                            } else {
+                                Color::Yellow
+                            };
+                            style = Style::default().fg(Color::Black).bg(bg);
+                            if ch == ' ' {
+                                ch = if t.passenger == 4 { '▣' } else { '□' };
+                            }
+                        }
+                    } else if ch == '|' {
+                        style = Style::default().fg(Color::White);
+                    }
+                    Span::styled(ch.to_string(), style)
+                })
+                .collect();
+            Line::from(spans)
+        })
+        .collect()
+}

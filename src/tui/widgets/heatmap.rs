@@ -1,0 +1,273 @@
+//! The Q-table: max over actions of Q (or the greedy action) as a heatmap over two
+//! discretised dimensions (the others maximised out), or drawn on the map of a grid world.
+
+use ratatui::Frame;
+use ratatui::layout::Rect;
+use ratatui::style::{Color, Style};
+use ratatui::text::{Line, Span};
+use ratatui::widgets::Paragraph;
+
+use super::{panel, short};
+use crate::agent::QTable;
+use crate::env::{View, grid_state};
+use crate::tui::app::{App, HeatMode};
+
+/// An arrow or letter for an action, from its name.
+pub fn glyph(name: &str) -> char {
+    match name {
+        "left" | "west" | "-1" => '←',
+        "right" | "east" | "+1" => '→',
+        "up" | "north" => '↑',
+        "down" | "south" => '↓',
+        "pickup" => 'P',
+        "dropoff" => 'D',
+        _ => '·',
+    }
+}
+
+/// A colour from cold (low) to hot (high) for `t` in [0, 1].
+pub fn heat(t: f64) -> Color {
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let r = (255.0 * (t * 1.6).min(1.0)) as u8;
+    let g = (255.0 * (1.0 - (2.0 * t - 1.0).abs()).powf(0.8) * 0.85) as u8;
+    let b = (255.0 * (1.0 - t * 1.6).max(0.0)) as u8;
+    Color::Rgb(r, g, b)
+}
+
+fn value_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+        (lo.min(v), hi.max(v))
+    });
+    if hi - lo < 1e-12 {
+        (lo, lo + 1.0)
+    } else {
+        (lo, hi)
+    }
+}
+
+pub fn render(f: &mut Frame, area: Rect, app: &App) {
+    let (Some(info), Some(q)) = (&app.info, &app.q) else {
+        f.render_widget(
+            Paragraph::new("waiting for the table...").block(panel(" Q-table ".into())),
+            area,
+        );
+        return;
+    };
+    let names = &info.spec.action_names;
+    let mode = match app.heat_mode {
+        HeatMode::Value => "max Q",
+        HeatMode::Greedy => "greedy action",
+    };
+    if info.shape.len() >= 2 {
+        render_bins(f, area, app, q, mode);
+    } else if let Some(view) = app.frames.first() {
+        render_grid(f, area, app, q, view, names, mode);
+    } else {
+        f.render_widget(
+            Paragraph::new("waiting for the map...").block(panel(format!(" Q-table · {mode} "))),
+            area,
+        );
+    }
+}
+
+/// A discretised table projected onto two dimensions, two bins per character row (half
+/// blocks), the other dimensions maximised out.
+fn render_bins(f: &mut Frame, area: Rect, app: &App, q: &QTable, mode: &str) {
+    let info = app.info.as_ref().expect("checked");
+    let shape = &info.shape;
+    let dims = shape.len();
+    let dx = app.view_a % dims;
+    let mut dy = app.view_b % dims;
+    if dy == dx {
+        dy = (dx + 1) % dims;
+    }
+    let (nx, ny) = (shape[dx], shape[dy]);
+    let n_actions = q.n_actions();
+    // Best value and its action over every state, per (x, y) cell.
+    let mut best = vec![(f64::NEG_INFINITY, 0usize); nx * ny];
+    let mut idx = vec![0usize; dims];
+    for s in 0..q.n_states() {
+        let mut rest = s;
+        for d in (0..dims).rev() {
+            idx[d] = rest % shape[d];
+            rest /= shape[d];
+        }
+        let row = q.row(s);
+        let a = crate::agent::qtable::argmax(row);
+        let cell = &mut best[idx[dx] * ny + idx[dy]];
+        if row[a] > cell.0 {
+            *cell = (row[a], a);
+        }
+    }
+    let (lo, hi) = value_range(best.iter().map(|c| c.0));
+    let xname = info.spec.obs_names.get(dx).copied().unwrap_or("x");
+    let yname = info.spec.obs_names.get(dy).copied().unwrap_or("y");
+    let title = format!(
+        " Q-table · {mode} over {xname} × {yname} · [{}, {}] ",
+        short(lo),
+        short(hi)
+    );
+    let block = panel(title);
+    let inner = block.inner(area);
+    f.render_widget(block, area);
+    let label_w = 7u16;
+    let width = inner.width.saturating_sub(label_w) as usize;
+    let height = inner.height.saturating_sub(1) as usize;
+    if width == 0 || height == 0 {
+        return;
+    }
+    let cols = width.min(nx * 2).max(1);
+    let rows = height.min(ny.div_ceil(2)).max(1);
+    let centres = |d: usize, i: usize| {
+        info.centres
+            .get(d)
+            .and_then(|c| c.get(i))
+            .copied()
+            .unwrap_or(i as f64)
+    };
+    let cell_at = |c: usize, r2: usize| -> (f64, usize) {
+        let bx = (c * nx / cols).min(nx - 1);
+        let by = (r2 * ny / (rows * 2)).min(ny - 1);
+        best[bx * ny + by]
+    };
+    let mut lines = Vec::with_capacity(rows + 1);
+    for r in 0..rows {
+        // Velocity grows upward: the top text row holds the highest bins.
+        let top = rows * 2 - 1 - 2 * r;
+        let bottom = top - 1;
+        let label = if r == 0 {
+            short(centres(dy, ny - 1))
+        } else if r == rows - 1 {
+            short(centres(dy, 0))
+        } else {
+            String::new()
+        };
+        let mut spans = vec![Span::styled(
+            format!("{label:>6} "),
+            Style::default().fg(Color::DarkGray),
+        )];
+        for c in 0..cols {
+            let (vt, at) = cell_at(c, top);
+            let (vb, _) = cell_at(c, bottom);
+            let t = (vt - lo) / (hi - lo);
+            let b = (vb - lo) / (hi - lo);
+            let span = match app.heat_mode {
+                HeatMode::Value => Span::styled("▀", Style::default().fg(heat(t)).bg(heat(b))),
+                HeatMode::Greedy => Span::styled(
+                    glyph(info.spec.action_names.get(at).copied().unwrap_or("")).to_string(),
+                    Style::default().fg(action_color(at, n_actions)),
+                ),
+            };
+            spans.push(span);
+        }
+        lines.push(Line::from(spans));
+    }
+    let left = short(centres(dx, 0));
+    let right = short(centres(dx, nx - 1));
+    let pad = cols.saturating_sub(left.len() + right.len() + xname.len() + 2);
+    lines.push(Line::styled(
+        format!("{:>7}{left} {xname}{}{right}", "", " ".repeat(pad)),
+        Style::default().fg(Color::DarkGray),
+    ));
+    f.render_widget(Paragraph::new(lines), inner);
+}
+
+fn action_color(a: usize, n: usize) -> Color {
+    const COLORS: [Color; 6] = [
+        Color::LightBlue,
+        Color::LightGreen,
+        Color::LightRed,
+        Color::LightYellow,
+        Color::LightMagenta,
+        Color::LightCyan,
+    ];
+    if n <= COLORS.len() {
+        COLORS[a % COLORS.len()]
+    } else {
+        Color::White
+    }
+}
+
+/// A grid world's table on its own map: the greedy arrow in each cell, coloured by value.
+fn render_grid(
+    f: &mut Frame,
+    area: Rect,
+    app: &App,
+    q: &QTable,
+    view: &View,
+    names: &[&str],
+    mode: &str,
+) {
+    let (rows, cols, tiles): (usize, usize, Vec<u8>) = match view {
+        View::Grid(g) => (g.rows, g.cols, g.tiles.clone()),
+        View::Taxi(_) => (5, 5, vec![b' '; 25]),
+        _ => return,
+    };
+    let cells: Vec<Option<usize>> = (0..rows * cols)
+        .map(|i| grid_state(view, i / cols, i % cols, app.view_a, app.view_b))
+        .collect();
+    let values: Vec<f64> = cells.iter().flatten().map(|&s| q.max(s)).collect();
+    let (lo, hi) = value_range(values.into_iter());
+    let held = match view {
+        View::Taxi(_) => format!(
+            " · passenger {} · destination {} (a, b)",
+            ["R", "G", "Y", "B", "in taxi"][app.view_a % 5],
+            ["R", "G", "Y", "B"][app.view_b % 4]
+        ),
+        View::Grid(g) if g.tiles.contains(&b'W') => format!(" · flag set {} (a)", app.view_a % 8),
+        _ => String::new(),
+    };
+    let block = panel(format!(
+        " Q-table · {mode}{held} · [{}, {}] ",
+        short(lo),
+        short(hi)
+    ));
+    let inner = block.inner(area);
+    f.render_widget(block, area);
+    let wide = inner.width as usize >= cols * 4;
+    let mut lines = Vec::new();
+    for r in 0..rows {
+        let mut spans = Vec::new();
+        for c in 0..cols {
+            let tile = tiles[r * cols + c];
+            let text = match cells[r * cols + c] {
+                None => {
+                    if wide {
+                        " ██ ".to_string()
+                    } else {
+                        "█".to_string()
+                    }
+                }
+                Some(s) => {
+                    let a = q.argmax(s);
+                    let g = glyph(names.get(a).copied().unwrap_or(""));
+                    let mark = match tile {
+                        b'H' | b'C' => 'x',
+                        b'G' => '◎',
+                        _ => g,
+                    };
+                    match app.heat_mode {
+                        HeatMode::Value if wide => format!(
+                            "{:>3} ",
+                            short(q.max(s)).chars().take(3).collect::<String>()
+                        ),
+                        _ if wide => format!(" {mark}  "),
+                        _ => mark.to_string(),
+                    }
+                }
+            };
+            let color =
+                cells[r * cols + c].map_or(Color::DarkGray, |s| heat((q.max(s) - lo) / (hi - lo)));
+            spans.push(Span::styled(
+                text,
+                Style::default().fg(Color::Black).bg(color),
+            ));
+        }
+        lines.push(Line::from(spans));
+    }
+    f.render_widget(Paragraph::new(lines), inner);
+}
