@@ -285,3 +285,97 @@ pub fn format_train_table(results: &[TrainBench]) -> String {
     }
     out
 }
+
+/// Training with the screen attached (drawn on a TestBackend at 200x60, 30 frames a second)
+/// beside the same run headless.
+#[derive(Clone, Debug, Serialize)]
+pub struct TuiBench {
+    pub preset: String,
+    pub episodes: u64,
+    pub headless_steps_per_s: f64,
+    pub tui_steps_per_s: f64,
+    pub ratio: f64,
+    /// Median time to draw one frame of the finished run at 200x60.
+    pub frame_ms_200x60: f64,
+}
+
+fn run_once(
+    config: &crate::config::RunConfig,
+    tag: &str,
+    tui: bool,
+) -> anyhow::Result<(crate::train::Summary, Option<crate::tui::app::App>)> {
+    let dir = std::env::temp_dir().join(format!("rltui-bench-{}-{tag}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let run = crate::io::RunDir::create(&dir)?;
+    let handle = crate::train::spawn(config.clone(), run)?;
+    let result = if tui {
+        let mut terminal = ratatui::Terminal::new(ratatui::backend::TestBackend::new(200, 60))?;
+        let keys = crossbeam_channel::never();
+        let app = crate::tui::drive(&mut terminal, &handle, &keys, true)?;
+        let s = app
+            .finished
+            .clone()
+            .ok_or_else(|| anyhow::anyhow!("{tag}: no summary"))?;
+        (s, Some(app))
+    } else {
+        let mut summary = None;
+        for e in handle.events.iter() {
+            if let crate::train::Event::Finished(s) = e {
+                summary = Some(*s);
+                break;
+            }
+        }
+        (
+            summary.ok_or_else(|| anyhow::anyhow!("{tag}: no summary"))?,
+            None,
+        )
+    };
+    drop(handle.commands);
+    let _ = handle.thread.join();
+    let _ = std::fs::remove_dir_all(&dir);
+    Ok(result)
+}
+
+/// Headless against screen-attached training of `preset` for `episodes`, alternating runs.
+pub fn bench_tui(preset: &str, episodes: u64, repeats: usize) -> anyhow::Result<TuiBench> {
+    use crate::config::{Overrides, Source, load};
+    let overrides = Overrides {
+        episodes: Some(episodes),
+        sets: vec!["eval.episodes=0".into()],
+        ..Default::default()
+    };
+    let config = load(Source::Preset(preset), &overrides)?;
+    let (mut headless, mut tui) = (Vec::new(), Vec::new());
+    let mut last_app = None;
+    for i in 0..repeats.max(1) {
+        headless.push(
+            run_once(&config, &format!("{preset}-h{i}"), false)?
+                .0
+                .steps_per_s,
+        );
+        let (s, app) = run_once(&config, &format!("{preset}-t{i}"), true)?;
+        tui.push(s.steps_per_s);
+        last_app = app;
+    }
+    headless.sort_by(f64::total_cmp);
+    tui.sort_by(f64::total_cmp);
+    let app = last_app.expect("a screen run");
+    let mut terminal = ratatui::Terminal::new(ratatui::backend::TestBackend::new(200, 60))?;
+    let mut times: Vec<f64> = (0..50)
+        .map(|_| {
+            let start = Instant::now();
+            let _ = terminal.draw(|f| crate::tui::ui::draw(f, &app));
+            start.elapsed().as_secs_f64() * 1000.0
+        })
+        .collect();
+    times.sort_by(f64::total_cmp);
+    let (h, t) = (headless[headless.len() / 2], tui[tui.len() / 2]);
+    Ok(TuiBench {
+        preset: preset.to_string(),
+        episodes,
+        headless_steps_per_s: h,
+        tui_steps_per_s: t,
+        ratio: t / h,
+        frame_ms_200x60: times[times.len() / 2],
+    })
+}

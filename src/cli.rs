@@ -68,9 +68,15 @@ pub struct BenchArgs {
     /// Measure headless training of presets instead (beside raw stepping of their envs)
     #[arg(long)]
     pub train: bool,
-    /// Presets to train with --train (repeatable); default: cartpole_q, mountaincar_q, taxi_q
-    #[arg(long = "preset", value_name = "NAME", requires = "train")]
+    /// Measure training with the screen attached (on a test backend) against headless
+    #[arg(long, conflicts_with = "train")]
+    pub tui: bool,
+    /// Presets to train with --train or --tui (repeatable)
+    #[arg(long = "preset", value_name = "NAME")]
     pub presets: Vec<String>,
+    /// Episodes per run with --tui
+    #[arg(long, default_value_t = 200_000)]
+    pub episodes: u64,
     /// Seconds aimed at for one timed run
     #[arg(long, default_value_t = 0.3, value_parser = positive_seconds)]
     pub seconds: f64,

@@ -2,6 +2,7 @@
 
 mod cli;
 
+use std::io::IsTerminal;
 use std::process::ExitCode;
 
 use anyhow::Result;
@@ -48,6 +49,42 @@ fn run(cli: Cli) -> Result<()> {
     }
 }
 
+fn run_tui_bench(args: BenchArgs) -> Result<()> {
+    let presets: Vec<String> = if args.presets.is_empty() {
+        ["mountaincar_q", "cartpole_q", "taxi_q"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect()
+    } else {
+        args.presets
+    };
+    let repeats = (args.repeats as usize).min(5);
+    let mut results = Vec::new();
+    for p in &presets {
+        results.push(bench::bench_tui(p, args.episodes, repeats)?);
+    }
+    if args.json {
+        println!("{}", serde_json::to_string(&results)?);
+    } else {
+        println!(
+            "{:<16} {:>10} {:>12} {:>12} {:>7} {:>14}",
+            "preset", "episodes", "headless/s", "screen/s", "ratio", "frame 200x60"
+        );
+        for r in &results {
+            println!(
+                "{:<16} {:>10} {:>12} {:>12} {:>7.2} {:>11.2} ms",
+                r.preset,
+                r.episodes,
+                bench::human(r.headless_steps_per_s),
+                bench::human(r.tui_steps_per_s),
+                r.ratio,
+                r.frame_ms_200x60
+            );
+        }
+    }
+    Ok(())
+}
+
 fn run_train_bench(args: BenchArgs) -> Result<()> {
     let presets: Vec<String> = if args.presets.is_empty() {
         bench::DEFAULT_TRAIN_PRESETS
@@ -90,6 +127,11 @@ fn run_train(args: TrainArgs) -> Result<()> {
             anyhow::bail!("say what to train: --preset NAME (see `rltui presets`) or --config FILE")
         }
     };
+    if !args.headless && !std::io::stdout().is_terminal() {
+        anyhow::bail!(
+            "there is no terminal on stdout to draw on; add --headless to train without the screen"
+        );
+    }
     let dir = match &config.output.dir {
         Some(d) => std::path::PathBuf::from(d),
         None => RunDir::default_path(&config.name()),
@@ -110,6 +152,9 @@ fn run_train(args: TrainArgs) -> Result<()> {
 fn run_bench(args: BenchArgs) -> Result<()> {
     if args.train {
         return run_train_bench(args);
+    }
+    if args.tui {
+        return run_tui_bench(args);
     }
     let ids: Vec<String> = if args.envs.is_empty() {
         bench::DEFAULT_ENVS.iter().map(|s| s.to_string()).collect()

@@ -196,3 +196,14 @@ fn an_existing_run_folder_is_not_overwritten() {
     );
     assert_eq!(std::fs::read(out.join("metrics.csv")).unwrap(), before);
 }
+
+#[test]
+fn without_a_terminal_the_screen_asks_for_headless_and_writes_nothing() {
+    let dir = temp_dir("no_terminal");
+    let out = dir.join("run");
+    refused(
+        &["--preset", "taxi_q", "--out", out.to_str().unwrap()],
+        &["no terminal on stdout", "--headless"],
+    );
+    assert!(!out.exists(), "no run folder for a run that did not start");
+}

@@ -201,7 +201,8 @@ impl App {
     fn on_event(&mut self, e: Event) -> Vec<Command> {
         match e {
             Event::Started(info) => {
-                self.view_b = if info.shape.len() > 1 { 1 } else { 0 };
+                // The second dimension, or Taxi's destination G.
+                self.view_b = 1;
                 self.info = Some(*info);
                 return vec![Command::Snapshot, Command::Replay];
             }
@@ -289,15 +290,15 @@ impl App {
         if self.editing.is_some() {
             return self.on_edit_key(key);
         }
-        let Some(act) = action(key) else {
+        let act = action(key);
+        if self.help && act != Some(Action::Quit) {
+            // Any key closes the help (and does only that).
+            self.help = false;
+            return vec![];
+        }
+        let Some(act) = act else {
             return vec![];
         };
-        if self.help && act != Action::Quit {
-            self.help = false;
-            if act == Action::Help {
-                return vec![];
-            }
-        }
         match act {
             Action::TogglePause => match self.state() {
                 RunState::Paused => {
@@ -439,5 +440,196 @@ pub fn update(app: &mut App, msg: Msg) -> Vec<Command> {
         Msg::Key(k) => app.on_key(k),
         Msg::Worker(e) => app.on_event(e),
         Msg::Tick => app.on_tick(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::train::stats::Chunk;
+    use ratatui::crossterm::event::{KeyCode, KeyEvent};
+
+    fn key(c: KeyCode) -> Msg {
+        Msg::Key(KeyEvent::from(c))
+    }
+
+    fn progress(episodes: u64, state: RunState, alpha: f64) -> Event {
+        let mut chunk = Chunk::default();
+        chunk.push(-150.0, 150, false);
+        Event::Progress(Progress {
+            episodes,
+            steps: episodes * 150,
+            chunk,
+            epsilon: 0.5,
+            alpha,
+            gamma: 0.99,
+            mean_last100: Some(-150.0),
+            steps_per_s: 1e7,
+            wall_s: 1.0,
+            state,
+            budget: Budget::Episodes(1000),
+        })
+    }
+
+    #[test]
+    fn space_pauses_and_resumes_as_the_worker_reports() {
+        let mut app = App::default();
+        update(&mut app, Msg::Worker(progress(10, RunState::Running, 0.1)));
+        assert_eq!(
+            update(&mut app, key(KeyCode::Char(' '))),
+            vec![Command::Pause]
+        );
+        update(&mut app, Msg::Worker(progress(12, RunState::Paused, 0.1)));
+        assert_eq!(app.state(), RunState::Paused);
+        assert_eq!(
+            update(&mut app, key(KeyCode::Char('n'))),
+            vec![Command::StepEpisode]
+        );
+        assert_eq!(
+            update(&mut app, key(KeyCode::Char(' '))),
+            vec![Command::Resume]
+        );
+        assert_eq!(app.history.points().iter().map(|p| p.count).sum::<u64>(), 2);
+    }
+
+    #[test]
+    fn arrows_select_and_change_parameters_within_their_ranges() {
+        let mut app = App::default();
+        assert!(
+            update(&mut app, key(KeyCode::Right)).is_empty(),
+            "nothing known yet"
+        );
+        update(&mut app, Msg::Worker(progress(1, RunState::Running, 0.1)));
+        assert_eq!(
+            update(&mut app, key(KeyCode::Right)),
+            vec![Command::Set(Param::Alpha, 0.125)]
+        );
+        assert_eq!(
+            update(&mut app, key(KeyCode::Left)),
+            vec![Command::Set(Param::Alpha, 0.08)]
+        );
+        update(&mut app, key(KeyCode::Down));
+        assert_eq!(
+            update(&mut app, key(KeyCode::Char('+'))),
+            vec![Command::Set(Param::Gamma, 1.0)]
+        );
+        update(&mut app, key(KeyCode::Down));
+        update(&mut app, key(KeyCode::Down));
+        assert_eq!(app.selected, 3);
+        assert_eq!(
+            update(&mut app, key(KeyCode::Right)),
+            vec![Command::ExtendBudget(100)]
+        );
+        assert!(update(&mut app, key(KeyCode::Left)).is_empty());
+        assert!(app.status.contains("only grow"));
+        update(&mut app, key(KeyCode::Up));
+        update(&mut app, key(KeyCode::Up));
+        update(&mut app, key(KeyCode::Up));
+        update(&mut app, key(KeyCode::Up));
+        assert_eq!(app.selected, 3, "up wraps around");
+    }
+
+    #[test]
+    fn enter_types_a_value_and_bad_values_are_refused() {
+        let mut app = App::default();
+        update(&mut app, Msg::Worker(progress(1, RunState::Running, 0.1)));
+        update(&mut app, key(KeyCode::Enter));
+        for c in "0.3".chars() {
+            update(&mut app, key(KeyCode::Char(c)));
+        }
+        assert_eq!(app.editing.as_deref(), Some("0.3"));
+        assert_eq!(
+            update(&mut app, key(KeyCode::Enter)),
+            vec![Command::Set(Param::Alpha, 0.3)]
+        );
+        update(&mut app, key(KeyCode::Enter));
+        for c in "7".chars() {
+            update(&mut app, key(KeyCode::Char(c)));
+        }
+        assert!(update(&mut app, key(KeyCode::Enter)).is_empty());
+        assert!(app.status.contains("alpha must be in"), "{}", app.status);
+        update(&mut app, key(KeyCode::Enter));
+        update(&mut app, key(KeyCode::Esc));
+        assert!(
+            app.editing.is_none() && !app.quitting,
+            "esc leaves editing, not the program"
+        );
+    }
+
+    #[test]
+    fn quit_waits_for_the_worker_to_finish_the_folder() {
+        let mut app = App::default();
+        assert_eq!(
+            update(&mut app, key(KeyCode::Char('q'))),
+            vec![Command::Quit]
+        );
+        assert!(!app.should_exit());
+        let summary = Summary {
+            preset: None,
+            env: "Taxi-v3".into(),
+            agent: "q_learning".into(),
+            seed: 0,
+            episodes: 1,
+            steps: 1,
+            wall_s: 0.0,
+            steps_per_s: 0.0,
+            train_mean_return_last100: None,
+            stopped: "quit".into(),
+            eval: None,
+            planning: None,
+            run_dir: "runs/x".into(),
+        };
+        update(&mut app, Msg::Worker(Event::Finished(Box::new(summary))));
+        assert!(app.should_exit());
+        assert_eq!(app.state(), RunState::Done);
+    }
+
+    #[test]
+    fn keys_for_views_help_export_and_smoothing() {
+        let mut app = App::default();
+        update(&mut app, key(KeyCode::Char('?')));
+        assert!(app.help);
+        update(&mut app, key(KeyCode::Char('x')));
+        assert!(!app.help);
+        let formats: Vec<Vec<Command>> = (0..4)
+            .map(|_| update(&mut app, key(KeyCode::Char('e'))))
+            .collect();
+        assert_eq!(formats[0], vec![Command::Export("npy".into())]);
+        assert_eq!(formats[1], vec![Command::Export("csv".into())]);
+        assert_eq!(formats[2], vec![Command::Export("json".into())]);
+        assert_eq!(formats[3], vec![Command::Export("npy".into())]);
+        update(&mut app, key(KeyCode::Tab));
+        assert_eq!(app.heat_mode, HeatMode::Greedy);
+        update(&mut app, key(KeyCode::Char('.')));
+        assert_eq!(app.smoothing, 0.7);
+        for _ in 0..10 {
+            update(&mut app, key(KeyCode::Char(',')));
+        }
+        assert_eq!(app.smoothing, 0.0);
+        update(&mut app, key(KeyCode::Char(']')));
+        assert_eq!(app.speed, 4);
+    }
+
+    #[test]
+    fn ticks_ask_for_snapshots_and_replays_and_play_frames() {
+        let mut app = App::default();
+        let mut asked = Vec::new();
+        for _ in 0..(2 * TICKS_PER_S + 1) {
+            asked.extend(update(&mut app, Msg::Tick));
+        }
+        assert!(asked.contains(&Command::Snapshot));
+        assert_eq!(asked.iter().filter(|c| **c == Command::Replay).count(), 1);
+        let view = View::MountainCar {
+            position: -0.5,
+            velocity: 0.0,
+            min: -1.2,
+            max: 0.6,
+            goal: 0.5,
+        };
+        update(&mut app, Msg::Worker(Event::Frames(vec![view.clone(); 5])));
+        for _ in 0..TICKS_PER_S {
+            update(&mut app, Msg::Tick);
+        }
+        assert_eq!(app.frame, 4, "played to the last frame");
     }
 }

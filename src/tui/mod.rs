@@ -35,7 +35,7 @@ pub fn run(config: RunConfig, run: RunDir) -> Result<Summary> {
     let mut terminal = ratatui::try_init().context("cannot set up the terminal")?;
     let stop = Arc::new(AtomicBool::new(false));
     let keys = spawn_input(stop.clone());
-    let result = event_loop(&mut terminal, &handle, &keys);
+    let result = drive(&mut terminal, &handle, &keys, false);
     stop.store(true, Ordering::Relaxed);
     ratatui::restore();
     let (summary, failure) = match result {
@@ -80,11 +80,18 @@ fn spawn_input(stop: Arc<AtomicBool>) -> Receiver<TermEvent> {
     rx
 }
 
-fn event_loop(
-    terminal: &mut ratatui::DefaultTerminal,
+/// The render loop on any backend (a real terminal, or a TestBackend for benchmarks): keys,
+/// worker events and ticks in, frames out. With `exit_when_done` it returns as soon as the run
+/// has finished, without waiting for the user.
+pub fn drive<B: ratatui::backend::Backend>(
+    terminal: &mut ratatui::Terminal<B>,
     handle: &Handle,
     keys: &Receiver<TermEvent>,
-) -> Result<App> {
+    exit_when_done: bool,
+) -> Result<App>
+where
+    B::Error: Send + Sync + 'static,
+{
     let mut app = App::default();
     let ticker = tick(Duration::from_millis(1000 / TICKS_PER_S));
     let send = |cmds: Vec<train::Command>| {
@@ -124,7 +131,7 @@ fn event_loop(
                 terminal.draw(|f| ui::draw(f, &app))?;
             }
         }
-        if app.should_exit() {
+        if app.should_exit() || (exit_when_done && app.finished.is_some()) {
             terminal.draw(|f| ui::draw(f, &app))?;
             break;
         }

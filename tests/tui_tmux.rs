@@ -1,0 +1,125 @@
+//! The real program in a real terminal, driven as a person would: tmux types the keys and
+//! reads the screen. Skipped, with the reason printed, where tmux is not installed.
+
+mod common;
+
+use std::path::Path;
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+struct Session(String);
+
+impl Drop for Session {
+    fn drop(&mut self) {
+        let _ = Command::new("tmux")
+            .args(["kill-session", "-t", &self.0])
+            .output();
+    }
+}
+
+fn tmux(args: &[&str]) -> String {
+    let out = Command::new("tmux").args(args).output().expect("tmux runs");
+    String::from_utf8_lossy(&out.stdout).to_string()
+}
+
+fn screen(s: &Session) -> String {
+    tmux(&["capture-pane", "-p", "-t", &s.0])
+}
+
+fn wait_for(s: &Session, what: &str, secs: u64) -> String {
+    let start = Instant::now();
+    loop {
+        let text = screen(s);
+        if text.contains(what) {
+            return text;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(secs),
+            "no `{what}` on screen:\n{text}"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}
+
+fn episode_counter(text: &str) -> String {
+    let line = text.lines().next().unwrap_or_default();
+    line.split_whitespace()
+        .skip_while(|w| *w != "ep")
+        .nth(1)
+        .unwrap_or_default()
+        .to_string()
+}
+
+#[test]
+fn a_person_pauses_changes_alpha_saves_and_quits() {
+    if Command::new("tmux").arg("-V").output().is_err() {
+        println!("skipped: tmux is not installed (the CI script installs it)");
+        return;
+    }
+    let dir = common::temp_dir("tmux_session");
+    let run = dir.join("run");
+    let name = format!("rltui-test-{}", std::process::id());
+    let cmd = format!(
+        "{} --preset mountaincar_q --episodes 200000000 --out {}; echo EXIT=$?; sleep 30",
+        env!("CARGO_BIN_EXE_rltui"),
+        run.display()
+    );
+    tmux(&[
+        "new-session",
+        "-d",
+        "-s",
+        &name,
+        "-x",
+        "110",
+        "-y",
+        "32",
+        &cmd,
+    ]);
+    let s = Session(name);
+
+    let first = wait_for(&s, "RUNNING", 20);
+    for panel in [
+        "return",
+        "epsilon",
+        "parameters",
+        "Q-table",
+        "environment",
+        "mountaincar_q",
+    ] {
+        assert!(first.contains(panel), "no {panel}:\n{first}");
+    }
+
+    tmux(&["send-keys", "-t", &s.0, "Space"]);
+    let paused = wait_for(&s, "PAUSED", 10);
+    let at = episode_counter(&paused);
+    std::thread::sleep(Duration::from_millis(1200));
+    assert_eq!(
+        episode_counter(&screen(&s)),
+        at,
+        "the counter moved while paused"
+    );
+
+    tmux(&["send-keys", "-t", &s.0, "Right"]);
+    wait_for(&s, "set alpha 0.1 → 0.125", 10);
+    wait_for(&s, "0.1250", 10);
+
+    tmux(&["send-keys", "-t", &s.0, "s"]);
+    wait_for(&s, "saved", 10);
+    assert!(Path::new(&run.join("qtable.npy")).exists());
+
+    tmux(&["send-keys", "-t", &s.0, "q"]);
+    let end = wait_for(&s, "EXIT=0", 20);
+    assert!(
+        !end.contains("\u{1b}["),
+        "escape sequences left on screen:\n{end}"
+    );
+    assert!(end.contains("run folder:"), "{end}");
+    assert!(
+        !end.contains("PAUSED"),
+        "the alternate screen was left:\n{end}"
+    );
+
+    let events = std::fs::read_to_string(run.join("events.csv")).unwrap();
+    assert!(events.contains(",set,alpha,0.1,0.125,"), "{events}");
+    assert!(run.join("summary.json").exists());
+}
