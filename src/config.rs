@@ -159,6 +159,20 @@ pub struct TrainConfig {
     pub stop_mean: Option<f64>,
     #[serde(default = "default_stop_window")]
     pub stop_window: u64,
+    /// Parameter changes to apply at given episodes: what a screen session recorded in
+    /// `events.csv`, replayed, so the same seed and changes give the same run.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub changes: Vec<ScheduledChange>,
+}
+
+/// `{ episode = 1834, key = "alpha", value = 0.2 }`: set a parameter when `episode` episodes
+/// are done.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScheduledChange {
+    pub episode: u64,
+    pub key: String,
+    pub value: f64,
 }
 
 fn default_stop_window() -> u64 {
@@ -173,6 +187,7 @@ impl Default for TrainConfig {
             seed: 0,
             stop_mean: None,
             stop_window: default_stop_window(),
+            changes: Vec::new(),
         }
     }
 }
@@ -265,6 +280,8 @@ enum Ty {
     Schedule,
     /// Any table (checked by the environment itself).
     AnyTable,
+    /// A list of `{ episode, key, value }` tables.
+    Changes,
     Choice(&'static [&'static str]),
 }
 
@@ -304,6 +321,7 @@ const SCHEMA: &[(&str, Ty)] = &[
     ("train.seed", Ty::Int),
     ("train.stop_mean", Ty::Float),
     ("train.stop_window", Ty::Int),
+    ("train.changes", Ty::Changes),
     ("eval.episodes", Ty::Int),
     ("eval.epsilon", Ty::Float),
     ("eval.seed", Ty::Int),
@@ -448,6 +466,44 @@ fn check_leaf(path: &str, ty: Ty, v: &mut Value) -> Result<(), ConfigError> {
             Value::Array(items) if items.iter().all(Value::is_integer) => {}
             other => return wrong("a whole number or a list of them such as [20, 20]", other),
         },
+        Ty::Changes => {
+            let example = "[{ episode = 100, key = \"alpha\", value = 0.2 }]";
+            let Value::Array(items) = v else {
+                return wrong(&format!("a list such as {example}"), v);
+            };
+            for (i, item) in items.iter_mut().enumerate() {
+                let Value::Table(t) = item else {
+                    return err(format!("`{path}[{i}]` must be a table such as {example}"));
+                };
+                for k in t.keys() {
+                    if !["episode", "key", "value"].contains(&k.as_str()) {
+                        return err(format!(
+                            "`{path}[{i}].{k}` is not a field; a change has episode, key and value"
+                        ));
+                    }
+                }
+                match t.get("episode") {
+                    Some(Value::Integer(e)) if *e >= 0 => {}
+                    _ => return err(format!("`{path}[{i}].episode` must be a whole number")),
+                }
+                match t.get("key").and_then(Value::as_str) {
+                    Some("alpha" | "gamma" | "epsilon") => {}
+                    _ => {
+                        return err(format!(
+                            "`{path}[{i}].key` must be \"alpha\", \"gamma\" or \"epsilon\""
+                        ));
+                    }
+                }
+                match t.get_mut("value") {
+                    Some(Value::Integer(x)) => {
+                        let f = *x as f64;
+                        t.insert("value".into(), Value::Float(f));
+                    }
+                    Some(Value::Float(_)) => {}
+                    _ => return err(format!("`{path}[{i}].value` must be a number")),
+                }
+            }
+        }
         Ty::AnyTable => {
             if !v.is_table() {
                 return wrong("a table such as { is_slippery = false }", v);
@@ -681,6 +737,7 @@ pub fn load(source: Source, overrides: &Overrides) -> Result<RunConfig, ConfigEr
     if preset.is_some() {
         config.preset = preset;
     }
+    config.train.changes.sort_by_key(|c| c.episode);
     config.validate()?;
     Ok(config)
 }

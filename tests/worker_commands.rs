@@ -127,3 +127,52 @@ fn save_writes_the_table_and_says_where() {
     wait_for(&h, |e| matches!(e, Event::Finished(_)));
     h.thread.join().unwrap().unwrap();
 }
+
+#[test]
+fn a_steered_run_replays_exactly_from_its_recorded_changes() {
+    // Steer a run by hand: pause, change alpha, resume.
+    let (h, dir) = start("steered", "cartpole_sarsa", 1500);
+    h.commands.send(Command::Pause).unwrap();
+    let Event::Progress(p) = wait_for(
+        &h,
+        |e| matches!(e, Event::Progress(p) if p.state == RunState::Paused),
+    ) else {
+        unreachable!()
+    };
+    h.commands.send(Command::Set(Param::Alpha, 0.3)).unwrap();
+    h.commands.send(Command::Resume).unwrap();
+    wait_for(&h, |e| matches!(e, Event::Finished(_)));
+    h.thread.join().unwrap().unwrap();
+
+    // Replay it from the config with the change the first run recorded.
+    let replay = common::temp_dir("steered_replay").join("run");
+    let change = format!(
+        "train.changes=[{{ episode = {}, key = \"alpha\", value = 0.3 }}]",
+        p.episodes
+    );
+    let out = common::rltui(&[
+        "--headless",
+        "--preset",
+        "cartpole_sarsa",
+        "--episodes",
+        "1500",
+        "--set",
+        &change,
+        "--out",
+        replay.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let strip = |d: &std::path::Path| -> Vec<String> {
+        std::fs::read_to_string(d.join("metrics.csv"))
+            .unwrap()
+            .lines()
+            .map(|l| l.rsplit_once(',').unwrap().0.to_string())
+            .collect()
+    };
+    assert_eq!(strip(&dir), strip(&replay));
+    let events = std::fs::read_to_string(replay.join("events.csv")).unwrap();
+    assert!(
+        events.contains(&format!("{},", p.episodes)) && events.contains(",set,alpha,0.1,0.3,"),
+        "{events}"
+    );
+}

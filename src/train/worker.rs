@@ -151,6 +151,8 @@ struct Trainer {
     step_once: bool,
     stopped: Option<&'static str>,
     last_success: bool,
+    /// The next of `config.train.changes` to apply.
+    next_change: usize,
 }
 
 impl Trainer {
@@ -239,6 +241,7 @@ impl Trainer {
             step_once: false,
             stopped: None,
             last_success: false,
+            next_change: 0,
         })
     }
 
@@ -277,6 +280,7 @@ impl Trainer {
         let mut ep = Episode::default();
         loop {
             if !ep.active {
+                self.scheduled_changes()?;
                 self.boundary(env)?;
                 if self.stopped.is_some() {
                     break;
@@ -384,6 +388,23 @@ impl Trainer {
     }
 
     // ------------------------------------------------------------------------ boundaries
+
+    /// Applies the config's changes due at this episode (a replay of a steered run).
+    fn scheduled_changes(&mut self) -> Result<()> {
+        while let Some(c) = self.config.train.changes.get(self.next_change) {
+            if c.episode > self.episodes {
+                break;
+            }
+            let param = match c.key.as_str() {
+                "alpha" => Param::Alpha,
+                "gamma" => Param::Gamma,
+                _ => Param::Epsilon,
+            };
+            self.next_change += 1;
+            self.set_param(param, c.value)?;
+        }
+        Ok(())
+    }
 
     /// At an episode boundary: every few dozen episodes, or when paused, look at the clock
     /// and the commands.
