@@ -33,8 +33,10 @@ const CHECK_EVERY_EPISODES: u64 = 64;
 const CHECK_EVERY_STEPS: u64 = 1 << 18;
 /// Progress events at most this often.
 const PROGRESS_PERIOD: Duration = Duration::from_millis(40);
-/// A replayed episode keeps at most this many frames.
-const MAX_FRAMES: usize = 5_000;
+/// A replayed episode keeps at most this many frames (fewer without a time limit, where an
+/// early greedy policy can go round in circles for ever).
+const MAX_FRAMES: usize = 1_000;
+const MAX_FRAMES_UNLIMITED: usize = 300;
 /// Salts that give the agent and the environment different streams from one seed.
 const AGENT_SALT: u64 = 0xA6E7_5A17;
 
@@ -676,7 +678,12 @@ impl Trainer {
         let env = self.eval_env.as_mut();
         let mut obs = env.reset(None);
         let mut frames = vec![env.view()];
-        while frames.len() < MAX_FRAMES {
+        let cap = if env.spec().max_episode_steps.is_some() {
+            MAX_FRAMES
+        } else {
+            MAX_FRAMES_UNLIMITED
+        };
+        while frames.len() < cap {
             let a = if self.agent.kind() == AgentKind::Random {
                 use rand::RngExt;
                 self.rng.random_range(0..q.n_actions())

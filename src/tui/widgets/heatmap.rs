@@ -120,8 +120,11 @@ fn render_bins(f: &mut Frame, area: Rect, app: &App, q: &QTable, mode: &str) {
     if width == 0 || height == 0 {
         return;
     }
-    let cols = width.min(nx * 2).max(1);
-    let rows = height.min(ny.div_ceil(2)).max(1);
+    // Small tables are scaled up (several characters per bin), large ones sampled down.
+    let kx = (width / nx).clamp(1, 6);
+    let ky = ((2 * height) / ny).clamp(1, 4);
+    let cols = width.min(nx * kx).max(1);
+    let rows = height.min((ny * ky).div_ceil(2)).max(1);
     let centres = |d: usize, i: usize| {
         info.centres
             .get(d)
@@ -228,7 +231,7 @@ fn render_grid(
     ));
     let inner = block.inner(area);
     f.render_widget(block, area);
-    let wide = inner.width as usize >= cols * 4;
+    let wide = inner.width as usize >= cols * 5;
     let mut lines = Vec::new();
     for r in 0..rows {
         let mut spans = Vec::new();
@@ -251,11 +254,10 @@ fn render_grid(
                         _ => g,
                     };
                     match app.heat_mode {
-                        HeatMode::Value if wide => format!(
-                            "{:>3} ",
-                            short(q.max(s)).chars().take(3).collect::<String>()
-                        ),
-                        _ if wide => format!(" {mark}  "),
+                        HeatMode::Value if wide => {
+                            format!("{:>4.1} ", q.max(s)).chars().take(5).collect()
+                        }
+                        _ if wide => format!("  {mark}  "),
                         _ => mark.to_string(),
                     }
                 }
