@@ -132,8 +132,10 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
     }
 }
 
-fn tile_style(t: u8) -> (char, Style) {
+/// A tile's look. `F` is a flag in the Maze (which has walls) and frozen ice in FrozenLake.
+fn tile_style(t: u8, maze: bool) -> (char, Style) {
     match t {
+        b'F' if !maze => ('·', Style::default().fg(Color::Cyan)),
         b'H' => ('○', Style::default().fg(Color::Blue)),
         b'C' => ('▒', Style::default().fg(Color::Red)),
         b'G' => (
@@ -150,6 +152,7 @@ fn tile_style(t: u8) -> (char, Style) {
 }
 
 fn grid_lines(g: &GridView) -> Vec<Line<'static>> {
+    let maze = g.tiles.contains(&b'W');
     (0..g.rows)
         .map(|r| {
             Line::from(
@@ -165,7 +168,7 @@ fn grid_lines(g: &GridView) -> Vec<Line<'static>> {
                         } else if g.collected.contains(&(r, c)) {
                             ('✓', Style::default().fg(Color::Green))
                         } else {
-                            tile_style(g.tile(r, c))
+                            tile_style(g.tile(r, c), maze)
                         };
                         Span::styled(format!("{ch} "), style)
                     })
