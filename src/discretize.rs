@@ -20,18 +20,23 @@ pub enum Mode {
 }
 
 /// Axes with fewer edges than this are searched in a padded array of this size.
-const SMALL: usize = 8;
+const SMALL: usize = 32;
 
-/// `np.digitize` over at most seven sorted edges padded with +inf: a branch-free binary
-/// search, three comparisons. NaN goes last, as numpy sorts it.
+/// `np.digitize` over at most 31 sorted edges padded with +inf: a branch-free binary search,
+/// five comparisons. NaN goes last, as numpy sorts it.
 #[inline(always)]
 fn small_bin(p: &[f64; SMALL], len: usize, x: f64) -> usize {
     if x.is_nan() {
         return len;
     }
-    let mut k = if p[3] <= x { 4 } else { 0 };
-    k += if p[(k + 1) & 7] <= x { 2 } else { 0 };
-    k += if p[k & 7] <= x { 1 } else { 0 };
+    let mut k = 0;
+    for step in [16, 8, 4, 2, 1] {
+        k += if p[(k + step - 1) & (SMALL - 1)] <= x {
+            step
+        } else {
+            0
+        };
+    }
     k
 }
 
@@ -40,8 +45,7 @@ fn small_bin(p: &[f64; SMALL], len: usize, x: f64) -> usize {
 enum Axis {
     Edges {
         edges: Vec<f64>,
-        /// Up to `SMALL` edges padded with +inf: counting them is a few branch-free vector
-        /// compares, cheaper than any search for the bin counts reports use.
+        /// Up to `SMALL - 1` edges padded with +inf, for the branch-free search.
         small: Option<[f64; SMALL]>,
         /// First edge and spacing, for an O(1) first guess that the edges then correct.
         first: f64,
