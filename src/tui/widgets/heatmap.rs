@@ -240,7 +240,7 @@ fn render_grid(
             let text = match cells[r * cols + c] {
                 None => {
                     if wide {
-                        " ██ ".to_string()
+                        " ███ ".to_string()
                     } else {
                         "█".to_string()
                     }
