@@ -46,7 +46,7 @@ enum Axis {
     Edges {
         edges: Vec<f64>,
         /// Up to `SMALL - 1` edges padded with +inf, for the branch-free search.
-        small: Option<[f64; SMALL]>,
+        small: Option<Box<[f64; SMALL]>>,
         /// First edge and spacing, for an O(1) first guess that the edges then correct.
         first: f64,
         inv_step: f64,
@@ -211,7 +211,7 @@ impl Discretizer {
                     };
                     let step = (hi - lo) / if mode == Mode::Bins { n } else { n - 1 } as f64;
                     let small = (edges.len() < SMALL).then(|| {
-                        let mut padded = [f64::INFINITY; SMALL];
+                        let mut padded = Box::new([f64::INFINITY; SMALL]);
                         padded[..edges.len()].copy_from_slice(&edges);
                         padded
                     });
@@ -259,7 +259,7 @@ impl Discretizer {
                     small: Some(p),
                     edges,
                     ..
-                } => Some((*p, edges.len(), stride)),
+                } => Some((**p, edges.len(), stride)),
                 _ => None,
             })
             .collect();
