@@ -4,7 +4,7 @@
 use std::io::{IsTerminal, Write};
 use std::time::{Duration, Instant};
 
-use anyhow::{Result, bail};
+use anyhow::Result;
 
 use crate::bench::human;
 use crate::train::{Budget, Event, Handle, Progress, Summary};
@@ -91,17 +91,7 @@ pub fn follow(handle: Handle) -> Result<Summary> {
     if tty {
         let _ = writeln!(err);
     }
-    drop(handle.commands);
-    let joined = handle
-        .thread
-        .join()
-        .map_err(|_| anyhow::anyhow!("the training thread panicked"))?;
-    match (summary, failure, joined) {
-        (Some(s), _, _) => Ok(s),
-        (None, _, Err(e)) => Err(e),
-        (None, Some(msg), _) => bail!("{msg}"),
-        (None, None, Ok(s)) => Ok(s),
-    }
+    handle.conclude(summary, failure)
 }
 
 /// The lines printed at the end of a headless run.

@@ -47,6 +47,24 @@ pub struct Handle {
     pub thread: JoinHandle<Result<Summary>>,
 }
 
+impl Handle {
+    /// Waits for the worker to end and gives the run's summary: the one a watcher received,
+    /// else the thread's own result, else the failure the watcher saw.
+    pub fn conclude(self, summary: Option<Summary>, failure: Option<String>) -> Result<Summary> {
+        drop(self.commands);
+        let joined = self
+            .thread
+            .join()
+            .map_err(|_| anyhow::anyhow!("the training thread panicked"))?;
+        match (summary, failure, joined) {
+            (Some(s), _, _) => Ok(s),
+            (None, _, Err(e)) => Err(e),
+            (None, Some(msg), _) => anyhow::bail!("{msg}"),
+            (None, None, Ok(s)) => Ok(s),
+        }
+    }
+}
+
 /// Starts training `config` into `run` on a new thread.
 pub fn spawn(config: RunConfig, run: RunDir) -> Result<Handle> {
     let (cmd_tx, cmd_rx) = unbounded();

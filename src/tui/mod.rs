@@ -45,17 +45,7 @@ pub fn run(config: RunConfig, run: RunDir) -> Result<Summary> {
             (None, Some(format!("{e:#}")))
         }
     };
-    drop(handle.commands);
-    let joined = handle
-        .thread
-        .join()
-        .map_err(|_| anyhow::anyhow!("the training thread panicked"))?;
-    match (summary, failure, joined) {
-        (Some(s), _, _) => Ok(s),
-        (None, _, Err(e)) => Err(e),
-        (None, Some(msg), _) => bail!("{msg}"),
-        (None, None, Ok(s)) => Ok(s),
-    }
+    handle.conclude(summary, failure)
 }
 
 /// Reads terminal events on their own thread, so the loop can `select!` over them.
