@@ -168,7 +168,21 @@ impl App {
         vec![Command::Set(param, value)]
     }
 
+    /// Whether the worker still listens; says why not in the status line.
+    fn worker_listens(&mut self) -> bool {
+        if self.state() == RunState::Done {
+            self.status =
+                "the run has finished; start it again with a larger --episodes to train longer"
+                    .into();
+            return false;
+        }
+        true
+    }
+
     fn step_param(&mut self, up: bool) -> Vec<Command> {
+        if !self.worker_listens() {
+            return vec![];
+        }
         let Some(v) = self.param_value(self.selected) else {
             return vec![];
         };
@@ -264,6 +278,9 @@ impl App {
             }
             KeyCode::Enter => {
                 let text = self.editing.take().unwrap_or_default();
+                if !self.worker_listens() {
+                    return vec![];
+                }
                 return match text.trim().parse::<f64>() {
                     Ok(v) => self.set(self.selected, v),
                     Err(_) => {
@@ -309,7 +326,10 @@ impl App {
                     self.status = "paused".into();
                     vec![Command::Pause]
                 }
-                RunState::Done => vec![],
+                RunState::Done => {
+                    self.worker_listens();
+                    vec![]
+                }
             },
             Action::StepEpisode => {
                 if self.state() == RunState::Paused {
@@ -337,6 +357,7 @@ impl App {
                 );
                 vec![]
             }
+            Action::Save | Action::Export | Action::Replay if !self.worker_listens() => vec![],
             Action::Save => vec![Command::Save],
             Action::Export => {
                 let format = ["npy", "csv", "json"][self.export_next % 3];
@@ -582,6 +603,10 @@ mod tests {
         update(&mut app, Msg::Worker(Event::Finished(Box::new(summary))));
         assert!(app.should_exit());
         assert_eq!(app.state(), RunState::Done);
+        // A finished worker no longer listens: no silent no-ops, a message instead.
+        assert!(update(&mut app, key(KeyCode::Right)).is_empty());
+        assert!(update(&mut app, key(KeyCode::Char('s'))).is_empty());
+        assert!(app.status.contains("has finished"), "{}", app.status);
     }
 
     #[test]
