@@ -176,3 +176,35 @@ fn a_steered_run_replays_exactly_from_its_recorded_changes() {
         "{events}"
     );
 }
+
+#[test]
+fn a_lingering_worker_trains_on_when_the_budget_grows_after_the_end() {
+    let dir = common::temp_dir("linger").join("run");
+    let overrides = Overrides {
+        episodes: Some(200),
+        ..Default::default()
+    };
+    let config = load(Source::Preset("taxi_q"), &overrides).unwrap();
+    let h = rltui::train::spawn_with(config, RunDir::create(&dir).unwrap(), true).unwrap();
+    let Event::Finished(first) = wait_for(&h, |e| matches!(e, Event::Finished(_))) else {
+        unreachable!()
+    };
+    assert_eq!(first.episodes, 200);
+    h.commands.send(Command::ExtendBudget(300)).unwrap();
+    let Event::Finished(second) = wait_for(&h, |e| matches!(e, Event::Finished(_))) else {
+        unreachable!()
+    };
+    assert_eq!(second.episodes, 500);
+    assert!(second.steps > first.steps);
+    h.commands.send(Command::Quit).unwrap();
+    let summary = h.thread.join().unwrap().unwrap();
+    assert_eq!(summary.episodes, 500);
+    let saved: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(saved["episodes"], 500);
+    let events = std::fs::read_to_string(dir.join("events.csv")).unwrap();
+    assert!(
+        events.contains(",extend,budget,200 episodes,500 episodes,"),
+        "{events}"
+    );
+}

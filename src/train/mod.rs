@@ -12,4 +12,4 @@ mod worker;
 pub use protocol::{Budget, Change, Command, Event, Param, Progress, RunInfo, RunState};
 pub use state_map::StateMap;
 pub use summary::Summary;
-pub use worker::{Handle, spawn};
+pub use worker::{Handle, spawn, spawn_with};

@@ -84,6 +84,8 @@ pub struct RunInfo {
     pub budget: Budget,
     pub run_dir: PathBuf,
     pub seed: u64,
+    /// Whether the worker stays after the run has finished, to train on when the budget grows.
+    pub lingers: bool,
     /// Schedules as text, for the parameter panel.
     pub alpha_schedule: String,
     pub epsilon_schedule: String,

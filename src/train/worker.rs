@@ -65,14 +65,21 @@ impl Handle {
     }
 }
 
-/// Starts training `config` into `run` on a new thread.
+/// Starts training `config` into `run` on a new thread; it ends when the run does.
 pub fn spawn(config: RunConfig, run: RunDir) -> Result<Handle> {
+    spawn_with(config, run, false)
+}
+
+/// As [`spawn`]; with `linger`, a finished worker (folder complete, summary sent) stays to take
+/// commands: a budget extension trains on from where it stopped, a quit ends it. The screen
+/// uses this, so a run that finished in a blink can be continued from the keyboard.
+pub fn spawn_with(config: RunConfig, run: RunDir, linger: bool) -> Result<Handle> {
     let (cmd_tx, cmd_rx) = unbounded();
     let (evt_tx, evt_rx) = bounded(1024);
     let thread = std::thread::Builder::new()
         .name("rltui-worker".into())
         .spawn(move || {
-            let result = run_worker(config, run, cmd_rx, evt_tx.clone());
+            let result = run_worker(config, run, cmd_rx, evt_tx.clone(), linger);
             if let Err(e) = &result {
                 let _ = evt_tx.send(Event::Failed(format!("{e:#}")));
             }
@@ -91,6 +98,7 @@ fn run_worker(
     run: RunDir,
     cmd: Receiver<Command>,
     events: Sender<Event>,
+    linger: bool,
 ) -> Result<Summary> {
     let kwargs = config.env_kwargs()?;
     let id = config.env.id.clone();
@@ -99,6 +107,7 @@ fn run_worker(
         run,
         cmd,
         events,
+        linger,
     };
     make_with(&id, &kwargs, visitor)?
 }
@@ -108,6 +117,7 @@ struct Start {
     run: RunDir,
     cmd: Receiver<Command>,
     events: Sender<Event>,
+    linger: bool,
 }
 
 impl EnvVisitor for Start {
@@ -118,6 +128,7 @@ impl EnvVisitor for Start {
             env.set_max_episode_steps((limit > 0).then_some(limit));
         }
         let mut t = Trainer::new(self.config, &env, self.run, self.cmd, self.events)?;
+        t.linger = self.linger;
         t.run(&mut env)
     }
 }
@@ -173,6 +184,8 @@ struct Trainer {
     last_success: bool,
     /// The next of `config.train.changes` to apply.
     next_change: usize,
+    /// Stay after the run has finished, for a budget extension or a quit.
+    linger: bool,
 }
 
 impl Trainer {
@@ -262,6 +275,7 @@ impl Trainer {
             stopped: None,
             last_success: false,
             next_change: 0,
+            linger: false,
         })
     }
 
@@ -279,6 +293,7 @@ impl Trainer {
             budget: self.budget,
             run_dir: self.run.path().to_path_buf(),
             seed: self.config.train.seed,
+            lingers: self.linger && !self.config.agent.kind.is_planning(),
             alpha_schedule: self.config.agent.alpha.describe(),
             epsilon_schedule: self.config.agent.epsilon.describe(),
         }
@@ -290,8 +305,36 @@ impl Trainer {
         if self.config.agent.kind.is_planning() {
             return self.plan();
         }
-        self.train(env)?;
-        self.finish(None)
+        loop {
+            self.train(env)?;
+            let summary = self.finish(None)?;
+            if !self.linger || self.stopped == Some("quit") || !self.wait_for_more(env)? {
+                return Ok(summary);
+            }
+        }
+    }
+
+    /// After a finished run: applies commands until a budget extension (train on: true) or a
+    /// quit or a closed channel (false).
+    fn wait_for_more<E: Env>(&mut self, env: &mut E) -> Result<bool> {
+        loop {
+            let Ok(cmd) = self.cmd.recv() else {
+                return Ok(false);
+            };
+            match cmd {
+                Command::Quit => return Ok(false),
+                Command::ExtendBudget(n) => {
+                    self.apply(Command::ExtendBudget(n), env)?;
+                    self.stopped = None;
+                    self.paused = false;
+                    self.segment = Instant::now();
+                    self.send_progress(true);
+                    return Ok(true);
+                }
+                Command::Pause | Command::Resume | Command::StepEpisode => {}
+                other => self.apply(other, env)?,
+            }
+        }
     }
 
     // ------------------------------------------------------------------------ the hot path

@@ -170,7 +170,8 @@ impl App {
 
     /// Whether the worker still listens; says why not in the status line.
     fn worker_listens(&mut self) -> bool {
-        if self.state() == RunState::Done {
+        let lingers = self.info.as_ref().is_some_and(|i| i.lingers) && self.failed.is_none();
+        if self.state() == RunState::Done && !lingers {
             self.status =
                 "the run has finished; start it again with a larger --episodes to train longer"
                     .into();
@@ -221,6 +222,10 @@ impl App {
                 return vec![Command::Snapshot, Command::Replay];
             }
             Event::Progress(p) => {
+                if p.state != RunState::Done && self.finished.is_some() && !self.quitting {
+                    // The budget grew after the run had finished: it trains on.
+                    self.finished = None;
+                }
                 if p.chunk.episodes > 0 {
                     self.history.push(p.episodes, &p.chunk, p.epsilon, p.alpha);
                     if self.recent.len() == RECENT {
@@ -253,8 +258,13 @@ impl App {
             Event::Saved(path) => self.status = format!("saved {}", path.display()),
             Event::Log(line) => self.status = line,
             Event::Finished(s) => {
+                let more = if self.info.as_ref().is_some_and(|i| i.lingers) {
+                    " · → on the budget trains on"
+                } else {
+                    ""
+                };
                 self.status = format!(
-                    "finished ({}) · summary in {} · q to leave",
+                    "finished ({}) · summary in {}{more} · q to leave",
                     s.stopped, s.run_dir
                 );
                 self.finished = Some(*s);
@@ -327,7 +337,8 @@ impl App {
                     vec![Command::Pause]
                 }
                 RunState::Done => {
-                    self.worker_listens();
+                    self.status =
+                        "the run has finished: → on the budget trains on, q leaves".into();
                     vec![]
                 }
             },
@@ -607,6 +618,63 @@ mod tests {
         assert!(update(&mut app, key(KeyCode::Right)).is_empty());
         assert!(update(&mut app, key(KeyCode::Char('s'))).is_empty());
         assert!(app.status.contains("has finished"), "{}", app.status);
+    }
+
+    #[test]
+    fn a_lingering_run_trains_on_when_the_budget_grows() {
+        let spec = crate::env::make("Taxi-v3", &Default::default())
+            .unwrap()
+            .spec()
+            .clone();
+        let info = RunInfo {
+            name: "taxi_q".into(),
+            agent: "Q-learning".into(),
+            spec,
+            shape: vec![500],
+            centres: vec![],
+            budget: Budget::Episodes(1000),
+            run_dir: "runs/x".into(),
+            seed: 0,
+            lingers: true,
+            alpha_schedule: "0.1".into(),
+            epsilon_schedule: "0.1".into(),
+        };
+        let mut app = App::default();
+        update(&mut app, Msg::Worker(Event::Started(Box::new(info))));
+        update(&mut app, Msg::Worker(progress(1000, RunState::Done, 0.1)));
+        let summary = Summary {
+            preset: None,
+            env: "Taxi-v3".into(),
+            agent: "q_learning".into(),
+            seed: 0,
+            episodes: 1000,
+            steps: 1,
+            wall_s: 0.0,
+            steps_per_s: 0.0,
+            train_mean_return_last100: None,
+            stopped: "budget".into(),
+            eval: None,
+            planning: None,
+            run_dir: "runs/x".into(),
+        };
+        update(&mut app, Msg::Worker(Event::Finished(Box::new(summary))));
+        assert_eq!(app.state(), RunState::Done);
+        assert!(
+            app.status.contains("→ on the budget trains on"),
+            "{}",
+            app.status
+        );
+        app.selected = 3;
+        assert_eq!(
+            update(&mut app, key(KeyCode::Right)),
+            vec![Command::ExtendBudget(100)]
+        );
+        update(
+            &mut app,
+            Msg::Worker(progress(1001, RunState::Running, 0.1)),
+        );
+        assert_eq!(app.state(), RunState::Running);
+        assert!(!app.should_exit());
     }
 
     #[test]

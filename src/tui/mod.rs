@@ -31,7 +31,7 @@ pub fn run(config: RunConfig, run: RunDir) -> Result<Summary> {
             "there is no terminal on stdout to draw on; add --headless to train without the screen"
         );
     }
-    let handle = train::spawn(config, run)?;
+    let handle = train::spawn_with(config, run, true)?;
     let mut terminal = ratatui::try_init().context("cannot set up the terminal")?;
     let stop = Arc::new(AtomicBool::new(false));
     let keys = spawn_input(stop.clone());
