@@ -186,6 +186,8 @@ struct Trainer {
     next_change: usize,
     /// Stay after the run has finished, for a budget extension or a quit.
     linger: bool,
+    /// Episodes between looks: `CHECK_EVERY_EPISODES`, or fewer for short budgets.
+    check_every: u64,
 }
 
 impl Trainer {
@@ -276,6 +278,10 @@ impl Trainer {
             last_success: false,
             next_change: 0,
             linger: false,
+            check_every: match budget {
+                Budget::Episodes(e) => (e / 400).clamp(1, CHECK_EVERY_EPISODES),
+                _ => CHECK_EVERY_EPISODES,
+            },
         })
     }
 
@@ -473,7 +479,7 @@ impl Trainer {
     /// and the commands.
     fn boundary<E: Env>(&mut self, env: &mut E) -> Result<()> {
         if self.paused && !self.step_once
-            || self.since_check.0 >= CHECK_EVERY_EPISODES
+            || self.since_check.0 >= self.check_every
             || self.since_check.1 >= CHECK_EVERY_STEPS
         {
             self.look(env, false)?;
@@ -486,7 +492,12 @@ impl Trainer {
     fn look<E: Env>(&mut self, env: &mut E, mid_episode: bool) -> Result<()> {
         self.since_check = (0, 0);
         let now = Instant::now();
-        if now.duration_since(self.last_progress) >= PROGRESS_PERIOD || self.unsent.is_some() {
+        // Short runs report every look, so even a run that ends in a blink draws a curve of a
+        // few hundred points; long ones a few dozen times a second.
+        if now.duration_since(self.last_progress) >= PROGRESS_PERIOD
+            || self.unsent.is_some()
+            || self.check_every < CHECK_EVERY_EPISODES
+        {
             self.send_progress(false);
         }
         loop {
