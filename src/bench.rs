@@ -223,27 +223,7 @@ pub fn bench_training(preset: &str, repeats: usize) -> anyhow::Result<TrainBench
     let mut rates = Vec::new();
     let mut last = None;
     for i in 0..repeats.max(1) {
-        let dir =
-            std::env::temp_dir().join(format!("rltui-bench-{}-{preset}-{i}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        let run = crate::io::RunDir::create(&dir)?;
-        let handle = crate::train::spawn(config.clone(), run)?;
-        let mut summary = None;
-        for event in handle.events.iter() {
-            match event {
-                crate::train::Event::Finished(s) => {
-                    summary = Some(*s);
-                    break;
-                }
-                crate::train::Event::Failed(msg) => anyhow::bail!("{preset}: {msg}"),
-                _ => {}
-            }
-        }
-        drop(handle.commands);
-        let _ = handle.thread.join();
-        let _ = std::fs::remove_dir_all(&dir);
-        let s =
-            summary.ok_or_else(|| anyhow::anyhow!("{preset}: the run ended without a summary"))?;
+        let (s, _) = run_once(&config, &format!("{preset}-{i}"), false)?;
         rates.push(s.steps_per_s);
         last = Some(s);
     }
@@ -320,9 +300,13 @@ fn run_once(
     } else {
         let mut summary = None;
         for e in handle.events.iter() {
-            if let crate::train::Event::Finished(s) = e {
-                summary = Some(*s);
-                break;
+            match e {
+                crate::train::Event::Finished(s) => {
+                    summary = Some(*s);
+                    break;
+                }
+                crate::train::Event::Failed(msg) => anyhow::bail!("{tag}: {msg}"),
+                _ => {}
             }
         }
         (

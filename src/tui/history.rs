@@ -54,10 +54,6 @@ impl History {
         &self.points
     }
 
-    pub fn window(&self) -> u64 {
-        self.window
-    }
-
     /// Adds the episodes of a progress chunk ending at `episode`.
     pub fn push(&mut self, episode: u64, chunk: &Chunk, epsilon: f64, alpha: f64) {
         if chunk.episodes == 0 {

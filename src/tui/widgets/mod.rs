@@ -9,7 +9,8 @@ pub mod reward_chart;
 pub mod schedule;
 
 use ratatui::style::{Color, Style};
-use ratatui::widgets::{Block, Borders};
+use ratatui::symbols::Marker;
+use ratatui::widgets::{Block, Borders, Dataset, GraphType};
 
 /// A panel's frame with its title.
 pub fn panel(title: String) -> Block<'static> {
@@ -31,4 +32,13 @@ pub fn short(v: f64) -> String {
     } else {
         format!("{v:.3}")
     }
+}
+
+/// A braille line through `data` in `color`: every curve on the screen.
+pub fn braille_line(data: &[(f64, f64)], color: Color) -> Dataset<'_> {
+    Dataset::default()
+        .marker(Marker::Braille)
+        .graph_type(GraphType::Line)
+        .style(Style::default().fg(color))
+        .data(data)
 }

@@ -8,7 +8,7 @@ use ratatui::style::{Color, Style};
 use ratatui::symbols::Marker;
 use ratatui::widgets::{Axis, Chart, Dataset, GraphType, Paragraph, Sparkline};
 
-use super::{panel, short};
+use super::{braille_line, panel, short};
 use crate::tui::app::App;
 
 pub fn render(f: &mut Frame, area: Rect, app: &App) {
@@ -60,28 +60,10 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
         })
         .collect();
     let datasets = vec![
-        Dataset::default()
-            .marker(Marker::Braille)
-            .graph_type(GraphType::Line)
-            .style(Style::default().fg(Color::DarkGray))
-            .data(&min),
-        Dataset::default()
-            .marker(Marker::Braille)
-            .graph_type(GraphType::Line)
-            .style(Style::default().fg(Color::DarkGray))
-            .data(&max),
-        Dataset::default()
-            .name("mean")
-            .marker(Marker::Braille)
-            .graph_type(GraphType::Line)
-            .style(Style::default().fg(Color::Blue))
-            .data(&mean),
-        Dataset::default()
-            .name("smoothed")
-            .marker(Marker::Braille)
-            .graph_type(GraphType::Line)
-            .style(Style::default().fg(Color::LightYellow))
-            .data(&ema),
+        braille_line(&min, Color::DarkGray),
+        braille_line(&max, Color::DarkGray),
+        braille_line(&mean, Color::Blue).name("mean"),
+        braille_line(&ema, Color::LightYellow).name("smoothed"),
         Dataset::default()
             .marker(Marker::Dot)
             .graph_type(GraphType::Scatter)

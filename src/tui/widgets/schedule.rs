@@ -3,11 +3,10 @@
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::{Color, Style};
-use ratatui::symbols::Marker;
 use ratatui::text::Line;
-use ratatui::widgets::{Axis, Chart, Dataset, GraphType, Paragraph};
+use ratatui::widgets::{Axis, Chart, Paragraph};
 
-use super::panel;
+use super::{braille_line, panel};
 use crate::bench::human;
 use crate::tui::app::App;
 
@@ -27,23 +26,9 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
     let alpha_moves = pts.windows(2).any(|w| w[0].alpha != w[1].alpha);
     let x0 = e.first().map_or(0.0, |p| p.0);
     let x1 = e.last().map_or(1.0, |p| p.0).max(x0 + 1.0);
-    let mut datasets = vec![
-        Dataset::default()
-            .name("epsilon")
-            .marker(Marker::Braille)
-            .graph_type(GraphType::Line)
-            .style(Style::default().fg(Color::Cyan))
-            .data(&e),
-    ];
+    let mut datasets = vec![braille_line(&e, Color::Cyan).name("epsilon")];
     if alpha_moves {
-        datasets.push(
-            Dataset::default()
-                .name("alpha")
-                .marker(Marker::Braille)
-                .graph_type(GraphType::Line)
-                .style(Style::default().fg(Color::Magenta))
-                .data(&a),
-        );
+        datasets.push(braille_line(&a, Color::Magenta).name("alpha"));
     }
     let chart = Chart::new(datasets)
         .x_axis(Axis::default().bounds([x0, x1]))
