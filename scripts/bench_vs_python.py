@@ -30,14 +30,20 @@ def rltui(binary, envs):
     return json.loads(subprocess.run(args, check=True, capture_output=True, text=True).stdout)
 
 
-# Training workloads: rltui preset, Python script and arguments, Python figure's key, target.
+# Training workloads: rltui preset, Python script and arguments, Python figure's key, target,
+# and rltui's figure to set beside it: the plain loops time training alone; the numba loop
+# times its 2000 training and 200 test episodes together, so it meets rltui's rate over
+# training and evaluation together (the preset's same 200 test episodes).
 TRAIN = [
     ("cartpole_q", ["b_cartpole_tabular.py", "--algo", "qlearning", "--variant", "natural",
-                    "--episodes", "300"], "train_steps_per_s", 300),
-    ("cartpole_q", ["b_cartpole_numba.py"], "total_steps_per_s", None),
+                    "--episodes", "300"], "train_steps_per_s", 300, "train_steps_per_s_median"),
+    ("cartpole_q", ["b_cartpole_numba.py"], "total_steps_per_s", None,
+     "with_eval_steps_per_s_median"),
     ("mountaincar_q", ["c_mountaincar_tabular.py", "--algo", "qlearning", "--episodes", "300",
-                       "--test-episodes", "10"], "train_steps_per_s", 300),
-    ("taxi_q", ["e_taxi_tutorial.py", "--episodes", "3000"], "train_steps_per_s", 300),
+                       "--test-episodes", "10"], "train_steps_per_s", 300,
+     "train_steps_per_s_median"),
+    ("taxi_q", ["e_taxi_tutorial.py", "--episodes", "3000"], "train_steps_per_s", 300,
+     "train_steps_per_s_median"),
 ]
 
 
@@ -51,20 +57,22 @@ def train_main(args):
         [args.rltui, "bench", "--train", "--json"], check=True, capture_output=True,
         text=True).stdout)}
     rows = []
-    for preset, script, key, target in TRAIN:
+    for preset, script, key, target, ours_key in TRAIN:
         py = python_json(script, args.python, args.bench_dir)
-        rows.append((preset, script[0], py[key], target))
+        rows.append((preset, script[0], py[key], target, ours_key))
     second = {r["preset"]: r for r in json.loads(subprocess.run(
         [args.rltui, "bench", "--train", "--json"], check=True, capture_output=True,
         text=True).stdout)}
     print(f"{'preset':<14} {'python loop':<26} {'python/s':>10} {'rltui/s':>10} {'ratio':>8} "
           f"{'target':>7} {'raw env/s':>10} {'train/raw':>9}")
-    for preset, script, py, target in rows:
-        ours = (first[preset]["train_steps_per_s_median"] + second[preset]["train_steps_per_s_median"]) / 2
+    for preset, script, py, target, ours_key in rows:
+        ours = (first[preset][ours_key] + second[preset][ours_key]) / 2
+        train = (first[preset]["train_steps_per_s_median"]
+                 + second[preset]["train_steps_per_s_median"]) / 2
         raw = (first[preset]["raw_steps_per_s"] + second[preset]["raw_steps_per_s"]) / 2
         t = f"{target}x" if target else "above"
         print(f"{preset:<14} {script:<26} {py:>10.3e} {ours:>10.3e} {ours / py:>7.1f}x {t:>7} "
-              f"{raw:>10.3e} {ours / raw:>9.2f}")
+              f"{raw:>10.3e} {train / raw:>9.2f}")
     return 0
 
 

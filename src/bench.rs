@@ -209,25 +209,33 @@ pub struct TrainBench {
     pub raw_steps_per_s: f64,
     /// Training over raw stepping.
     pub ratio_to_raw: f64,
+    /// Evaluation episodes after training (the preset's), and the median rate over training
+    /// and evaluation together: what a loop that times both at once (the numba reference)
+    /// is compared with.
+    pub eval_episodes: u64,
+    pub eval_steps: u64,
+    pub with_eval_steps_per_s_median: f64,
 }
 
-/// Trains `preset` `repeats` times (into throw-away run folders, evaluation off) and measures
-/// raw stepping of its environment in the same sitting.
+/// Trains `preset` `repeats` times (into throw-away run folders, with its final evaluation)
+/// and measures raw stepping of its environment in the same sitting. The training rate is
+/// timed on training alone.
 pub fn bench_training(preset: &str, repeats: usize) -> anyhow::Result<TrainBench> {
     use crate::config::{Overrides, Source, load};
-    let overrides = Overrides {
-        sets: vec!["eval.episodes=0".into()],
-        ..Default::default()
-    };
-    let config = load(Source::Preset(preset), &overrides)?;
+    let config = load(Source::Preset(preset), &Overrides::default())?;
     let mut rates = Vec::new();
+    let mut with_eval = Vec::new();
     let mut last = None;
     for i in 0..repeats.max(1) {
         let (s, _) = run_once(&config, &format!("{preset}-{i}"), false)?;
         rates.push(s.steps_per_s);
+        let eval_steps = s.eval.as_ref().map_or(0, |e| e.steps);
+        let secs = s.wall_s + s.eval_wall_s.unwrap_or(0.0);
+        with_eval.push((s.steps + eval_steps) as f64 / secs.max(1e-9));
         last = Some(s);
     }
     rates.sort_by(f64::total_cmp);
+    with_eval.sort_by(f64::total_cmp);
     let s = last.expect("at least one run");
     let raw = bench_env(&config.env.id, &BenchOptions::default())?;
     let median = rates[rates.len() / 2];
@@ -241,18 +249,29 @@ pub fn bench_training(preset: &str, repeats: usize) -> anyhow::Result<TrainBench
         train_steps_per_s_max: rates[rates.len() - 1],
         raw_steps_per_s: raw.steps_per_s_median,
         ratio_to_raw: median / raw.steps_per_s_median,
+        eval_episodes: s.eval.as_ref().map_or(0, |e| e.episodes),
+        eval_steps: s.eval.as_ref().map_or(0, |e| e.steps),
+        with_eval_steps_per_s_median: with_eval[with_eval.len() / 2],
     })
 }
 
 /// Formats training results as `rltui bench --train` prints them.
 pub fn format_train_table(results: &[TrainBench]) -> String {
     let mut out = format!(
-        "{:<16} {:<16} {:>10} {:>12} {:>10} {:>10} {:>12} {:>8}\n",
-        "preset", "env", "episodes", "steps", "train/s", "min", "raw env/s", "ratio"
+        "{:<16} {:<16} {:>10} {:>12} {:>10} {:>10} {:>12} {:>8} {:>14}\n",
+        "preset",
+        "env",
+        "episodes",
+        "steps",
+        "train/s",
+        "min",
+        "raw env/s",
+        "ratio",
+        "train+eval/s"
     );
     for r in results {
         out.push_str(&format!(
-            "{:<16} {:<16} {:>10} {:>12} {:>10} {:>10} {:>12} {:>8.2}\n",
+            "{:<16} {:<16} {:>10} {:>12} {:>10} {:>10} {:>12} {:>8.2} {:>14}\n",
             r.preset,
             r.env,
             r.episodes,
@@ -260,7 +279,8 @@ pub fn format_train_table(results: &[TrainBench]) -> String {
             human(r.train_steps_per_s_median),
             human(r.train_steps_per_s_min),
             human(r.raw_steps_per_s),
-            r.ratio_to_raw
+            r.ratio_to_raw,
+            human(r.with_eval_steps_per_s_median),
         ));
     }
     out

@@ -50,6 +50,15 @@ impl BoxObs {
     }
 }
 
+impl BoxObs {
+    /// All [`MAX_OBS_DIM`] slots, zeros past the observation's end: a fixed-size view the
+    /// discretiser reads without length checks.
+    #[inline(always)]
+    pub fn padded(&self) -> &[f32; MAX_OBS_DIM] {
+        &self.vals
+    }
+}
+
 impl Deref for BoxObs {
     type Target = [f32];
     #[inline]

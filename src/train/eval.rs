@@ -12,6 +12,8 @@ use crate::env::{Env, Rng, SuccessRule};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EvalResult {
     pub episodes: u64,
+    /// Environment steps over all evaluation episodes.
+    pub steps: u64,
     pub mean_return: f64,
     pub std_return: f64,
     pub mean_length: f64,
@@ -91,6 +93,7 @@ pub fn evaluate<E: Env + ?Sized>(
     let var = returns.iter().map(|r| (r - mean) * (r - mean)).sum::<f64>() / n;
     EvalResult {
         episodes,
+        steps: len_sum,
         mean_return: mean,
         std_return: var.sqrt(),
         mean_length: len_sum as f64 / n,

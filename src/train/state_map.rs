@@ -4,6 +4,9 @@
 use crate::discretize::Discretizer;
 use crate::env::Obs;
 
+// The discretiser's padded form is the observation's own storage.
+const _: () = assert!(crate::discretize::MAX_DIMS == crate::env::MAX_OBS_DIM);
+
 #[derive(Clone, Debug, PartialEq)]
 pub enum StateMap {
     Identity { n_states: usize },
@@ -15,7 +18,7 @@ impl StateMap {
     pub fn index(&self, obs: &Obs) -> usize {
         match (self, obs) {
             (_, Obs::Discrete(s)) => *s,
-            (StateMap::Bins(d), Obs::Box(b)) => d.index(b),
+            (StateMap::Bins(d), Obs::Box(b)) => d.index_padded(b.padded()),
             (StateMap::Identity { .. }, Obs::Box(_)) => 0,
         }
     }

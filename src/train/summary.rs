@@ -21,6 +21,10 @@ pub struct Summary {
     /// Why training ended: `budget`, `stop_mean`, `quit` or `planned`.
     pub stopped: String,
     pub eval: Option<EvalResult>,
+    /// Wall time of the final evaluation (with `eval.steps`, the figure a loop that times
+    /// training and testing together is compared with).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub eval_wall_s: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub planning: Option<PlanningSummary>,
     pub run_dir: String,

@@ -864,8 +864,10 @@ impl Trainer {
         if self.row_chunk.episodes > 0 {
             self.write_row()?;
         }
+        let eval_clock = Instant::now();
         let eval =
             (self.config.eval.episodes > 0).then(|| self.evaluate_now(self.config.eval.episodes));
+        let eval_wall_s = eval.as_ref().map(|_| eval_clock.elapsed().as_secs_f64());
         self.save_table()?;
         let secs = self.train_time.as_secs_f64();
         let summary = Summary {
@@ -884,6 +886,7 @@ impl Trainer {
             train_mean_return_last100: self.last100.mean(),
             stopped: self.stopped.unwrap_or("budget").to_string(),
             eval,
+            eval_wall_s,
             planning,
             run_dir: self.run.path().display().to_string(),
         };

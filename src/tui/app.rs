@@ -608,6 +608,7 @@ mod tests {
             train_mean_return_last100: None,
             stopped: "quit".into(),
             eval: None,
+            eval_wall_s: None,
             planning: None,
             run_dir: "runs/x".into(),
         };
@@ -654,6 +655,7 @@ mod tests {
             train_mean_return_last100: None,
             stopped: "budget".into(),
             eval: None,
+            eval_wall_s: None,
             planning: None,
             run_dir: "runs/x".into(),
         };

@@ -2,7 +2,12 @@
 //! rule), evenly spaced edges, or rounding to a step; and back (bin centres and edges, which the
 //! heatmap's axes use).
 
+mod thresholds;
+
 use serde::{Deserialize, Serialize};
+
+pub use thresholds::MAX_DIMS;
+use thresholds::Thresholds;
 
 /// How one dimension is cut, as written in a config.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -19,34 +24,11 @@ pub enum Mode {
     Round,
 }
 
-/// Axes with fewer edges than this are searched in a padded array of this size.
-const SMALL: usize = 32;
-
-/// `np.digitize` over at most 31 sorted edges padded with +inf: a branch-free binary search,
-/// five comparisons. NaN goes last, as numpy sorts it.
-#[inline(always)]
-fn small_bin(p: &[f64; SMALL], len: usize, x: f64) -> usize {
-    if x.is_nan() {
-        return len;
-    }
-    let mut k = 0;
-    for step in [16, 8, 4, 2, 1] {
-        k += if p[(k + step - 1) & (SMALL - 1)] <= x {
-            step
-        } else {
-            0
-        };
-    }
-    k
-}
-
 /// One dimension's cut points: bin `i` holds `edges[i-1] <= x < edges[i]`.
 #[derive(Clone, Debug, PartialEq)]
 enum Axis {
     Edges {
         edges: Vec<f64>,
-        /// Up to `SMALL - 1` edges padded with +inf, for the branch-free search.
-        small: Option<Box<[f64; SMALL]>>,
         /// First edge and spacing, for an O(1) first guess that the edges then correct.
         first: f64,
         inv_step: f64,
@@ -73,11 +55,6 @@ impl Axis {
     fn bin(&self, x: f64) -> usize {
         match self {
             Axis::Edges {
-                small: Some(padded),
-                edges,
-                ..
-            } => small_bin(padded, edges.len(), x),
-            Axis::Edges {
                 edges,
                 first,
                 inv_step,
@@ -102,7 +79,12 @@ impl Axis {
             }
             Axis::Round { step, offset, n } => {
                 let r = (x / step).round_ties_even();
-                let i = if r.is_nan() { 0 } else { r as i64 - offset };
+                // Saturating: an infinite value lands in an end bin.
+                let i = if r.is_nan() {
+                    0
+                } else {
+                    (r as i64).saturating_sub(*offset)
+                };
                 i.clamp(0, *n as i64 - 1) as usize
             }
         }
@@ -154,8 +136,8 @@ fn linspace(start: f64, stop: f64, num: usize) -> Vec<f64> {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Discretizer {
     axes: Vec<Axis>,
-    /// When every axis is small: (padded edges, edge count, stride), the step loop's form.
-    small: Option<Vec<([f64; SMALL], usize, usize)>>,
+    /// When no axis has more than `thresholds::MAX_BINS` bins: the step loop's form.
+    fast: Option<Thresholds>,
     /// Row-major multipliers: index = sum(bin[d] * strides[d]).
     strides: Vec<usize>,
     n_states: usize,
@@ -210,13 +192,7 @@ impl Discretizer {
                         _ => return Err(bad(format!("edges must be at least 2, got {n}"))),
                     };
                     let step = (hi - lo) / if mode == Mode::Bins { n } else { n - 1 } as f64;
-                    let small = (edges.len() < SMALL).then(|| {
-                        let mut padded = Box::new([f64::INFINITY; SMALL]);
-                        padded[..edges.len()].copy_from_slice(&edges);
-                        padded
-                    });
                     Axis::Edges {
-                        small,
                         first: edges.first().copied().unwrap_or(lo),
                         inv_step: 1.0 / step,
                         edges,
@@ -251,21 +227,18 @@ impl Discretizer {
                     DiscretizeError::Shape("more than 100 million table rows".to_string())
                 })?;
         }
-        let small = axes
-            .iter()
-            .zip(&strides)
-            .map(|(axis, &stride)| match axis {
-                Axis::Edges {
-                    small: Some(p),
-                    edges,
-                    ..
-                } => Some((**p, edges.len(), stride)),
-                _ => None,
-            })
-            .collect();
+        let fast = {
+            let rules: Vec<_> = axes.iter().map(|a| move |x: f32| a.bin(x as f64)).collect();
+            let dims: Vec<(usize, &dyn Fn(f32) -> usize)> = axes
+                .iter()
+                .zip(&rules)
+                .map(|(a, r)| (a.n_bins(), r as &dyn Fn(f32) -> usize))
+                .collect();
+            Thresholds::build(&dims, &strides)
+        };
         Ok(Discretizer {
             axes,
-            small,
+            fast,
             strides,
             n_states,
         })
@@ -274,13 +247,28 @@ impl Discretizer {
     /// The table row of an observation (f32 compared in f64, as numpy upcasts).
     #[inline(always)]
     pub fn index(&self, obs: &[f32]) -> usize {
-        if let Some(small) = &self.small {
-            let mut idx = 0;
-            for ((p, len, stride), &x) in small.iter().zip(obs) {
-                idx += small_bin(p, *len, x as f64) * stride;
-            }
-            return idx;
+        if let Some(fast) = &self.fast
+            && obs.len() <= MAX_DIMS
+        {
+            let mut padded = [0.0; MAX_DIMS];
+            padded[..obs.len()].copy_from_slice(obs);
+            return fast.index(&padded);
         }
+        self.index_exact(obs)
+    }
+
+    /// [`Self::index`] for an observation already padded to [`MAX_DIMS`] values with zeros
+    /// (the step loop's form: no copy, no length checks).
+    #[inline(always)]
+    pub fn index_padded(&self, obs: &[f32; MAX_DIMS]) -> usize {
+        match &self.fast {
+            Some(fast) => fast.index(obs),
+            None => self.index_exact(&obs[..self.axes.len().min(MAX_DIMS)]),
+        }
+    }
+
+    /// The rule itself, per axis in f64 (what the thresholds were built from).
+    fn index_exact(&self, obs: &[f32]) -> usize {
         let mut idx = 0;
         for ((axis, stride), x) in self.axes.iter().zip(&self.strides).zip(obs) {
             idx += axis.bin(*x as f64) * stride;
@@ -366,17 +354,53 @@ mod tests {
     }
 
     #[test]
-    fn small_search_counts_like_digitize() {
-        for n in 0..SMALL {
-            let edges: Vec<f64> = (0..n).map(|i| i as f64).collect();
-            let mut p = [f64::INFINITY; SMALL];
-            p[..n].copy_from_slice(&edges);
-            for i in -4..(2 * n as i32 + 4) {
-                let x = i as f64 / 2.0 - 0.5;
-                assert_eq!(small_bin(&p, n, x), digitize(x, &edges), "n {n} x {x}");
+    fn the_step_loops_thresholds_agree_with_the_rule_on_every_kind_of_f32() {
+        let cases = [
+            Discretizer::new(
+                Mode::Bins,
+                &[6; 4],
+                &[-2.4, -3.0, -0.418, -3.5],
+                &[2.4, 3.0, 0.418, 3.5],
+                &[],
+            ),
+            Discretizer::new(Mode::Round, &[], &[-1.2, -0.07], &[0.6, 0.07], &[0.1, 0.01]),
+            Discretizer::new(Mode::Edges, &[40, 3], &[-1.0, 0.0], &[1.0, 1e-30], &[]),
+            Discretizer::new(Mode::Bins, &[7; 6], &[-1.0; 6], &[1.0; 6], &[]),
+        ];
+        let mut bits = 0x9E37_79B9_7F4A_7C15u64;
+        for d in cases.map(Result::unwrap) {
+            assert!(d.fast.is_some(), "{:?}", d.shape());
+            let dims = d.dims();
+            let mut probes: Vec<f32> = vec![f32::NAN, f32::INFINITY, f32::NEG_INFINITY, 0.0, -0.0];
+            for dim in 0..dims {
+                for e in d.edges(dim).into_iter().chain(d.centres(dim)) {
+                    let e = e as f32;
+                    probes.extend([e, e.next_up(), e.next_down()]);
+                }
             }
-            assert_eq!(small_bin(&p, n, f64::NAN), n);
+            for _ in 0..20_000 {
+                bits ^= bits << 13;
+                bits ^= bits >> 7;
+                bits ^= bits << 17;
+                // Half raw bit patterns (every exponent, NaNs), half values near the range.
+                probes.push(if bits & 1 == 0 {
+                    f32::from_bits((bits >> 32) as u32)
+                } else {
+                    ((bits >> 11) as f64 / (1u64 << 53) as f64 * 8.0 - 4.0) as f32
+                });
+            }
+            for w in probes.windows(dims) {
+                assert_eq!(d.index(w), d.index_exact(w), "{w:?} in {:?}", d.shape());
+            }
         }
+    }
+
+    #[test]
+    fn round_mode_sends_infinities_to_the_end_bins() {
+        let d = Discretizer::new(Mode::Round, &[], &[-1.2], &[0.6], &[0.1]).unwrap();
+        assert_eq!(d.index_exact(&[f32::NEG_INFINITY]), 0);
+        assert_eq!(d.index_exact(&[f32::INFINITY]), 18);
+        assert_eq!(d.index(&[f32::NAN]), 0);
     }
 
     #[test]
