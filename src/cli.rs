@@ -27,6 +27,57 @@ pub enum Command {
     Bench(BenchArgs),
     /// List the environment ids rltui knows
     Envs,
+    /// Convert a saved Q-table between .npy, .csv and .json
+    Export(ExportArgs),
+    /// Evaluate a saved Q-table with a preset's (or config's) evaluation block
+    Eval(EvalArgs),
+}
+
+/// Which run a saved table belongs to: a preset or a config file, with overrides.
+#[derive(Debug, Args, Default)]
+pub struct RunChoice {
+    /// A preset from `rltui presets`, such as mountaincar_q
+    #[arg(long, value_name = "NAME", conflicts_with = "config")]
+    pub preset: Option<String>,
+    /// A TOML run configuration file
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<std::path::PathBuf>,
+    /// Override a config key, with a dotted name: --set eval.epsilon=0.05 (repeatable)
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+}
+
+#[derive(Debug, Args)]
+pub struct ExportArgs {
+    /// The table to convert (.npy, .csv or .json)
+    pub file: std::path::PathBuf,
+    /// The format to write: npy, csv or json
+    #[arg(long, value_name = "FORMAT")]
+    pub to: String,
+    /// Where to write (default: FILE with the new extension)
+    #[arg(short = 'o', long = "out", value_name = "OUT")]
+    pub out: Option<std::path::PathBuf>,
+    /// The run the table belongs to (needed for .npy and .csv, which do not say)
+    #[command(flatten)]
+    pub run: RunChoice,
+}
+
+#[derive(Debug, Args)]
+pub struct EvalArgs {
+    /// The table to evaluate (.npy, .csv or .json)
+    #[arg(long, value_name = "FILE")]
+    pub load: std::path::PathBuf,
+    /// Evaluation episodes (default: the run's eval.episodes)
+    #[arg(long)]
+    pub episodes: Option<u64>,
+    /// The evaluation seed's base (train.seed; eval.seed overrides it)
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Print the result to stdout as one JSON object
+    #[arg(long)]
+    pub json: bool,
+    #[command(flatten)]
+    pub run: RunChoice,
 }
 
 #[derive(Debug, Args, Default)]

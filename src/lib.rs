@@ -9,6 +9,7 @@ pub mod env;
 pub mod headless;
 pub mod io;
 pub mod presets;
+pub mod saved;
 pub mod schedule;
 pub mod train;
 pub mod tui;

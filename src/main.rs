@@ -8,11 +8,11 @@ use std::process::ExitCode;
 use anyhow::Result;
 use clap::{CommandFactory, Parser};
 
-use cli::{BenchArgs, Cli, Command, TrainArgs};
+use cli::{BenchArgs, Cli, Command, EvalArgs, ExportArgs, RunChoice, TrainArgs};
 use rltui::bench::{self, BenchOptions};
 use rltui::config::{self, Overrides, Source};
 use rltui::io::RunDir;
-use rltui::{env, headless, presets, train, tui};
+use rltui::{env, headless, presets, saved, train, tui};
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
@@ -35,6 +35,8 @@ fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
+        Some(Command::Export(args)) => run_export(args),
+        Some(Command::Eval(args)) => run_eval(args),
         Some(Command::Envs) => {
             for id in env::known_ids() {
                 println!("{id}");
@@ -145,6 +147,69 @@ fn run_train(args: TrainArgs) -> Result<()> {
     eprintln!("{}", headless::describe(&summary));
     if args.json {
         println!("{}", serde_json::to_string(&summary)?);
+    }
+    Ok(())
+}
+
+/// Loads the run a preset or config names (`None` when neither is given), with its label.
+fn load_run(run: &RunChoice, seed: Option<u64>) -> Result<Option<(config::RunConfig, String)>> {
+    let overrides = Overrides {
+        sets: run.sets.clone(),
+        seed,
+        ..Default::default()
+    };
+    Ok(match (&run.preset, &run.config) {
+        (Some(name), None) => Some((
+            config::load(Source::Preset(name), &overrides)?,
+            format!("preset {name}"),
+        )),
+        (None, Some(path)) => Some((
+            config::load(Source::File(path), &overrides)?,
+            format!("config {}", path.display()),
+        )),
+        (None, None) if !run.sets.is_empty() => {
+            anyhow::bail!("--set needs a run to change: add --preset NAME or --config FILE")
+        }
+        _ => None,
+    })
+}
+
+fn run_export(args: ExportArgs) -> Result<()> {
+    let to = rltui::io::table_file::Format::parse(&args.to)?;
+    let run = load_run(&args.run, None)?;
+    let out = saved::export(
+        &args.file,
+        to,
+        args.out.as_deref(),
+        run.as_ref().map(|(c, l)| (c, l.as_str())),
+    )?;
+    eprintln!("rltui: wrote {}", out.display());
+    Ok(())
+}
+
+fn run_eval(args: EvalArgs) -> Result<()> {
+    let Some((config, label)) = load_run(&args.run, args.seed)? else {
+        anyhow::bail!(
+            "say which run the table is for: --preset NAME (see `rltui presets`) or --config FILE"
+        );
+    };
+    let result = saved::eval(&config, &label, &args.load, args.episodes)?;
+    eprintln!(
+        "eval of {} on {}: {} episodes, mean return {:.3} ± {:.3}, mean length {:.1}, success {:.3}{}",
+        args.load.display(),
+        label,
+        result.episodes,
+        result.mean_return,
+        result.std_return,
+        result.mean_length,
+        result.success_rate,
+        result
+            .penalties_per_episode
+            .map(|p| format!(", penalties/episode {p:.2}"))
+            .unwrap_or_default()
+    );
+    if args.json {
+        println!("{}", serde_json::to_string(&result)?);
     }
     Ok(())
 }

@@ -135,12 +135,37 @@ fn linspace(start: f64, stop: f64, num: usize) -> Vec<f64> {
 /// Maps a continuous observation to one table row, row-major over the dimensions.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Discretizer {
+    /// Boxed: read only to save tables, and the step loop's enum stays small.
+    meta: Box<DiscretizeMeta>,
     axes: Vec<Axis>,
     /// When no axis has more than `thresholds::MAX_BINS` bins: the step loop's form.
     fast: Option<Thresholds>,
     /// Row-major multipliers: index = sum(bin[d] * strides[d]).
     strides: Vec<usize>,
     n_states: usize,
+}
+
+/// A discretisation as numbers, resolved (counts per dimension, bounds filled in): what a saved
+/// table records so it is only ever read back against the same bins.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DiscretizeMeta {
+    pub mode: Mode,
+    /// Bins (mode `bins`) or edges (mode `edges`) per dimension; empty in mode `round`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub counts: Vec<usize>,
+    pub low: Vec<f64>,
+    pub high: Vec<f64>,
+    /// Rounding steps (mode `round`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub step: Vec<f64>,
+}
+
+impl DiscretizeMeta {
+    /// The discretiser these numbers describe.
+    pub fn build(&self) -> Result<Discretizer, DiscretizeError> {
+        Discretizer::new(self.mode, &self.counts, &self.low, &self.high, &self.step)
+    }
 }
 
 /// Why a discretisation cannot be built; the config layer adds the key names.
@@ -163,6 +188,18 @@ impl Discretizer {
         steps: &[f64],
     ) -> Result<Self, DiscretizeError> {
         let dims = low.len();
+        let needs_counts = mode != Mode::Round;
+        if (needs_counts && counts.len() != dims) || (!needs_counts && steps.len() != dims) {
+            return Err(DiscretizeError::Shape(format!(
+                "{dims} bounds but {} {}",
+                if needs_counts {
+                    counts.len()
+                } else {
+                    steps.len()
+                },
+                if needs_counts { "counts" } else { "steps" }
+            )));
+        }
         if high.len() != dims {
             return Err(DiscretizeError::Shape(format!(
                 "low has {dims} values but high has {}",
@@ -236,7 +273,23 @@ impl Discretizer {
                 .collect();
             Thresholds::build(&dims, &strides)
         };
+        let meta = DiscretizeMeta {
+            mode,
+            counts: if needs_counts {
+                counts.to_vec()
+            } else {
+                Vec::new()
+            },
+            low: low.to_vec(),
+            high: high.to_vec(),
+            step: if needs_counts {
+                Vec::new()
+            } else {
+                steps.to_vec()
+            },
+        };
         Ok(Discretizer {
+            meta: Box::new(meta),
             axes,
             fast,
             strides,
@@ -274,6 +327,11 @@ impl Discretizer {
             idx += axis.bin(*x as f64) * stride;
         }
         idx
+    }
+
+    /// The numbers this discretiser was built from.
+    pub fn meta(&self) -> &DiscretizeMeta {
+        &self.meta
     }
 
     /// Bins per dimension: the Q-table's shape without the action axis.

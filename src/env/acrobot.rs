@@ -141,6 +141,7 @@ impl Acrobot {
             reward_threshold: Some(-100.0),
             success: SuccessRule::Terminated,
             penalty_reward: None,
+            states: super::StateLayout::None,
         };
         let dynamics = Acrobot {
             state: [0.0; 4],

@@ -68,6 +68,7 @@ impl CartPole {
             reward_threshold: Some(if sutton_barto_reward { 0.0 } else { threshold }),
             success: SuccessRule::Survived,
             penalty_reward: None,
+            states: super::StateLayout::None,
         };
         let dynamics = CartPole {
             state: [0.0; 4],

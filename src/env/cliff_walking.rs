@@ -85,6 +85,7 @@ impl CliffWalking {
             reward_threshold: None,
             success: SuccessRule::Terminated,
             penalty_reward: None,
+            states: super::StateLayout::Grid { ncol: COLS },
         };
         Ok(GymEnv::new(
             Tabular::new(CliffWorld, build_model(slippery)),

@@ -163,6 +163,9 @@ impl FrozenLake {
             reward_threshold: Some(if big { 0.85 } else { 0.70 }),
             success: SuccessRule::TerminatedWithReward,
             penalty_reward: None,
+            states: super::StateLayout::Grid {
+                ncol: desc[0].len(),
+            },
         };
         let model = build_model(&desc, slippery, success_rate, rewards);
         Ok(GymEnv::new(Tabular::new(LakeWorld { desc }, model), spec))

@@ -134,6 +134,7 @@ impl Maze {
             reward_threshold: None,
             success: SuccessRule::Terminated,
             penalty_reward: None,
+            states: super::StateLayout::Maze,
         };
         Ok(GymEnv::new(
             Tabular::new(MazeWorld, build_model(slip)),

@@ -34,9 +34,11 @@ pub use gym_env::GymEnv;
 pub use maze::Maze;
 pub use model::{Outcome, TabularModel};
 pub use mountain_car::MountainCar;
-pub use registry::{EnvId, EnvVisitor, Kwargs, closest, did_you_mean, known_ids, make, make_with};
+pub use registry::{
+    EnvId, EnvVisitor, Kwargs, canonical_id, closest, did_you_mean, known_ids, make, make_with,
+};
 pub use spaces::{BoxObs, MAX_OBS_DIM, Obs, Space};
-pub use spec::{EnvSpec, SuccessRule};
+pub use spec::{EnvSpec, StateLayout, SuccessRule};
 pub use tabular::{Tabular, TabularWorld};
 pub use taxi::{Taxi, TaxiWorld};
 pub use view::{GridView, TaxiView, View};

@@ -45,6 +45,7 @@ impl MountainCar {
             reward_threshold: Some(-110.0),
             success: SuccessRule::Terminated,
             penalty_reward: None,
+            states: super::StateLayout::None,
         };
         let dynamics = MountainCar {
             position: -0.5,

@@ -62,6 +62,13 @@ impl EnvId {
     }
 }
 
+/// The id an alias stands for (an id that is no alias stands for itself); `None` when unknown.
+pub fn canonical_id(id: &str) -> Option<&'static str> {
+    IDS.iter()
+        .find(|(name, _)| *name == id)
+        .map(|(name, alias)| alias.unwrap_or(name))
+}
+
 /// Every id `make` accepts, aliases included.
 pub fn known_ids() -> Vec<&'static str> {
     IDS.iter().map(|(n, _)| *n).collect()

@@ -26,6 +26,50 @@ pub struct EnvSpec {
     /// A reward that marks a penalised action (Taxi's illegal pickup or drop-off, -10), which
     /// evaluation counts per episode.
     pub penalty_reward: Option<f64>,
+    /// What a tabular state index stands for (exported tables name each row by it).
+    pub states: StateLayout,
+}
+
+/// The meaning of a tabular environment's state index, as Gymnasium (or the course, for the
+/// Maze) numbers it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StateLayout {
+    /// Continuous observations: no state index.
+    None,
+    /// `row * ncol + col` (FrozenLake, CliffWalking).
+    Grid { ncol: usize },
+    /// `((row * 5 + col) * 5 + passenger) * 4 + destination`.
+    Taxi,
+    /// `8 * position + flag index`, positions numbered column by column (ENVIRONMENTS.md §10).
+    Maze,
+}
+
+impl StateLayout {
+    /// Names of a state's coordinates.
+    pub fn names(&self) -> &'static [&'static str] {
+        match self {
+            StateLayout::None => &[],
+            StateLayout::Grid { .. } => &["row", "col"],
+            StateLayout::Taxi => &["taxi_row", "taxi_col", "passenger", "destination"],
+            StateLayout::Maze => &["row", "col", "flags"],
+        }
+    }
+
+    /// The coordinates of state `s`, in the order of [`Self::names`].
+    pub fn coords(&self, s: usize) -> Vec<usize> {
+        match *self {
+            StateLayout::None => Vec::new(),
+            StateLayout::Grid { ncol } => vec![s / ncol.max(1), s % ncol.max(1)],
+            StateLayout::Taxi => {
+                let (r, c, p, d) = super::taxi::decode(s);
+                vec![r, c, p, d]
+            }
+            StateLayout::Maze => {
+                let ((r, c), _) = super::maze::decode(s);
+                vec![r, c, s % 8]
+            }
+        }
+    }
 }
 
 /// How an evaluation decides that an episode succeeded.

@@ -153,6 +153,7 @@ impl Taxi {
             reward_threshold: Some(8.0),
             success: SuccessRule::Terminated,
             penalty_reward: Some(-10.0),
+            states: super::StateLayout::Taxi,
         };
         Ok(GymEnv::new(Tabular::new(TaxiWorld, build_model()), spec))
     }

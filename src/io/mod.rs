@@ -1,10 +1,10 @@
-//! Files: the run folder, Q-tables in numpy's format, and the atomic write every save goes
+//! Files: the run folder, Q-tables (`.npy`, `.csv`, `.json`), and the atomic write every save goes
 //! through (temporary file, flush, rename), so a crash leaves the old file or the new one.
 
 mod atomic;
 pub mod npy;
-pub mod qtable_files;
 mod run_dir;
+pub mod table_file;
 mod timestamp;
 
 pub use atomic::write_atomic;

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 
-use super::{npy, utc_stamp, write_atomic};
+use super::{utc_stamp, write_atomic};
 
 /// One line of `metrics.csv`: one episode, or a window of them (means, and min/max of return).
 #[derive(Clone, Debug, PartialEq)]
@@ -177,12 +177,5 @@ impl RunDir {
 
     pub fn write_summary(&self, json: &str) -> Result<()> {
         write_atomic(&self.path.join("summary.json"), json.as_bytes())
-    }
-
-    /// Writes the table as `name` (`qtable.npy`) and returns where.
-    pub fn write_npy(&self, name: &str, shape: &[usize], values: &[f64]) -> Result<PathBuf> {
-        let path = self.path.join(name);
-        write_atomic(&path, &npy::to_bytes(shape, values))?;
-        Ok(path)
     }
 }

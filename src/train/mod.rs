@@ -9,6 +9,7 @@ pub mod stats;
 pub mod summary;
 mod worker;
 
+pub use eval::{EvalResult, Policy, evaluate};
 pub use protocol::{Budget, Change, Command, Event, Param, Progress, RunInfo, RunState};
 pub use state_map::StateMap;
 pub use summary::Summary;

@@ -45,3 +45,53 @@ impl StateMap {
         }
     }
 }
+
+impl StateMap {
+    /// What a saved table of this map must fit, and how its rows are labelled: bin centres
+    /// for a discretiser, the state's meaning (Taxi's row, column, passenger, destination)
+    /// for a tabular environment.
+    pub fn table_context(
+        &self,
+        spec: &crate::env::EnvSpec,
+        label: &str,
+    ) -> crate::io::table_file::TableContext {
+        use crate::io::table_file::TableContext;
+        let (coord_names, coords): (Vec<String>, crate::io::table_file::Coords) =
+            match self.discretizer() {
+                Some(d) => {
+                    let centres: Vec<Vec<f64>> = (0..d.dims()).map(|i| d.centres(i)).collect();
+                    let d = d.clone();
+                    (
+                        spec.obs_names.iter().map(|s| s.to_string()).collect(),
+                        Box::new(move |s| {
+                            d.unravel(s)
+                                .iter()
+                                .enumerate()
+                                .map(|(i, b)| centres[i][*b])
+                                .collect()
+                        }),
+                    )
+                }
+                None => {
+                    let layout = spec.states;
+                    (
+                        layout.names().iter().map(|s| s.to_string()).collect(),
+                        Box::new(move |s| layout.coords(s).iter().map(|&c| c as f64).collect()),
+                    )
+                }
+            };
+        TableContext {
+            label: label.to_string(),
+            env: spec.id.clone(),
+            canonical_env: crate::env::canonical_id(&spec.id)
+                .unwrap_or(&spec.id)
+                .to_string(),
+            kwargs: spec.kwargs.clone(),
+            discretize: self.discretizer().map(|d| d.meta().clone()),
+            action_names: spec.action_names.iter().map(|s| s.to_string()).collect(),
+            state_shape: self.shape(),
+            coord_names,
+            coords,
+        }
+    }
+}

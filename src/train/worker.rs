@@ -772,56 +772,27 @@ impl Trainer {
         frames
     }
 
+    /// What this run's tables are checked against and labelled with.
+    fn table_context(&self) -> crate::io::table_file::TableContext {
+        let label = match &self.config.preset {
+            Some(p) => format!("preset {p}"),
+            None => "this run".to_string(),
+        };
+        self.map.table_context(&self.spec, &label)
+    }
+
     fn save_table(&self) -> Result<std::path::PathBuf> {
-        let q = self.agent.q_table();
-        let mut shape = self.map.shape();
-        shape.push(q.n_actions());
-        self.run.write_npy("qtable.npy", &shape, q.values())
+        self.export_table("npy")
     }
 
     fn export_table(&self, format: &str) -> Result<std::path::PathBuf> {
-        use crate::io::qtable_files::{TableMeta, to_csv, to_json};
-        if format == "npy" {
-            return self.save_table();
-        }
-        let q = self.agent.q_table();
-        let shape = self.map.shape();
-        let names: Vec<&str> = match self.map.discretizer() {
-            Some(_) => self.spec.obs_names.clone(),
-            None => vec!["state"],
-        };
-        let centres: Vec<Vec<f64>> = match self.map.discretizer() {
-            Some(d) => (0..d.dims()).map(|i| d.centres(i)).collect(),
-            None => Vec::new(),
-        };
-        let map = &self.map;
-        let coords = move |s: usize| -> Vec<f64> {
-            match map.discretizer() {
-                Some(d) => d
-                    .unravel(s)
-                    .iter()
-                    .enumerate()
-                    .map(|(i, b)| centres[i][*b])
-                    .collect(),
-                None => vec![s as f64],
-            }
-        };
-        let kwargs = self.config.env_kwargs()?;
-        let meta = TableMeta {
-            env: &self.spec.id,
-            kwargs: &kwargs,
-            action_names: &self.spec.action_names,
-            shape: &shape,
-            coord_names: &names,
-            coords: &coords,
-        };
-        let text = match format {
-            "csv" => to_csv(&q, &meta),
-            "json" => to_json(&q, &meta),
-            other => anyhow::bail!("cannot export to `{other}`; choose npy, csv or json"),
-        };
-        let path = self.run.path().join(format!("qtable.{format}"));
-        crate::io::write_atomic(&path, text.as_bytes())?;
+        use crate::io::table_file::{Format, write};
+        let format = Format::parse(format)?;
+        let path = self
+            .run
+            .path()
+            .join(format!("qtable.{}", format.extension()));
+        write(&path, &self.agent.q_table(), format, &self.table_context())?;
         Ok(path)
     }
 

@@ -1,0 +1,136 @@
+//! Work on saved Q-tables without training: `rltui export` converts between the three file
+//! formats, `rltui eval --load` runs a run's evaluation block on a table from disk (rltui's
+//! own, or one a Python script saved with `numpy.save`).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+
+use crate::agent::{AgentKind, QTable};
+use crate::config::RunConfig;
+use crate::env::Env;
+use crate::io::table_file::{self, Format, LoadedTable, TableContext, TableMeta};
+use crate::train::{EvalResult, Policy, StateMap, evaluate};
+
+/// The table row mapping of a run: its discretiser, or the identity on a tabular env.
+pub fn state_map(config: &RunConfig, env: &dyn Env) -> Result<StateMap> {
+    let spec = env.spec();
+    Ok(match config.discretizer(spec)? {
+        Some(d) => StateMap::Bins(d),
+        None => StateMap::Identity {
+            n_states: spec.n_states().unwrap_or(1),
+        },
+    })
+}
+
+/// How a run is named in messages about tables.
+pub fn label(config: &RunConfig, source: &str) -> String {
+    match &config.preset {
+        Some(p) => format!("preset {p}"),
+        None => source.to_string(),
+    }
+}
+
+/// What tables of a run must fit.
+pub fn context_of_run(config: &RunConfig, label: &str) -> Result<(TableContext, Box<dyn Env>)> {
+    let env = config.make_env()?;
+    let map = state_map(config, env.as_ref())?;
+    Ok((map.table_context(env.spec(), label), env))
+}
+
+/// What a `.json` table says it belongs to.
+fn context_of_meta(meta: &TableMeta, file: &Path) -> Result<TableContext> {
+    let env = crate::env::make(&meta.env, &meta.kwargs)
+        .with_context(|| format!("{} names an environment rltui cannot make", file.display()))?;
+    let map = match &meta.discretize {
+        Some(d) => StateMap::Bins(d.build().map_err(|e| {
+            anyhow::anyhow!("{}: its discretisation is invalid: {e}", file.display())
+        })?),
+        None => StateMap::Identity {
+            n_states: env.spec().n_states().unwrap_or(1),
+        },
+    };
+    Ok(map.table_context(env.spec(), &format!("{}'s own metadata", file.display())))
+}
+
+/// Reads `file` and checks it against `ctx`.
+pub fn load_for(file: &Path, ctx: &TableContext) -> Result<QTable> {
+    let loaded = table_file::read(file)?;
+    table_file::fit(&loaded, ctx).with_context(|| format!("{}", file.display()))
+}
+
+/// Converts `input` to `to`, written to `out` (default: the input's name with the new
+/// extension). The run the table belongs to comes from `run` (a preset or config) or, for a
+/// `.json` table, from the file itself. Returns the path written.
+pub fn export(
+    input: &Path,
+    to: Format,
+    out: Option<&Path>,
+    run: Option<(&RunConfig, &str)>,
+) -> Result<PathBuf> {
+    let loaded: LoadedTable = table_file::read(input)?;
+    let ctx = match (run, &loaded.meta) {
+        (Some((config, label)), _) => context_of_run(config, label)?.0,
+        (None, Some(meta)) => context_of_meta(meta, input)?,
+        (None, None) => bail!(
+            "{} is a .{} table, which does not say which environment and bins it is for; \
+             add --preset NAME or --config FILE",
+            input.display(),
+            loaded.format.extension()
+        ),
+    };
+    let q = table_file::fit(&loaded, &ctx).with_context(|| format!("{}", input.display()))?;
+    let out = match out {
+        Some(p) => p.to_path_buf(),
+        None => input.with_extension(to.extension()),
+    };
+    if Format::of_path(&out).ok() != Some(to) {
+        bail!(
+            "{} does not end in .{}; name the output after its format",
+            out.display(),
+            to.extension()
+        );
+    }
+    let same = |a: &Path, b: &Path| match (a.canonicalize(), b.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    };
+    if same(input, &out) {
+        bail!(
+            "{} would overwrite its own input; give another name with -o",
+            out.display()
+        );
+    }
+    table_file::write(&out, &q, to, &ctx)?;
+    Ok(out)
+}
+
+/// Runs the evaluation block of `config` (its episodes unless `episodes` is given) with the
+/// greedy policy of the table in `file`.
+pub fn eval(
+    config: &RunConfig,
+    label: &str,
+    file: &Path,
+    episodes: Option<u64>,
+) -> Result<EvalResult> {
+    let (ctx, mut env) = context_of_run(config, label)?;
+    let q = load_for(file, &ctx)?;
+    let map = state_map(config, env.as_ref())?;
+    let policy = Policy {
+        kind: AgentKind::QLearning,
+        q: &q,
+        epsilon: config.eval.epsilon,
+    };
+    let episodes = episodes.unwrap_or(config.eval.episodes);
+    if episodes == 0 {
+        bail!("nothing to evaluate: give --episodes 1 or more (or set eval.episodes)");
+    }
+    Ok(evaluate(
+        env.as_mut(),
+        &map,
+        &policy,
+        episodes,
+        config.eval.max_steps,
+        config.eval.seed_for(config.train.seed),
+    ))
+}
