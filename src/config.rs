@@ -163,6 +163,14 @@ pub struct TrainConfig {
     /// `events.csv`, replayed, so the same seed and changes give the same run.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub changes: Vec<ScheduledChange>,
+    /// Write `checkpoint.json` every this many episodes (0: only on `s`, on quit and at the
+    /// end), for `rltui train --resume`.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub checkpoint_every: u64,
+}
+
+fn is_zero(n: &u64) -> bool {
+    *n == 0
 }
 
 /// `{ episode = 1834, key = "alpha", value = 0.2 }`: set a parameter when `episode` episodes
@@ -188,6 +196,7 @@ impl Default for TrainConfig {
             stop_mean: None,
             stop_window: default_stop_window(),
             changes: Vec::new(),
+            checkpoint_every: 0,
         }
     }
 }
@@ -322,6 +331,7 @@ const SCHEMA: &[(&str, Ty)] = &[
     ("train.stop_mean", Ty::Float),
     ("train.stop_window", Ty::Int),
     ("train.changes", Ty::Changes),
+    ("train.checkpoint_every", Ty::Int),
     ("eval.episodes", Ty::Int),
     ("eval.epsilon", Ty::Float),
     ("eval.seed", Ty::Int),

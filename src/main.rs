@@ -43,7 +43,10 @@ fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
-        None if cli.train.preset.is_none() && cli.train.config.is_none() => {
+        None if cli.train.preset.is_none()
+            && cli.train.config.is_none()
+            && cli.train.resume.is_none() =>
+        {
             Cli::command().print_help()?;
             Ok(())
         }
@@ -115,7 +118,48 @@ fn run_train_bench(args: BenchArgs) -> Result<()> {
     Ok(())
 }
 
+fn run_resume(args: &TrainArgs, dir: &std::path::Path) -> Result<()> {
+    use rltui::train::{Budget, checkpoint::Checkpoint};
+    let ckp = Checkpoint::load(dir)?;
+    let done = ckp.episodes;
+    let budget = match (args.episodes, ckp.budget) {
+        (Some(n), _) if n <= done => anyhow::bail!(
+            "{} has trained {done} episodes already; give --episodes above {done} to train on",
+            dir.display()
+        ),
+        (Some(n), _) => Some(Budget::Episodes(n)),
+        (None, Budget::Episodes(n)) if done >= n => anyhow::bail!(
+            "{} finished its budget of {n} episodes; give --episodes above {done} to train on",
+            dir.display()
+        ),
+        (None, Budget::Steps(n)) if ckp.steps >= n => anyhow::bail!(
+            "{} finished its budget of {n} steps; give --episodes above {done} to train on",
+            dir.display()
+        ),
+        (None, _) => None,
+    };
+    if !args.headless && !std::io::stdout().is_terminal() {
+        anyhow::bail!(
+            "there is no terminal on stdout to draw on; add --headless to train without the screen"
+        );
+    }
+    let run = RunDir::resume(dir, &ckp.files)?;
+    let summary = if args.headless {
+        headless::follow(train::spawn_resumed(ckp, run, budget, false)?)?
+    } else {
+        tui::watch(|| train::spawn_resumed(ckp, run, budget, true))?
+    };
+    eprintln!("{}", headless::describe(&summary));
+    if args.json {
+        println!("{}", serde_json::to_string(&summary)?);
+    }
+    Ok(())
+}
+
 fn run_train(args: TrainArgs) -> Result<()> {
+    if let Some(dir) = &args.resume {
+        return run_resume(&args, dir);
+    }
     let overrides = Overrides {
         sets: args.sets.clone(),
         seed: args.seed,

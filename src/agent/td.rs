@@ -11,7 +11,7 @@ use crate::env::Rng;
 
 /// A tabular learner. The kind is matched on every update; the branch always goes the same
 /// way, so it costs nothing next to a generic per kind, and one type keeps the worker simple.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TdAgent {
     kind: AgentKind,
     q: QTable,

@@ -100,6 +100,18 @@ impl<D: Dynamics> Env for GymEnv<D> {
         self.elapsed
     }
 
+    fn rng_state(&self) -> Rng {
+        self.rng.clone()
+    }
+
+    fn set_rng_state(&mut self, rng: Rng) {
+        self.rng = rng;
+    }
+
+    fn set_elapsed_steps(&mut self, steps: u64) {
+        self.elapsed = steps;
+    }
+
     fn set_max_episode_steps(&mut self, limit: Option<u32>) {
         self.limit = limit_of(limit);
         self.spec.max_episode_steps = limit;

@@ -80,7 +80,7 @@ impl Step {
 /// The full internal state of an environment: f64 for the classic-control envs (never rounded
 /// to the f32 the agent sees), an index for the tabular ones. Used to start from a given state
 /// (fixtures, replays, the TUI's animation) and to inspect one.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum EnvState {
     Discrete(usize),
     Continuous(Vec<f64>),
@@ -134,6 +134,13 @@ pub trait Env: Send {
     fn model(&self) -> Option<&TabularModel>;
     fn render_ansi(&self) -> Option<String>;
     fn action_mask(&self) -> Option<Vec<bool>>;
+    /// The environment's own random generator (resets, slips), for checkpoints: a resumed
+    /// run draws what the uninterrupted one would have.
+    fn rng_state(&self) -> Rng;
+    fn set_rng_state(&mut self, rng: Rng);
+    /// Restores the time-limit counter of an episode in progress (after `set_state`, which
+    /// starts it at 0).
+    fn set_elapsed_steps(&mut self, steps: u64);
 }
 
 impl<E: Env + ?Sized> Env for Box<E> {
@@ -170,5 +177,14 @@ impl<E: Env + ?Sized> Env for Box<E> {
     }
     fn action_mask(&self) -> Option<Vec<bool>> {
         (**self).action_mask()
+    }
+    fn rng_state(&self) -> Rng {
+        (**self).rng_state()
+    }
+    fn set_rng_state(&mut self, rng: Rng) {
+        (**self).set_rng_state(rng)
+    }
+    fn set_elapsed_steps(&mut self, steps: u64) {
+        (**self).set_elapsed_steps(steps)
     }
 }

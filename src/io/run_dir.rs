@@ -37,6 +37,14 @@ pub const EVENTS_HEADER: &str = "episode,steps,event,key,old,new,wall_s";
 pub const EVAL_HEADER: &str =
     "episode,steps,episodes,mean_return,std_return,mean_length,success_rate,q_rmse,wall_s";
 
+/// Bytes in each streamed file at a moment (a checkpoint's): what a resume cuts them back to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct FileLengths {
+    pub metrics: u64,
+    pub events: u64,
+    pub eval: u64,
+}
+
 pub struct RunDir {
     path: PathBuf,
     metrics: BufWriter<File>,
@@ -93,6 +101,58 @@ impl RunDir {
             events: open("events.csv", EVENTS_HEADER)?,
             eval: open("eval.csv", EVAL_HEADER)?,
             path: path.to_path_buf(),
+        })
+    }
+
+    /// Reopens a run folder to continue it: each streamed file is cut back to the length it
+    /// had at the checkpoint (rows written after it by a run that was then stopped go) and
+    /// appended to from there.
+    pub fn resume(path: &Path, lengths: &FileLengths) -> Result<RunDir> {
+        let open = |name: &str, len: u64| -> Result<BufWriter<File>> {
+            let p = path.join(name);
+            let f = fs::OpenOptions::new()
+                .write(true)
+                .open(&p)
+                .with_context(|| format!("cannot reopen {}", p.display()))?;
+            let now = f
+                .metadata()
+                .with_context(|| format!("cannot read {}", p.display()))?
+                .len();
+            if now < len {
+                bail!(
+                    "{} is shorter than at the checkpoint ({now} bytes, {len} expected); the run \
+                     folder was changed and cannot be resumed",
+                    p.display()
+                );
+            }
+            f.set_len(len)
+                .with_context(|| format!("cannot cut {} back", p.display()))?;
+            let mut f = f;
+            std::io::Seek::seek(&mut f, std::io::SeekFrom::End(0))
+                .with_context(|| format!("cannot append to {}", p.display()))?;
+            Ok(BufWriter::new(f))
+        };
+        Ok(RunDir {
+            metrics: open("metrics.csv", lengths.metrics)?,
+            events: open("events.csv", lengths.events)?,
+            eval: open("eval.csv", lengths.eval)?,
+            path: path.to_path_buf(),
+        })
+    }
+
+    /// Flushes the streamed files and says how long they are.
+    pub fn lengths(&mut self) -> Result<FileLengths> {
+        self.flush()?;
+        let len = |w: &BufWriter<File>, name: &str| -> Result<u64> {
+            Ok(w.get_ref()
+                .metadata()
+                .with_context(|| format!("cannot read {name}"))?
+                .len())
+        };
+        Ok(FileLengths {
+            metrics: len(&self.metrics, "metrics.csv")?,
+            events: len(&self.events, "events.csv")?,
+            eval: len(&self.eval, "eval.csv")?,
         })
     }
 

@@ -2,6 +2,7 @@
 //! commands, writes the run folder, and reports events to whoever watches (the TUI, or a
 //! line printer when headless).
 
+pub mod checkpoint;
 pub mod eval;
 pub mod protocol;
 mod state_map;
@@ -13,4 +14,4 @@ pub use eval::{EvalResult, Policy, evaluate};
 pub use protocol::{Budget, Change, Command, Event, Param, Progress, RunInfo, RunState};
 pub use state_map::StateMap;
 pub use summary::Summary;
-pub use worker::{Handle, spawn, spawn_with};
+pub use worker::{Handle, spawn, spawn_resumed, spawn_with};

@@ -2,12 +2,17 @@
 
 use std::collections::VecDeque;
 
+use serde::{Deserialize, Serialize};
+
 /// Figures over a group of episodes, merged as they come: what a progress event carries.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Chunk {
     pub episodes: u64,
     pub ret_sum: f64,
+    /// Infinite while empty, so written as text in a checkpoint.
+    #[serde(with = "super::checkpoint::any_f64")]
     pub ret_min: f64,
+    #[serde(with = "super::checkpoint::any_f64")]
     pub ret_max: f64,
     pub len_sum: f64,
     pub successes: u64,
@@ -59,7 +64,7 @@ impl Chunk {
 }
 
 /// The mean of the last `n` values.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Rolling {
     values: VecDeque<f64>,
     cap: usize,

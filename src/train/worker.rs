@@ -14,6 +14,7 @@ use crossbeam_channel::{Receiver, Sender, TryRecvError, TrySendError, bounded, u
 use rand::SeedableRng;
 
 use super::StateMap;
+use super::checkpoint::{Checkpoint, EpisodeState};
 use super::eval::{EvalResult, Policy, evaluate, rmse};
 use super::protocol::{
     Budget, Change, Command, EvalPoint, Event, Param, Progress, RunInfo, RunState,
@@ -39,6 +40,7 @@ const MAX_FRAMES: usize = 1_000;
 const MAX_FRAMES_UNLIMITED: usize = 300;
 /// Salts that give the agent and the environment different streams from one seed.
 const AGENT_SALT: u64 = 0xA6E7_5A17;
+const REPLAY_SALT: u64 = 0x2E91_A7F0;
 
 /// A running worker: send it commands, read its events, join it for the summary.
 pub struct Handle {
@@ -70,16 +72,40 @@ pub fn spawn(config: RunConfig, run: RunDir) -> Result<Handle> {
     spawn_with(config, run, false)
 }
 
+/// Continues the run a checkpoint was taken of, in `run` (reopened with
+/// [`RunDir::resume`]), with the checkpoint's configuration and `budget` if one is given.
+pub fn spawn_resumed(
+    mut ckp: Checkpoint,
+    run: RunDir,
+    budget: Option<Budget>,
+    linger: bool,
+) -> Result<Handle> {
+    if let Some(b) = budget {
+        ckp.budget = b;
+    }
+    let config = ckp.config.clone();
+    spawn_inner(config, run, linger, Some(Box::new(ckp)))
+}
+
 /// As [`spawn`]; with `linger`, a finished worker (folder complete, summary sent) stays to take
 /// commands: a budget extension trains on from where it stopped, a quit ends it. The screen
 /// uses this, so a run that finished in a blink can be continued from the keyboard.
 pub fn spawn_with(config: RunConfig, run: RunDir, linger: bool) -> Result<Handle> {
+    spawn_inner(config, run, linger, None)
+}
+
+fn spawn_inner(
+    config: RunConfig,
+    run: RunDir,
+    linger: bool,
+    resume: Option<Box<Checkpoint>>,
+) -> Result<Handle> {
     let (cmd_tx, cmd_rx) = unbounded();
     let (evt_tx, evt_rx) = bounded(1024);
     let thread = std::thread::Builder::new()
         .name("rltui-worker".into())
         .spawn(move || {
-            let result = run_worker(config, run, cmd_rx, evt_tx.clone(), linger);
+            let result = run_worker(config, run, cmd_rx, evt_tx.clone(), linger, resume);
             if let Err(e) = &result {
                 let _ = evt_tx.send(Event::Failed(format!("{e:#}")));
             }
@@ -99,6 +125,7 @@ fn run_worker(
     cmd: Receiver<Command>,
     events: Sender<Event>,
     linger: bool,
+    resume: Option<Box<Checkpoint>>,
 ) -> Result<Summary> {
     let kwargs = config.env_kwargs()?;
     let id = config.env.id.clone();
@@ -108,6 +135,7 @@ fn run_worker(
         cmd,
         events,
         linger,
+        resume,
     };
     make_with(&id, &kwargs, visitor)?
 }
@@ -118,6 +146,7 @@ struct Start {
     cmd: Receiver<Command>,
     events: Sender<Event>,
     linger: bool,
+    resume: Option<Box<Checkpoint>>,
 }
 
 impl EnvVisitor for Start {
@@ -129,13 +158,16 @@ impl EnvVisitor for Start {
         }
         let mut t = Trainer::new(self.config, &env, self.run, self.cmd, self.events)?;
         t.linger = self.linger;
+        if let Some(ckp) = self.resume {
+            t.restore(*ckp, &mut env)?;
+        }
         t.run(&mut env)
     }
 }
 
 /// The episode in progress: it can be interrupted (a step budget, an evaluation every N
 /// steps, a look at the commands) and resumed where it stood.
-#[derive(Default)]
+#[derive(Clone, Copy, Default)]
 struct Episode {
     active: bool,
     s: usize,
@@ -188,6 +220,11 @@ struct Trainer {
     linger: bool,
     /// Episodes between looks: `CHECK_EVERY_EPISODES`, or fewer for short budgets.
     check_every: u64,
+    /// The episode as it stood after the last stretch of steps: what a checkpoint records.
+    current_ep: Episode,
+    /// Where a resumed run picks up (taken by the training loop when it starts).
+    resumed_ep: Option<Episode>,
+    resumed: bool,
 }
 
 impl Trainer {
@@ -282,7 +319,104 @@ impl Trainer {
                 Budget::Episodes(e) => (e / 400).clamp(1, CHECK_EVERY_EPISODES),
                 _ => CHECK_EVERY_EPISODES,
             },
+            current_ep: Episode::default(),
+            resumed_ep: None,
+            resumed: false,
         })
+    }
+
+    // ------------------------------------------------------------------------ checkpoints
+
+    /// The whole training state, as it stands between two stretches of steps.
+    fn checkpoint<E: Env>(&mut self, env: &E) -> Result<std::path::PathBuf> {
+        let ep = self.current_ep;
+        let episode = ep.active.then(|| EpisodeState {
+            s: ep.s,
+            a: ep.a,
+            ret: ep.ret,
+            len: ep.len,
+            env_state: env.state(),
+            elapsed: env.elapsed_steps(),
+        });
+        let (format, rltui_version) = Checkpoint::new_format();
+        let ckp = Checkpoint {
+            format,
+            rltui_version,
+            config: self.config.clone(),
+            episodes: self.episodes,
+            steps: self.steps,
+            budget: self.budget,
+            agent: self.agent.clone(),
+            alpha: self.alpha.clone(),
+            epsilon: self.epsilon.clone(),
+            rng: self.rng.clone(),
+            env_rng: env.rng_state(),
+            episode,
+            last100: self.last100.clone(),
+            stop_window: self.stop_window.clone(),
+            row_chunk: self.row_chunk,
+            pending_eval: self.pending_eval,
+            next_eval: self.next_eval,
+            next_change: self.next_change,
+            last_success: self.last_success,
+            train_s: self.train_seconds(),
+            wall_s: self.started.elapsed().as_secs_f64(),
+            files: self.run.lengths()?,
+        };
+        ckp.save(self.run.path())
+    }
+
+    /// Puts a checkpoint's state in place of a fresh run's.
+    fn restore<E: Env>(&mut self, ckp: Checkpoint, env: &mut E) -> Result<()> {
+        if ckp.agent.q_table().n_states() != self.map.n_states() {
+            anyhow::bail!(
+                "the checkpoint's table has {} rows but the run's bins make {}",
+                ckp.agent.q_table().n_states(),
+                self.map.n_states()
+            );
+        }
+        self.episodes = ckp.episodes;
+        self.steps = ckp.steps;
+        self.budget = ckp.budget;
+        self.agent = ckp.agent;
+        self.alpha = ckp.alpha;
+        self.epsilon = ckp.epsilon;
+        self.dynamic = self.alpha.spec().per_step()
+            || self.alpha.spec().per_visit()
+            || self.epsilon.spec().per_step()
+            || self.epsilon.spec().per_visit();
+        self.rng = ckp.rng;
+        env.set_rng_state(ckp.env_rng);
+        self.last100 = ckp.last100;
+        self.stop_window = ckp.stop_window;
+        self.row_chunk = ckp.row_chunk;
+        self.pending_eval = ckp.pending_eval;
+        self.next_eval = ckp.next_eval;
+        self.next_change = ckp.next_change;
+        self.last_success = ckp.last_success;
+        self.train_time = Duration::from_secs_f64(ckp.train_s.max(0.0));
+        let now = Instant::now();
+        self.started = now
+            .checked_sub(Duration::from_secs_f64(ckp.wall_s.max(0.0)))
+            .unwrap_or(now);
+        self.segment = now;
+        let mut ep = Episode::default();
+        if let Some(e) = ckp.episode {
+            env.set_state(&e.env_state)
+                .map_err(|err| anyhow::anyhow!("the checkpoint's episode: {err}"))?;
+            env.set_elapsed_steps(e.elapsed);
+            ep = Episode {
+                active: true,
+                s: e.s,
+                a: e.a,
+                ret: e.ret,
+                len: e.len,
+            };
+        }
+        self.current_ep = ep;
+        self.resumed_ep = Some(ep);
+        self.resumed = true;
+        Ok(())
     }
 
     fn info(&self) -> RunInfo {
@@ -307,12 +441,23 @@ impl Trainer {
 
     fn run<E: Env>(&mut self, env: &mut E) -> Result<Summary> {
         let _ = self.events.send(Event::Started(Box::new(self.info())));
-        self.record("start", "seed", "", &self.config.train.seed.to_string())?;
+        if self.resumed {
+            self.record("resume", "episode", "", &self.episodes.to_string())?;
+        } else {
+            self.record("start", "seed", "", &self.config.train.seed.to_string())?;
+        }
         if self.config.agent.kind.is_planning() {
             return self.plan();
         }
         loop {
             self.train(env)?;
+            // Before the last, partly filled metrics row is written: a resume goes on filling
+            // it, as the uninterrupted run would have.
+            if let Err(e) = self.checkpoint(env) {
+                let _ = self
+                    .events
+                    .try_send(Event::Log(format!("no checkpoint: {e:#}")));
+            }
             let summary = self.finish(None)?;
             if !self.linger || self.stopped == Some("quit") || !self.wait_for_more(env)? {
                 return Ok(summary);
@@ -346,11 +491,14 @@ impl Trainer {
     // ------------------------------------------------------------------------ the hot path
 
     fn train<E: Env>(&mut self, env: &mut E) -> Result<()> {
-        let mut ep = Episode::default();
+        let mut ep = self.resumed_ep.take().unwrap_or_default();
         loop {
             if !ep.active {
                 self.scheduled_changes()?;
                 self.boundary(env)?;
+                if self.budget_spent() {
+                    self.stopped = Some("budget");
+                }
                 if self.stopped.is_some() {
                     break;
                 }
@@ -360,8 +508,14 @@ impl Trainer {
             let cap = self.step_cap();
             let seed = (self.episodes == 0 && !ep.active).then_some(self.config.train.seed);
             if advance(env, self, &mut ep, seed, cap) {
+                self.current_ep = ep;
                 self.end_episode(&ep)?;
+                let every = self.config.train.checkpoint_every;
+                if every > 0 && self.episodes.is_multiple_of(every) && self.stopped.is_none() {
+                    self.checkpoint(env)?;
+                }
             } else {
+                self.current_ep = ep;
                 self.since_check.1 = CHECK_EVERY_STEPS;
             }
             if let Budget::Steps(total) = self.budget
@@ -388,6 +542,15 @@ impl Trainer {
             }
         }
         Ok(())
+    }
+
+    /// Whether the budget is used up already (a resumed run that had finished).
+    fn budget_spent(&self) -> bool {
+        match self.budget {
+            Budget::Episodes(e) => self.episodes >= e,
+            Budget::Steps(s) => self.steps >= s,
+            Budget::None => false,
+        }
     }
 
     /// How many steps the current stretch may take: up to the budget, the next step-based
@@ -522,7 +685,7 @@ impl Trainer {
         Ok(())
     }
 
-    fn apply<E: Env>(&mut self, cmd: Command, _env: &mut E) -> Result<()> {
+    fn apply<E: Env>(&mut self, cmd: Command, env: &mut E) -> Result<()> {
         match cmd {
             Command::Pause => {
                 if !self.paused {
@@ -555,6 +718,8 @@ impl Trainer {
             Command::Save => {
                 let path = self.save_table()?;
                 self.record("save", "qtable", "", &path.display().to_string())?;
+                let ckp = self.checkpoint(env)?;
+                self.record("save", "checkpoint", "", &ckp.display().to_string())?;
                 let _ = self.events.try_send(Event::Saved(path));
             }
             Command::Export(format) => {
@@ -747,6 +912,7 @@ impl Trainer {
     /// One greedy episode with the current table, frame by frame.
     fn replay(&mut self) -> Vec<View> {
         let q = self.agent.q_table().into_owned();
+        let mut replay_rng = Rng::seed_from_u64(self.episodes ^ REPLAY_SALT);
         let env = self.eval_env.as_mut();
         let mut obs = env.reset(None);
         let mut frames = vec![env.view()];
@@ -758,7 +924,8 @@ impl Trainer {
         while frames.len() < cap {
             let a = if self.agent.kind() == AgentKind::Random {
                 use rand::RngExt;
-                self.rng.random_range(0..q.n_actions())
+                // Its own generator: watching must not change what training draws.
+                replay_rng.random_range(0..q.n_actions())
             } else {
                 q.argmax(self.map.index(&obs))
             };

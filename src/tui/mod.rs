@@ -26,12 +26,17 @@ use app::{App, Msg, TICKS_PER_S, update};
 /// Trains `config` into `run` with the screen attached; returns the summary once the user has
 /// left (the run folder is complete by then, as headless leaves it).
 pub fn run(config: RunConfig, run: RunDir) -> Result<Summary> {
+    watch(|| train::spawn_with(config, run, true))
+}
+
+/// The screen over a worker `start` spawns (a new run, or a resumed one).
+pub fn watch(start: impl FnOnce() -> Result<train::Handle>) -> Result<Summary> {
     if !std::io::stdout().is_terminal() {
         bail!(
             "there is no terminal on stdout to draw on; add --headless to train without the screen"
         );
     }
-    let handle = train::spawn_with(config, run, true)?;
+    let handle = start()?;
     let mut terminal = ratatui::try_init().context("cannot set up the terminal")?;
     let stop = Arc::new(AtomicBool::new(false));
     let keys = spawn_input(stop.clone());

@@ -1,0 +1,153 @@
+//! Checkpoints: the whole training state in one file, `checkpoint.json` in the run folder,
+//! so `rltui train --resume RUN_DIR` goes on as if the run had never stopped.
+//!
+//! Why everything: a resumed run must give the uninterrupted run's `qtable.npy` byte for byte
+//! and its `metrics.csv` but for wall-clock time. That takes the tables, the schedules'
+//! positions, every counter, both random generators (the agent's and the environment's), the
+//! episode in progress if there is one, the partly filled metrics row, and how long each
+//! streamed file was when the checkpoint was taken (a resume cuts them back to that, dropping
+//! rows written after it by a run that was then killed). The file is written atomically, so a
+//! kill during a save leaves the previous checkpoint.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use serde::{Deserialize, Serialize};
+
+use super::protocol::Budget;
+use super::stats::{Chunk, Rolling};
+use crate::agent::TdAgent;
+use crate::config::RunConfig;
+use crate::env::{EnvState, Rng};
+use crate::io::FileLengths;
+use crate::schedule::Schedule;
+
+pub const FILE: &str = "checkpoint.json";
+const FORMAT: u32 = 1;
+
+/// An episode caught in the middle.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EpisodeState {
+    pub s: usize,
+    pub a: usize,
+    pub ret: f64,
+    pub len: u64,
+    pub env_state: EnvState,
+    /// The time limit's counter.
+    pub elapsed: u64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Checkpoint {
+    pub format: u32,
+    pub rltui_version: String,
+    /// The run's configuration as it stands (with any change made from the screen).
+    pub config: RunConfig,
+    pub episodes: u64,
+    pub steps: u64,
+    pub budget: Budget,
+    pub agent: TdAgent,
+    pub alpha: Schedule,
+    pub epsilon: Schedule,
+    pub rng: Rng,
+    pub env_rng: Rng,
+    pub episode: Option<EpisodeState>,
+    pub last100: Rolling,
+    pub stop_window: Rolling,
+    pub row_chunk: Chunk,
+    pub pending_eval: Option<(f64, f64, Option<f64>)>,
+    pub next_eval: u64,
+    pub next_change: usize,
+    pub last_success: bool,
+    /// Training seconds so far, and the wall-clock seconds since the run began.
+    pub train_s: f64,
+    pub wall_s: f64,
+    /// How long `metrics.csv`, `events.csv` and `eval.csv` were.
+    pub files: FileLengths,
+}
+
+impl Checkpoint {
+    pub fn new_format() -> (u32, String) {
+        (FORMAT, env!("CARGO_PKG_VERSION").to_string())
+    }
+
+    /// Writes the checkpoint into `dir` atomically. A table holding NaN or infinity is not
+    /// written: the previous checkpoint, the last good one, stays.
+    pub fn save(&self, dir: &Path) -> Result<PathBuf> {
+        if !self.agent.q_table().all_finite() {
+            bail!("the Q-table holds NaN or infinite values; the last good checkpoint is kept");
+        }
+        let path = dir.join(FILE);
+        let mut text = serde_json::to_string(self).context("cannot encode the checkpoint")?;
+        text.push('\n');
+        crate::io::write_atomic(&path, text.as_bytes())?;
+        Ok(path)
+    }
+
+    /// Reads `dir/checkpoint.json`, refusing files that are not a checkpoint of this format.
+    pub fn load(dir: &Path) -> Result<Checkpoint> {
+        let path = dir.join(FILE);
+        if !dir.is_dir() {
+            bail!("{} is not a run folder", dir.display());
+        }
+        let bytes = std::fs::read(&path).map_err(|e| {
+            anyhow::anyhow!(
+                "{} has no checkpoint to resume from ({e}); runs save one every \
+                 train.checkpoint_every episodes, on `s` and on quit",
+                dir.display()
+            )
+        })?;
+        let value: serde_json::Value = serde_json::from_slice(&bytes).map_err(|e| {
+            anyhow::anyhow!(
+                "{} is damaged or cut short ({e}); it cannot be resumed",
+                path.display()
+            )
+        })?;
+        match value.get("format").and_then(|f| f.as_u64()) {
+            Some(f) if f == FORMAT as u64 => {}
+            Some(f) => bail!(
+                "{} is checkpoint format {f}; this rltui reads format {FORMAT}",
+                path.display()
+            ),
+            None => bail!("{} is not an rltui checkpoint", path.display()),
+        }
+        let ckp: Checkpoint = serde_json::from_value(value)
+            .map_err(|e| anyhow::anyhow!("{} is not a valid checkpoint: {e}", path.display()))?;
+        ckp.config
+            .validate()
+            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        Ok(ckp)
+    }
+}
+
+/// Floats that may be infinite or NaN (a chunk's min and max while it is empty), written as
+/// text when they are: JSON has no literal for them.
+pub mod any_f64 {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    #[derive(Serialize, Deserialize)]
+    #[serde(untagged)]
+    enum Repr {
+        Number(f64),
+        Text(String),
+    }
+
+    pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if v.is_finite() {
+            Repr::Number(*v).serialize(s)
+        } else {
+            Repr::Text(v.to_string()).serialize(s)
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        match Repr::deserialize(d)? {
+            Repr::Number(v) => Ok(v),
+            Repr::Text(t) => t
+                .parse()
+                .map_err(|_| serde::de::Error::custom(format!("`{t}` is not a number"))),
+        }
+    }
+}
