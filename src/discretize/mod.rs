@@ -67,7 +67,7 @@ impl Axis {
                 if x.is_nan() {
                     return len; // numpy sorts NaN last
                 }
-                let guess = ((x - first) * inv_step) as i64 + 1;
+                let guess = (((x - first) * inv_step) as i64).saturating_add(1);
                 let mut k = guess.clamp(0, len as i64) as usize;
                 while k > 0 && edges[k - 1] > x {
                     k -= 1;

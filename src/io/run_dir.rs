@@ -108,6 +108,15 @@ impl RunDir {
     /// had at the checkpoint (rows written after it by a run that was then stopped go) and
     /// appended to from there.
     pub fn resume(path: &Path, lengths: &FileLengths) -> Result<RunDir> {
+        // Temporary files of writes a kill interrupted: never renamed into place, never read.
+        if let Ok(entries) = fs::read_dir(path) {
+            for e in entries.flatten() {
+                let name = e.file_name().to_string_lossy().to_string();
+                if name.starts_with('.') && name.contains(".tmp-") {
+                    let _ = fs::remove_file(e.path());
+                }
+            }
+        }
         let open = |name: &str, len: u64| -> Result<BufWriter<File>> {
             let p = path.join(name);
             let f = fs::OpenOptions::new()
@@ -138,6 +147,38 @@ impl RunDir {
             eval: open("eval.csv", lengths.eval)?,
             path: path.to_path_buf(),
         })
+    }
+
+    /// The rows of `metrics.csv` so far (after a resume, what the checkpoint kept): episode,
+    /// return mean, min, max, mean length, success, epsilon and alpha of each window.
+    pub fn metrics_rows(&mut self) -> Result<Vec<MetricsRow>> {
+        self.flush()?;
+        let p = self.path.join("metrics.csv");
+        let text =
+            fs::read_to_string(&p).with_context(|| format!("cannot read {}", p.display()))?;
+        let num = |f: Option<&str>| f.and_then(|v| v.parse::<f64>().ok());
+        Ok(text
+            .lines()
+            .skip(1)
+            .filter_map(|line| {
+                let mut f = line.split(',');
+                Some(MetricsRow {
+                    episode: f.next()?.parse().ok()?,
+                    steps: f.next()?.parse().ok()?,
+                    ret: num(f.next())?,
+                    ret_min: num(f.next())?,
+                    ret_max: num(f.next())?,
+                    length: num(f.next())?,
+                    success: num(f.next())?,
+                    epsilon: num(f.next())?,
+                    alpha: num(f.next())?,
+                    eval_return: num(f.next()),
+                    eval_success: num(f.next()),
+                    q_rmse: num(f.next()),
+                    wall_s: num(f.next()).unwrap_or(0.0),
+                })
+            })
+            .collect())
     }
 
     /// Flushes the streamed files and says how long they are.

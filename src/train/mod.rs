@@ -11,7 +11,9 @@ pub mod summary;
 mod worker;
 
 pub use eval::{EvalResult, Policy, evaluate};
-pub use protocol::{Budget, Change, Command, Event, Param, Progress, RunInfo, RunState};
+pub use protocol::{
+    Budget, Change, Command, Event, Param, PastWindow, Progress, RunInfo, RunState,
+};
 pub use state_map::StateMap;
 pub use summary::Summary;
 pub use worker::{Handle, spawn, spawn_resumed, spawn_with};

@@ -126,9 +126,22 @@ pub struct EvalPoint {
     pub q_rmse: Option<f64>,
 }
 
+/// One earlier `metrics.csv` row, for a screen watching a resumed run: its curve starts at
+/// episode 1, not where the run picked up.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PastWindow {
+    /// The window's last episode.
+    pub episode: u64,
+    pub chunk: super::stats::Chunk,
+    pub epsilon: f64,
+    pub alpha: f64,
+}
+
 #[derive(Clone, Debug)]
 pub enum Event {
     Started(Box<RunInfo>),
+    /// The run's earlier windows, sent once by a resumed run before its first progress.
+    History(Vec<PastWindow>),
     Progress(Progress),
     Snapshot(Arc<QTable>),
     /// A greedy episode, frame by frame, for the animation.

@@ -366,6 +366,33 @@ impl Trainer {
         ckp.save(self.run.path())
     }
 
+    /// The windows `metrics.csv` holds, as a screen's history takes them.
+    fn past_windows(&mut self) -> Result<Vec<super::PastWindow>> {
+        let mut last = 0;
+        Ok(self
+            .run
+            .metrics_rows()?
+            .into_iter()
+            .map(|r| {
+                let n = r.episode.saturating_sub(last).max(1);
+                last = r.episode;
+                super::PastWindow {
+                    episode: r.episode,
+                    chunk: Chunk {
+                        episodes: n,
+                        ret_sum: r.ret * n as f64,
+                        ret_min: r.ret_min,
+                        ret_max: r.ret_max,
+                        len_sum: r.length * n as f64,
+                        successes: (r.success * n as f64).round() as u64,
+                    },
+                    epsilon: r.epsilon,
+                    alpha: r.alpha,
+                }
+            })
+            .collect())
+    }
+
     /// Puts a checkpoint's state in place of a fresh run's.
     fn restore<E: Env>(&mut self, ckp: Checkpoint, env: &mut E) -> Result<()> {
         if ckp.agent.q_table().n_states() != self.map.n_states() {
@@ -443,6 +470,8 @@ impl Trainer {
         let _ = self.events.send(Event::Started(Box::new(self.info())));
         if self.resumed {
             self.record("resume", "episode", "", &self.episodes.to_string())?;
+            let past = self.past_windows()?;
+            let _ = self.events.send(Event::History(past));
         } else {
             self.record("start", "seed", "", &self.config.train.seed.to_string())?;
         }

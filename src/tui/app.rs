@@ -221,6 +221,15 @@ impl App {
                 self.info = Some(*info);
                 return vec![Command::Snapshot, Command::Replay];
             }
+            Event::History(windows) => {
+                for w in &windows {
+                    self.history.push(w.episode, &w.chunk, w.epsilon, w.alpha);
+                    if self.recent.len() == RECENT {
+                        self.recent.pop_front();
+                    }
+                    self.recent.push_back(w.chunk.mean());
+                }
+            }
             Event::Progress(p) => {
                 if p.state != RunState::Done && self.finished.is_some() && !self.quitting {
                     // The budget grew after the run had finished: it trains on.
@@ -501,6 +510,29 @@ mod tests {
             state,
             budget: Budget::Episodes(1000),
         })
+    }
+
+    #[test]
+    fn a_resumed_runs_history_draws_the_curve_from_episode_one() {
+        let mut app = App::default();
+        let windows: Vec<crate::train::PastWindow> = (1..=300)
+            .map(|e| {
+                let mut chunk = Chunk::default();
+                chunk.push(-(e as f64), 100, false);
+                crate::train::PastWindow {
+                    episode: e,
+                    chunk,
+                    epsilon: 0.5,
+                    alpha: 0.1,
+                }
+            })
+            .collect();
+        update(&mut app, Msg::Worker(Event::History(windows)));
+        update(&mut app, Msg::Worker(progress(301, RunState::Running, 0.1)));
+        let points = app.history.points();
+        assert_eq!(points.first().map(|p| p.count > 0), Some(true));
+        assert!(points.first().unwrap().episode <= 2, "{:?}", points.first());
+        assert_eq!(points.last().unwrap().episode, 301);
     }
 
     #[test]

@@ -1,0 +1,277 @@
+//! Checkpoints and resume through the real binary: a run stopped (once by SIGKILL in the
+//! middle of training) and resumed gives the uninterrupted run's files; a kill during a save
+//! never leaves a file that does not load.
+
+mod common;
+
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use common::{rltui, stderr, temp_dir};
+
+fn spawn(args: &[&str]) -> Child {
+    Command::new(env!("CARGO_BIN_EXE_rltui"))
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start rltui")
+}
+
+/// `metrics.csv` without its last column, `wall_s`.
+fn metrics_but_wall(dir: &Path) -> Vec<String> {
+    std::fs::read_to_string(dir.join("metrics.csv"))
+        .unwrap()
+        .lines()
+        .map(|l| l.rsplit_once(',').map_or(l, |(head, _)| head).to_string())
+        .collect()
+}
+
+fn checkpoint_episodes(dir: &Path) -> Option<u64> {
+    let text = std::fs::read_to_string(dir.join("checkpoint.json")).ok()?;
+    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+    v["episodes"].as_u64()
+}
+
+/// Waits until `dir` holds a checkpoint past episode 0 and kills the run there, while it is
+/// still training. Returns the checkpoint's episode.
+fn kill_after_first_checkpoint(mut child: Child, dir: &Path) -> u64 {
+    let deadline = Instant::now() + Duration::from_secs(120);
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            panic!("the run ended ({status}) before it could be killed mid-training");
+        }
+        if checkpoint_episodes(dir).is_some_and(|e| e > 0) {
+            child.kill().unwrap(); // SIGKILL
+            child.wait().unwrap();
+            break;
+        }
+        assert!(Instant::now() < deadline, "no checkpoint appeared");
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    assert!(
+        !dir.join("summary.json").exists(),
+        "the run had finished when it was killed"
+    );
+    checkpoint_episodes(dir).unwrap()
+}
+
+#[test]
+fn a_run_killed_and_stopped_then_resumed_matches_the_uninterrupted_one() {
+    let dir = temp_dir("resume-matches");
+    // Long enough that a kill lands in the middle, in a debug build or a release one.
+    let (preset, budget) = ("frozenlake_q", "200000");
+    let every = "train.checkpoint_every=2000";
+    let straight = dir.join("straight");
+    let out = rltui(&[
+        "train",
+        "--headless",
+        "--preset",
+        preset,
+        "--episodes",
+        budget,
+        "--set",
+        every,
+        "--out",
+        straight.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+
+    let parts = dir.join("parts");
+    let child = spawn(&[
+        "train",
+        "--headless",
+        "--preset",
+        preset,
+        "--episodes",
+        budget,
+        "--set",
+        every,
+        "--out",
+        parts.to_str().unwrap(),
+    ]);
+    let killed_at = kill_after_first_checkpoint(child, &parts);
+    // Second interruption: resume to a point short of the budget, which ends there cleanly.
+    let halfway = killed_at + (200_000 - killed_at) / 2;
+    let out = rltui(&[
+        "train",
+        "--headless",
+        "--resume",
+        parts.to_str().unwrap(),
+        "--episodes",
+        &halfway.to_string(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_eq!(checkpoint_episodes(&parts), Some(halfway));
+    let out = rltui(&[
+        "train",
+        "--headless",
+        "--resume",
+        parts.to_str().unwrap(),
+        "--episodes",
+        budget,
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+
+    assert_eq!(
+        std::fs::read(straight.join("qtable.npy")).unwrap(),
+        std::fs::read(parts.join("qtable.npy")).unwrap(),
+        "qtable.npy differs"
+    );
+    let (a, b) = (metrics_but_wall(&straight), metrics_but_wall(&parts));
+    assert_eq!(a.len(), b.len());
+    for (i, (x, y)) in a.iter().zip(&b).enumerate() {
+        assert_eq!(x, y, "metrics.csv line {}", i + 1);
+    }
+    println!(
+        "killed at episode {killed_at}, stopped at {halfway}, resumed to {budget}: \
+         qtable.npy and {} metrics rows identical",
+        a.len() - 1
+    );
+
+    // A finished run says how to go on; a folder without a checkpoint says what is missing.
+    let out = rltui(&["train", "--headless", "--resume", parts.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        stderr(&out).contains("give --episodes above"),
+        "{}",
+        stderr(&out)
+    );
+    // A damaged checkpoint is refused before anything in the folder changes.
+    let metrics_before = std::fs::read(parts.join("metrics.csv")).unwrap();
+    let good = std::fs::read(parts.join("checkpoint.json")).unwrap();
+    for (bad, needle) in [
+        (good[..good.len() / 3].to_vec(), "damaged or cut short"),
+        (b"\x89PNG\r\n\x1a\n".to_vec(), "damaged or cut short"),
+        (br#"{"format": 7}"#.to_vec(), "format 7"),
+        (
+            String::from_utf8(good.clone())
+                .unwrap()
+                .replacen("\"steps\":", "\"stepz\":", 1)
+                .into_bytes(),
+            "not a valid checkpoint",
+        ),
+    ] {
+        std::fs::write(parts.join("checkpoint.json"), &bad).unwrap();
+        let out = rltui(&[
+            "train",
+            "--headless",
+            "--resume",
+            parts.to_str().unwrap(),
+            "--episodes",
+            "300000",
+        ]);
+        assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+        assert!(stderr(&out).contains(needle), "{needle}: {}", stderr(&out));
+        assert!(!stderr(&out).contains("panicked"));
+        assert_eq!(
+            std::fs::read(parts.join("metrics.csv")).unwrap(),
+            metrics_before
+        );
+    }
+    let empty = dir.join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    let out = rltui(&["train", "--headless", "--resume", empty.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("no checkpoint"), "{}", stderr(&out));
+}
+
+fn modified(path: &Path) -> Option<std::time::SystemTime> {
+    std::fs::metadata(path).and_then(|m| m.modified()).ok()
+}
+
+/// Waits for `path` to be replaced (its modification time to move past `since`).
+fn wait_for_new(path: &Path, since: Option<std::time::SystemTime>, child: &mut Child) {
+    let deadline = Instant::now() + Duration::from_secs(120);
+    while modified(path) == since || modified(path).is_none() {
+        if let Some(status) = child.try_wait().unwrap() {
+            panic!("the run ended ({status}) while a checkpoint was awaited");
+        }
+        assert!(Instant::now() < deadline, "no new checkpoint");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+}
+
+#[test]
+fn a_kill_during_a_save_leaves_files_that_load() {
+    let dir = temp_dir("resume-kill-during-save");
+    // A big table (30^4 x 2 = 1.6 M values) checkpointed every episode: nearly all of the
+    // run's time goes into writing it, so kills spread over one write cycle land inside it.
+    let run = dir.join("run");
+    let ckp = run.join("checkpoint.json");
+    let mut child = spawn(&[
+        "train",
+        "--headless",
+        "--preset",
+        "cartpole_q",
+        "--set",
+        "discretize.bins=30",
+        "--set",
+        "train.checkpoint_every=1",
+        "--episodes",
+        "100000",
+        "--out",
+        run.to_str().unwrap(),
+    ]);
+    // Measure one write cycle.
+    wait_for_new(&ckp, None, &mut child);
+    let first = modified(&ckp);
+    let t0 = Instant::now();
+    wait_for_new(&ckp, first, &mut child);
+    let cycle = t0.elapsed();
+    let rounds = 10;
+    let mut kills = 0;
+    for round in 0..rounds {
+        if round > 0 {
+            child = spawn(&["train", "--headless", "--resume", run.to_str().unwrap()]);
+        }
+        let before = modified(&ckp);
+        wait_for_new(&ckp, before, &mut child);
+        // From just after one write completed, through the next one.
+        std::thread::sleep(cycle.mul_f64(round as f64 / rounds as f64));
+        if child.try_wait().unwrap().is_none() {
+            child.kill().unwrap(); // SIGKILL
+            kills += 1;
+        }
+        child.wait().unwrap();
+        let text = std::fs::read_to_string(&ckp).expect("a checkpoint after the kill");
+        let v: serde_json::Value =
+            serde_json::from_str(&text).expect("a checkpoint that parses after a kill");
+        assert_eq!(v["format"], 1, "round {round}");
+    }
+    assert_eq!(kills, rounds, "some runs ended before their kill");
+    // The run still resumes from what the kills left, and its table loads.
+    let out = rltui(&[
+        "train",
+        "--headless",
+        "--resume",
+        run.to_str().unwrap(),
+        "--episodes",
+        &(checkpoint_episodes(&run).unwrap() + 2).to_string(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let leftovers: Vec<String> = std::fs::read_dir(&run)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().to_string())
+        .filter(|n| n.contains(".tmp-"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+    let out = rltui(&[
+        "eval",
+        "--preset",
+        "cartpole_q",
+        "--set",
+        "discretize.bins=30",
+        "--load",
+        run.join("qtable.npy").to_str().unwrap(),
+        "--episodes",
+        "3",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    println!(
+        "{kills} kills spread over a {:.0} ms write cycle; every checkpoint left loads",
+        cycle.as_secs_f64() * 1e3
+    );
+}
