@@ -106,6 +106,9 @@ pub struct TrainArgs {
     /// Print the summary to stdout as one JSON object
     #[arg(long)]
     pub json: bool,
+    /// With --resume: train on to this many steps in all
+    #[arg(long, requires = "resume", conflicts_with = "episodes")]
+    pub steps: Option<u64>,
     /// Continue the run in this folder from its checkpoint (with --episodes: to that total)
     #[arg(long, value_name = "RUN_DIR", conflicts_with_all = ["preset", "config", "sets", "seed", "out"])]
     pub resume: Option<std::path::PathBuf>,

@@ -123,6 +123,17 @@ fn run_resume(args: &TrainArgs, dir: &std::path::Path) -> Result<()> {
     let ckp = Checkpoint::load(dir)?;
     let done = ckp.episodes;
     let budget = match (args.episodes, ckp.budget) {
+        _ if args.steps.is_some() => {
+            let n = args.steps.unwrap_or(0);
+            if n <= ckp.steps {
+                anyhow::bail!(
+                    "{} has trained {} steps already; give --steps above that to train on",
+                    dir.display(),
+                    ckp.steps
+                );
+            }
+            Some(Budget::Steps(n))
+        }
         (Some(n), _) if n <= done => anyhow::bail!(
             "{} has trained {done} episodes already; give --episodes above {done} to train on",
             dir.display()

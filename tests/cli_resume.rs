@@ -275,3 +275,45 @@ fn a_kill_during_a_save_leaves_files_that_load() {
         cycle.as_secs_f64() * 1e3
     );
 }
+
+#[test]
+fn a_step_budget_stopped_inside_an_episode_resumes_inside_it() {
+    let dir = temp_dir("resume-mid-episode");
+    let straight = dir.join("straight");
+    let parts = dir.join("parts");
+    let train = |out: &Path, steps: &str| {
+        rltui(&[
+            "train",
+            "--headless",
+            "--preset",
+            "maze_q",
+            "--set",
+            &format!("train.steps={steps}"),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+    };
+    assert!(train(&straight, "30000").status.success());
+    // 1234 steps ends in the middle of an episode: the checkpoint holds it, env state and all.
+    assert!(train(&parts, "1234").status.success());
+    let ckp: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(parts.join("checkpoint.json")).unwrap())
+            .unwrap();
+    assert!(ckp["episode"].is_object(), "{}", ckp["episode"]);
+    for steps in ["20001", "30000"] {
+        let out = rltui(&[
+            "train",
+            "--headless",
+            "--resume",
+            parts.to_str().unwrap(),
+            "--steps",
+            steps,
+        ]);
+        assert!(out.status.success(), "{}", stderr(&out));
+    }
+    assert_eq!(
+        std::fs::read(straight.join("qtable.npy")).unwrap(),
+        std::fs::read(parts.join("qtable.npy")).unwrap()
+    );
+    assert_eq!(metrics_but_wall(&straight), metrics_but_wall(&parts));
+}

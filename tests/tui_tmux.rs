@@ -122,4 +122,58 @@ fn a_person_pauses_changes_alpha_saves_and_quits() {
     let events = std::fs::read_to_string(run.join("events.csv")).unwrap();
     assert!(events.contains(",set,alpha,0.1,0.125,"), "{events}");
     assert!(run.join("summary.json").exists());
+    let quit_at: u64 = serde_json::from_str::<serde_json::Value>(
+        &std::fs::read_to_string(run.join("checkpoint.json")).unwrap(),
+    )
+    .unwrap()["episodes"]
+        .as_u64()
+        .unwrap();
+
+    // The same run, resumed on the screen: the episodes go on from the quit, alpha is still
+    // the one set by hand, and the curve is drawn from before the quit.
+    let name2 = format!("rltui-test-resume-{}", std::process::id());
+    let cmd = format!(
+        "{} train --resume {}; echo EXIT=$?; sleep 30",
+        env!("CARGO_BIN_EXE_rltui"),
+        run.display()
+    );
+    tmux(&[
+        "new-session",
+        "-d",
+        "-s",
+        &name2,
+        "-x",
+        "110",
+        "-y",
+        "32",
+        &cmd,
+    ]);
+    let s2 = Session(name2);
+    wait_for(&s2, "RUNNING", 20);
+    // The parameter panel shows the alpha set by hand before the quit.
+    wait_for(&s2, "0.1250", 10);
+    let deadline = std::time::Instant::now() + Duration::from_secs(20);
+    loop {
+        let text = screen(&s2);
+        // `ep 232192/200000000`: the episodes done, before the budget.
+        let now: u64 = episode_counter(&text)
+            .split('/')
+            .next()
+            .unwrap_or_default()
+            .parse()
+            .unwrap_or(0);
+        if now > quit_at {
+            break;
+        }
+        assert!(
+            std::time::Instant::now() < deadline,
+            "no episode past {quit_at} after resuming:\n{text}"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    tmux(&["send-keys", "-t", &s2.0, "q"]);
+    wait_for(&s2, "EXIT=0", 20);
+    let events = std::fs::read_to_string(run.join("events.csv")).unwrap();
+    assert!(events.contains(&format!("{quit_at},")), "{events}");
+    assert!(events.contains(",resume,episode,"), "{events}");
 }

@@ -264,7 +264,13 @@ impl App {
                     p.episode, p.result.mean_return, p.result.success_rate
                 );
             }
-            Event::Saved(path) => self.status = format!("saved {}", path.display()),
+            Event::Saved(path) => {
+                self.status = if path.extension().is_some_and(|e| e == "npy") {
+                    format!("saved {} and a checkpoint", path.display())
+                } else {
+                    format!("saved {}", path.display())
+                }
+            }
             Event::Log(line) => self.status = line,
             Event::Finished(s) => {
                 let more = if self.info.as_ref().is_some_and(|i| i.lingers) {

@@ -36,7 +36,11 @@ pub const KEYS: &[(&str, &str, Action)] = &[
         Action::Increase,
     ),
     ("enter", "type a value for it", Action::Edit),
-    ("s", "save the Q-table into the run folder", Action::Save),
+    (
+        "s",
+        "save the Q-table and a checkpoint (for --resume)",
+        Action::Save,
+    ),
     (
         "e",
         "export the Q-table (npy, csv, json in turn)",
