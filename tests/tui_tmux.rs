@@ -77,7 +77,8 @@ fn a_person_pauses_changes_alpha_saves_and_quits() {
     ]);
     let s = Session(name);
 
-    let first = wait_for(&s, "RUNNING", 20);
+    wait_for(&s, "RUNNING", 20);
+    // Every panel is drawn (waited for one by one: a capture can catch a frame half drawn).
     for panel in [
         "return",
         "epsilon",
@@ -86,7 +87,7 @@ fn a_person_pauses_changes_alpha_saves_and_quits() {
         "environment",
         "mountaincar_q",
     ] {
-        assert!(first.contains(panel), "no {panel}:\n{first}");
+        wait_for(&s, panel, 10);
     }
 
     tmux(&["send-keys", "-t", &s.0, "Space"]);

@@ -2,6 +2,7 @@
 //! `qtable.npy`. The CSV files are streamed (a row per episode or window, a row per change), so
 //! memory stays flat however long the run; the others are written atomically.
 
+use std::fmt::Write as _;
 use std::fs::{self, File};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -47,6 +48,8 @@ pub struct FileLengths {
 
 pub struct RunDir {
     path: PathBuf,
+    /// A metrics line being built, kept to reuse its allocation.
+    line: String,
     metrics: BufWriter<File>,
     events: BufWriter<File>,
     eval: BufWriter<File>,
@@ -101,6 +104,7 @@ impl RunDir {
             events: open("events.csv", EVENTS_HEADER)?,
             eval: open("eval.csv", EVAL_HEADER)?,
             path: path.to_path_buf(),
+            line: String::new(),
         })
     }
 
@@ -146,6 +150,7 @@ impl RunDir {
             events: open("events.csv", lengths.events)?,
             eval: open("eval.csv", lengths.eval)?,
             path: path.to_path_buf(),
+            line: String::new(),
         })
     }
 
@@ -206,24 +211,34 @@ impl RunDir {
     }
 
     pub fn metrics_row(&mut self, r: &MetricsRow) -> Result<()> {
-        writeln!(
-            self.metrics,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{:.6}",
-            r.episode,
-            r.steps,
-            r.ret,
-            r.ret_min,
-            r.ret_max,
-            r.length,
-            r.success,
-            r.epsilon,
-            r.alpha,
-            opt(r.eval_return),
-            opt(r.eval_success),
-            opt(r.q_rmse),
-            r.wall_s
-        )
-        .context("cannot write metrics.csv")
+        let mut line = std::mem::take(&mut self.line);
+        line.clear();
+        let mut floats = zmij::Buffer::new();
+        let _ = write!(line, "{},{}", r.episode, r.steps);
+        for v in [
+            Some(r.ret),
+            Some(r.ret_min),
+            Some(r.ret_max),
+            Some(r.length),
+            Some(r.success),
+            Some(r.epsilon),
+            Some(r.alpha),
+            r.eval_return,
+            r.eval_success,
+            r.q_rmse,
+        ] {
+            line.push(',');
+            if let Some(v) = v {
+                line.push_str(floats.format(v));
+            }
+        }
+        let _ = writeln!(line, ",{:.6}", r.wall_s);
+        let result = self
+            .metrics
+            .write_all(line.as_bytes())
+            .context("cannot write metrics.csv");
+        self.line = line;
+        result
     }
 
     #[allow(clippy::too_many_arguments)]
