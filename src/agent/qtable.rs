@@ -96,6 +96,10 @@ pub fn argmax(row: &[f64]) -> usize {
 /// The first maximum's index and value, in one pass.
 #[inline(always)]
 pub fn argmax_max(row: &[f64]) -> (usize, f64) {
+    // Two actions (CartPole) are common enough for their own line: one compare, no loop.
+    if let [a, b] = *row {
+        return if b > a { (1, b) } else { (0, a) };
+    }
     let mut best = 0;
     let mut best_v = row[0];
     for (i, &v) in row.iter().enumerate().skip(1) {
