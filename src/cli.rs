@@ -42,7 +42,7 @@ pub struct RunChoice {
     /// A TOML run configuration file
     #[arg(long, value_name = "FILE")]
     pub config: Option<std::path::PathBuf>,
-    /// Override a config key, with a dotted name: --set eval.epsilon=0.05 (repeatable)
+    /// Override a config key, with a dotted name: --set agent.alpha=0.2 (repeatable)
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub sets: Vec<String>,
 }
@@ -82,15 +82,8 @@ pub struct EvalArgs {
 
 #[derive(Debug, Args, Default)]
 pub struct TrainArgs {
-    /// A preset from `rltui presets`, such as mountaincar_q
-    #[arg(long, value_name = "NAME", conflicts_with = "config")]
-    pub preset: Option<String>,
-    /// A TOML run configuration file
-    #[arg(long, value_name = "FILE")]
-    pub config: Option<std::path::PathBuf>,
-    /// Override a config key, with a dotted name: --set agent.alpha=0.2 (repeatable)
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub sets: Vec<String>,
+    #[command(flatten)]
+    pub run: RunChoice,
     /// The training seed (train.seed)
     #[arg(long)]
     pub seed: Option<u64>,

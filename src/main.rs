@@ -43,8 +43,8 @@ fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
-        None if cli.train.preset.is_none()
-            && cli.train.config.is_none()
+        None if cli.train.run.preset.is_none()
+            && cli.train.run.config.is_none()
             && cli.train.resume.is_none() =>
         {
             Cli::command().print_help()?;
@@ -172,17 +172,13 @@ fn run_train(args: TrainArgs) -> Result<()> {
         return run_resume(&args, dir);
     }
     let overrides = Overrides {
-        sets: args.sets.clone(),
         seed: args.seed,
         episodes: args.episodes,
         out: args.out.clone(),
+        ..Default::default()
     };
-    let config = match (&args.preset, &args.config) {
-        (Some(name), None) => config::load(Source::Preset(name), &overrides)?,
-        (None, Some(path)) => config::load(Source::File(path), &overrides)?,
-        _ => {
-            anyhow::bail!("say what to train: --preset NAME (see `rltui presets`) or --config FILE")
-        }
+    let Some((config, _)) = load_run(&args.run, overrides)? else {
+        anyhow::bail!("say what to train: --preset NAME (see `rltui presets`) or --config FILE")
     };
     if !args.headless && !std::io::stdout().is_terminal() {
         anyhow::bail!(
@@ -207,12 +203,11 @@ fn run_train(args: TrainArgs) -> Result<()> {
 }
 
 /// Loads the run a preset or config names (`None` when neither is given), with its label.
-fn load_run(run: &RunChoice, seed: Option<u64>) -> Result<Option<(config::RunConfig, String)>> {
-    let overrides = Overrides {
-        sets: run.sets.clone(),
-        seed,
-        ..Default::default()
-    };
+fn load_run(
+    run: &RunChoice,
+    mut overrides: Overrides,
+) -> Result<Option<(config::RunConfig, String)>> {
+    overrides.sets = run.sets.clone();
     Ok(match (&run.preset, &run.config) {
         (Some(name), None) => Some((
             config::load(Source::Preset(name), &overrides)?,
@@ -231,7 +226,7 @@ fn load_run(run: &RunChoice, seed: Option<u64>) -> Result<Option<(config::RunCon
 
 fn run_export(args: ExportArgs) -> Result<()> {
     let to = rltui::io::table_file::Format::parse(&args.to)?;
-    let run = load_run(&args.run, None)?;
+    let run = load_run(&args.run, Overrides::default())?;
     let out = saved::export(
         &args.file,
         to,
@@ -243,7 +238,11 @@ fn run_export(args: ExportArgs) -> Result<()> {
 }
 
 fn run_eval(args: EvalArgs) -> Result<()> {
-    let Some((config, label)) = load_run(&args.run, args.seed)? else {
+    let overrides = Overrides {
+        seed: args.seed,
+        ..Default::default()
+    };
+    let Some((config, label)) = load_run(&args.run, overrides)? else {
         anyhow::bail!(
             "say which run the table is for: --preset NAME (see `rltui presets`) or --config FILE"
         );

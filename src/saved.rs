@@ -12,30 +12,14 @@ use crate::env::Env;
 use crate::io::table_file::{self, Format, LoadedTable, TableContext, TableMeta};
 use crate::train::{EvalResult, Policy, StateMap, evaluate};
 
-/// The table row mapping of a run: its discretiser, or the identity on a tabular env.
-pub fn state_map(config: &RunConfig, env: &dyn Env) -> Result<StateMap> {
-    let spec = env.spec();
-    Ok(match config.discretizer(spec)? {
-        Some(d) => StateMap::Bins(d),
-        None => StateMap::Identity {
-            n_states: spec.n_states().unwrap_or(1),
-        },
-    })
-}
-
-/// How a run is named in messages about tables.
-pub fn label(config: &RunConfig, source: &str) -> String {
-    match &config.preset {
-        Some(p) => format!("preset {p}"),
-        None => source.to_string(),
-    }
-}
-
-/// What tables of a run must fit.
-pub fn context_of_run(config: &RunConfig, label: &str) -> Result<(TableContext, Box<dyn Env>)> {
+/// A run's environment and table mapping, and what its tables must fit.
+fn context_of_run(
+    config: &RunConfig,
+    label: &str,
+) -> Result<(TableContext, Box<dyn Env>, StateMap)> {
     let env = config.make_env()?;
-    let map = state_map(config, env.as_ref())?;
-    Ok((map.table_context(env.spec(), label), env))
+    let map = StateMap::for_run(config, env.spec())?;
+    Ok((map.table_context(env.spec(), label), env, map))
 }
 
 /// What a `.json` table says it belongs to.
@@ -54,7 +38,7 @@ fn context_of_meta(meta: &TableMeta, file: &Path) -> Result<TableContext> {
 }
 
 /// Reads `file` and checks it against `ctx`.
-pub fn load_for(file: &Path, ctx: &TableContext) -> Result<QTable> {
+fn load_for(file: &Path, ctx: &TableContext) -> Result<QTable> {
     let loaded = table_file::read(file)?;
     table_file::fit(&loaded, ctx).with_context(|| format!("{}", file.display()))
 }
@@ -113,9 +97,8 @@ pub fn eval(
     file: &Path,
     episodes: Option<u64>,
 ) -> Result<EvalResult> {
-    let (ctx, mut env) = context_of_run(config, label)?;
+    let (ctx, mut env, map) = context_of_run(config, label)?;
     let q = load_for(file, &ctx)?;
-    let map = state_map(config, env.as_ref())?;
     let policy = Policy {
         kind: AgentKind::QLearning,
         q: &q,

@@ -63,34 +63,34 @@ fn a_run_killed_and_stopped_then_resumed_matches_the_uninterrupted_one() {
     // Long enough that a kill lands in the middle, in a debug build or a release one.
     let (preset, budget) = ("frozenlake_q", "200000");
     let every = "train.checkpoint_every=2000";
+    let args = |out: &Path| -> Vec<String> {
+        let out = out.to_str().unwrap();
+        [
+            "train",
+            "--headless",
+            "--preset",
+            preset,
+            "--episodes",
+            budget,
+            "--set",
+            every,
+            "--out",
+            out,
+        ]
+        .map(String::from)
+        .to_vec()
+    };
     let straight = dir.join("straight");
-    let out = rltui(&[
-        "train",
-        "--headless",
-        "--preset",
-        preset,
-        "--episodes",
-        budget,
-        "--set",
-        every,
-        "--out",
-        straight.to_str().unwrap(),
-    ]);
+    let out = rltui(
+        &args(&straight)
+            .iter()
+            .map(String::as_str)
+            .collect::<Vec<_>>(),
+    );
     assert!(out.status.success(), "{}", stderr(&out));
 
     let parts = dir.join("parts");
-    let child = spawn(&[
-        "train",
-        "--headless",
-        "--preset",
-        preset,
-        "--episodes",
-        budget,
-        "--set",
-        every,
-        "--out",
-        parts.to_str().unwrap(),
-    ]);
+    let child = spawn(&args(&parts).iter().map(String::as_str).collect::<Vec<_>>());
     let killed_at = kill_after_first_checkpoint(child, &parts);
     // Second interruption: resume to a point short of the budget, which ends there cleanly.
     let halfway = killed_at + (200_000 - killed_at) / 2;

@@ -14,6 +14,19 @@ pub enum StateMap {
 }
 
 impl StateMap {
+    /// The map a run uses: its discretiser, or the identity on a tabular environment.
+    pub fn for_run(
+        config: &crate::config::RunConfig,
+        spec: &crate::env::EnvSpec,
+    ) -> Result<StateMap, crate::config::ConfigError> {
+        Ok(match config.discretizer(spec)? {
+            Some(d) => StateMap::Bins(d),
+            None => StateMap::Identity {
+                n_states: spec.n_states().unwrap_or(1),
+            },
+        })
+    }
+
     #[inline(always)]
     pub fn index(&self, obs: &Obs) -> usize {
         match (self, obs) {

@@ -236,12 +236,7 @@ impl Trainer {
         events: Sender<Event>,
     ) -> Result<Trainer> {
         let spec = env.spec().clone();
-        let map = match config.discretizer(&spec)? {
-            Some(d) => StateMap::Bins(d),
-            None => StateMap::Identity {
-                n_states: spec.n_states().unwrap_or(1),
-            },
-        };
+        let map = StateMap::for_run(&config, &spec)?;
         let a = &config.agent;
         let alpha = Schedule::new(a.alpha.clone());
         let epsilon = Schedule::new(a.epsilon.clone());
