@@ -336,3 +336,31 @@ fn foreign_damaged_and_misfit_tables_are_refused_without_touching_disk() {
     assert_eq!(before, after, "a refused table changed the folder");
     println!("{} bad tables refused", cases.len());
 }
+
+#[test]
+fn a_json_table_for_other_bins_is_refused_naming_both() {
+    let dir = temp_dir("tables-other-bins");
+    let npy = trained_table(&dir, "mountaincar_q", &["--episodes", "20"]);
+    let json = dir.join("q.json");
+    assert!(
+        export(&npy, "json", &json, Some("mountaincar_q"))
+            .status
+            .success()
+    );
+    let out = rltui(&[
+        "eval",
+        "--preset",
+        "mountaincar_q",
+        "--set",
+        "discretize.high=[0.6, 0.08]",
+        "--load",
+        json.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = stderr(&out);
+    assert!(
+        err.contains("discretisation") && err.contains("0.07") && err.contains("0.08"),
+        "{err}"
+    );
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+}
