@@ -152,6 +152,20 @@ fn a_run_killed_and_stopped_then_resumed_matches_the_uninterrupted_one() {
                 .into_bytes(),
             "not a valid checkpoint",
         ),
+        (
+            String::from_utf8(good.clone())
+                .unwrap()
+                .replacen("\"n_states\":16,", "\"n_states\":1000000000000,", 1)
+                .into_bytes(),
+            "do not fill their shapes",
+        ),
+        (
+            String::from_utf8(good.clone())
+                .unwrap()
+                .replacen("\"n_states\":16,", "\"n_states\":15,", 1)
+                .into_bytes(),
+            "do not fill their shapes",
+        ),
     ] {
         std::fs::write(parts.join("checkpoint.json"), &bad).unwrap();
         let out = rltui(&[

@@ -80,6 +80,15 @@ impl QTable {
         m
     }
 
+    /// Whether the values fill the shape (a table read from a file might not).
+    pub fn is_consistent(&self) -> bool {
+        self.n_actions > 0
+            && self
+                .n_states
+                .checked_mul(self.n_actions)
+                .is_some_and(|n| n == self.values.len())
+    }
+
     /// Whether every value is finite (a diverging run shows up here first).
     pub fn all_finite(&self) -> bool {
         self.values.iter().all(|v| v.is_finite())

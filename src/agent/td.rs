@@ -61,6 +61,19 @@ impl TdAgent {
         }
     }
 
+    /// Whether the tables and visit counts fit each other (an agent read from a checkpoint
+    /// might not).
+    pub fn is_consistent(&self) -> bool {
+        let q = &self.q;
+        q.is_consistent()
+            && self.q2.as_ref().is_none_or(|q2| {
+                q2.is_consistent()
+                    && (q2.n_states(), q2.n_actions()) == (q.n_states(), q.n_actions())
+            })
+            && (!self.track_visits || self.visits.len() == q.n_states())
+            && self.gamma.is_finite()
+    }
+
     pub fn kind(&self) -> AgentKind {
         self.kind
     }

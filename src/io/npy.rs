@@ -91,12 +91,15 @@ pub fn from_bytes(bytes: &[u8]) -> Result<(Vec<usize>, Vec<f64>)> {
         .try_fold(1usize, |acc, d| acc.checked_mul(*d))
         .ok_or_else(|| anyhow::anyhow!(".npy shape is too large"))?;
     let data = &bytes[start + header_len..];
-    if data.len() != count * width {
+    let needed = count
+        .checked_mul(width)
+        .ok_or_else(|| anyhow::anyhow!(".npy shape is too large"))?;
+    if data.len() != needed {
         bail!(
             ".npy data holds {} bytes but shape {:?} needs {} (the file is truncated or corrupt)",
             data.len(),
             shape,
-            count * width
+            needed
         );
     }
     let values = if width == 8 {
@@ -135,5 +138,14 @@ mod tests {
         let bytes = to_bytes(&[2, 2], &[1.0; 4]);
         assert!(from_bytes(&bytes[..bytes.len() - 1]).is_err());
         assert!(from_bytes(&bytes[..20]).is_err());
+        // A header that claims more values than memory holds is an error, not an overflow.
+        let header =
+            b"{'descr': '<f8', 'fortran_order': False, 'shape': (4611686018427387904, 2), }\n";
+        let mut huge = b"\x93NUMPY\x01\x00".to_vec();
+        huge.extend_from_slice(&(header.len() as u16).to_le_bytes());
+        huge.extend_from_slice(header);
+        huge.extend_from_slice(&[0; 16]);
+        let e = from_bytes(&huge).unwrap_err().to_string();
+        assert!(e.contains("too large") || e.contains("truncated"), "{e}");
     }
 }

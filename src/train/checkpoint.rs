@@ -118,6 +118,12 @@ impl Checkpoint {
         ckp.config
             .validate()
             .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        if !ckp.agent.is_consistent() {
+            bail!(
+                "{} is not a valid checkpoint: its tables do not fill their shapes",
+                path.display()
+            );
+        }
         Ok(ckp)
     }
 }

@@ -390,11 +390,14 @@ impl Trainer {
 
     /// Puts a checkpoint's state in place of a fresh run's.
     fn restore<E: Env>(&mut self, ckp: Checkpoint, env: &mut E) -> Result<()> {
-        if ckp.agent.q_table().n_states() != self.map.n_states() {
+        let q = ckp.agent.q_table();
+        if (q.n_states(), q.n_actions()) != (self.map.n_states(), self.spec.n_actions()) {
             anyhow::bail!(
-                "the checkpoint's table has {} rows but the run's bins make {}",
-                ckp.agent.q_table().n_states(),
-                self.map.n_states()
+                "the checkpoint's table is {} x {} but the run's bins and actions make {} x {}",
+                q.n_states(),
+                q.n_actions(),
+                self.map.n_states(),
+                self.spec.n_actions()
             );
         }
         self.episodes = ckp.episodes;
