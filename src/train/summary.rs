@@ -14,7 +14,7 @@ pub struct Summary {
     pub episodes: u64,
     /// Training environment steps.
     pub steps: u64,
-    /// Training wall time (evaluation excluded).
+    /// Training wall time (evaluations and checkpoint writes excluded).
     pub wall_s: f64,
     pub steps_per_s: f64,
     pub train_mean_return_last100: Option<f64>,

@@ -271,8 +271,9 @@ impl Trainer {
             (n, _) => n,
         };
         let eval_env = config.make_env()?;
-        let now = Instant::now();
+        // Written (and synced) before the clock starts: the training rate is training's.
         run.write_config(&config.to_toml())?;
+        let now = Instant::now();
         Ok(Trainer {
             rng: Rng::seed_from_u64(config.train.seed ^ AGENT_SALT),
             eval_seed: config.eval.seed_for(config.train.seed),
@@ -324,6 +325,14 @@ impl Trainer {
 
     /// The whole training state, as it stands between two stretches of steps.
     fn checkpoint<E: Env>(&mut self, env: &E) -> Result<std::path::PathBuf> {
+        // Writing it is not training: the clock stops, as for an evaluation.
+        self.pause_clock();
+        let written = self.write_checkpoint(env);
+        self.segment = Instant::now();
+        written
+    }
+
+    fn write_checkpoint<E: Env>(&mut self, env: &E) -> Result<std::path::PathBuf> {
         let ep = self.current_ep;
         let episode = ep.active.then(|| EpisodeState {
             s: ep.s,
