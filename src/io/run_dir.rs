@@ -2,7 +2,6 @@
 //! `qtable.npy`. The CSV files are streamed (a row per episode or window, a row per change), so
 //! memory stays flat however long the run; the others are written atomically.
 
-use std::fmt::Write as _;
 use std::fs::{self, File};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -214,7 +213,10 @@ impl RunDir {
         let mut line = std::mem::take(&mut self.line);
         line.clear();
         let mut floats = zmij::Buffer::new();
-        let _ = write!(line, "{},{}", r.episode, r.steps);
+        let mut ints = itoa::Buffer::new();
+        line.push_str(ints.format(r.episode));
+        line.push(',');
+        line.push_str(ints.format(r.steps));
         for v in [
             Some(r.ret),
             Some(r.ret_min),
@@ -232,7 +234,15 @@ impl RunDir {
                 line.push_str(floats.format(v));
             }
         }
-        let _ = writeln!(line, ",{:.6}", r.wall_s);
+        // Microseconds as integers: `{:.6}` on a float costs more than the rest of the row.
+        let micros = (r.wall_s.max(0.0) * 1e6).round() as u64;
+        line.push(',');
+        line.push_str(ints.format(micros / 1_000_000));
+        line.push('.');
+        let frac = ints.format(micros % 1_000_000);
+        line.push_str(&"000000"[frac.len()..]);
+        line.push_str(frac);
+        line.push('\n');
         let result = self
             .metrics
             .write_all(line.as_bytes())
@@ -293,5 +303,57 @@ impl RunDir {
 
     pub fn write_summary(&self, json: &str) -> Result<()> {
         write_atomic(&self.path.join("summary.json"), json.as_bytes())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn metrics_rows_read_back_what_was_written() {
+        let dir = std::env::temp_dir().join(format!("rltui-rundir-{}", std::process::id()));
+        let _ = fs::remove_dir_all(&dir);
+        let mut run = RunDir::create(&dir).unwrap();
+        let row = |episode: u64, wall_s: f64, eval: Option<f64>| MetricsRow {
+            episode,
+            steps: episode * 10,
+            ret: -0.1,
+            ret_min: -200.0,
+            ret_max: 1e-7,
+            length: 12.5,
+            success: 0.0,
+            epsilon: 0.995,
+            alpha: 0.1,
+            eval_return: eval,
+            eval_success: eval,
+            q_rmse: None,
+            wall_s,
+        };
+        let rows = [
+            row(1, 0.0000004, None),
+            row(2, 1.5, Some(7.25)),
+            row(3, 12.3456789, None),
+        ];
+        for r in &rows {
+            run.metrics_row(r).unwrap();
+        }
+        run.flush().unwrap();
+        let text = fs::read_to_string(dir.join("metrics.csv")).unwrap();
+        let walls: Vec<&str> = text
+            .lines()
+            .skip(1)
+            .map(|l| l.rsplit(',').next().unwrap())
+            .collect();
+        assert_eq!(walls, ["0.000000", "1.500000", "12.345679"]);
+        let back = run.metrics_rows().unwrap();
+        for (a, b) in rows.iter().zip(&back) {
+            let same = MetricsRow {
+                wall_s: a.wall_s,
+                ..b.clone()
+            };
+            assert_eq!(&same, a);
+        }
+        fs::remove_dir_all(&dir).unwrap();
     }
 }
