@@ -6,6 +6,7 @@ pub mod bench;
 pub mod config;
 pub mod discretize;
 pub mod env;
+pub mod features;
 pub mod headless;
 pub mod io;
 pub mod presets;
