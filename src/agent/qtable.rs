@@ -105,10 +105,28 @@ pub fn argmax(row: &[f64]) -> usize {
 /// The first maximum's index and value, in one pass.
 #[inline(always)]
 pub fn argmax_max(row: &[f64]) -> (usize, f64) {
-    // Two actions (CartPole) are common enough for their own line: one compare, no loop.
-    if let [a, b] = *row {
-        return if b > a { (1, b) } else { (0, a) };
+    // The common widths get a fixed-size scan the compiler unrolls (no loop counter, no
+    // bounds checks); the answer is the same scan's.
+    match row.len() {
+        2 => {
+            let (a, b) = (row[0], row[1]);
+            if b > a { (1, b) } else { (0, a) }
+        }
+        3 => scan::<3>(row),
+        4 => scan::<4>(row),
+        6 => scan::<6>(row),
+        _ => scan_slice(row),
     }
+}
+
+#[inline(always)]
+fn scan<const N: usize>(row: &[f64]) -> (usize, f64) {
+    let row: &[f64; N] = row.try_into().expect("the width matched");
+    scan_slice(row)
+}
+
+#[inline(always)]
+fn scan_slice(row: &[f64]) -> (usize, f64) {
     let mut best = 0;
     let mut best_v = row[0];
     for (i, &v) in row.iter().enumerate().skip(1) {
