@@ -19,6 +19,13 @@ fn spawn(args: &[&str]) -> Child {
         .expect("start rltui")
 }
 
+/// `rltui train --headless --resume DIR` with `extra` (`--episodes N`, `--steps N`).
+fn resume(dir: &Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec!["train", "--headless", "--resume", dir.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    rltui(&args)
+}
+
 /// `metrics.csv` without its last column, `wall_s`.
 fn metrics_but_wall(dir: &Path) -> Vec<String> {
     std::fs::read_to_string(dir.join("metrics.csv"))
@@ -94,24 +101,10 @@ fn a_run_killed_and_stopped_then_resumed_matches_the_uninterrupted_one() {
     let killed_at = kill_after_first_checkpoint(child, &parts);
     // Second interruption: resume to a point short of the budget, which ends there cleanly.
     let halfway = killed_at + (200_000 - killed_at) / 2;
-    let out = rltui(&[
-        "train",
-        "--headless",
-        "--resume",
-        parts.to_str().unwrap(),
-        "--episodes",
-        &halfway.to_string(),
-    ]);
+    let out = resume(&parts, &["--episodes", &halfway.to_string()]);
     assert!(out.status.success(), "{}", stderr(&out));
     assert_eq!(checkpoint_episodes(&parts), Some(halfway));
-    let out = rltui(&[
-        "train",
-        "--headless",
-        "--resume",
-        parts.to_str().unwrap(),
-        "--episodes",
-        budget,
-    ]);
+    let out = resume(&parts, &["--episodes", budget]);
     assert!(out.status.success(), "{}", stderr(&out));
 
     assert_eq!(
@@ -131,7 +124,7 @@ fn a_run_killed_and_stopped_then_resumed_matches_the_uninterrupted_one() {
     );
 
     // A finished run says how to go on; a folder without a checkpoint says what is missing.
-    let out = rltui(&["train", "--headless", "--resume", parts.to_str().unwrap()]);
+    let out = resume(&parts, &[]);
     assert_eq!(out.status.code(), Some(2));
     assert!(
         stderr(&out).contains("give --episodes above"),
@@ -168,14 +161,7 @@ fn a_run_killed_and_stopped_then_resumed_matches_the_uninterrupted_one() {
         ),
     ] {
         std::fs::write(parts.join("checkpoint.json"), &bad).unwrap();
-        let out = rltui(&[
-            "train",
-            "--headless",
-            "--resume",
-            parts.to_str().unwrap(),
-            "--episodes",
-            "300000",
-        ]);
+        let out = resume(&parts, &["--episodes", "300000"]);
         assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
         assert!(stderr(&out).contains(needle), "{needle}: {}", stderr(&out));
         assert!(!stderr(&out).contains("panicked"));
@@ -186,7 +172,7 @@ fn a_run_killed_and_stopped_then_resumed_matches_the_uninterrupted_one() {
     }
     let empty = dir.join("empty");
     std::fs::create_dir_all(&empty).unwrap();
-    let out = rltui(&["train", "--headless", "--resume", empty.to_str().unwrap()]);
+    let out = resume(&empty, &[]);
     assert_eq!(out.status.code(), Some(2));
     assert!(stderr(&out).contains("no checkpoint"), "{}", stderr(&out));
 }
@@ -256,14 +242,8 @@ fn a_kill_during_a_save_leaves_files_that_load() {
     }
     assert_eq!(kills, rounds, "some runs ended before their kill");
     // The run still resumes from what the kills left, and its table loads.
-    let out = rltui(&[
-        "train",
-        "--headless",
-        "--resume",
-        run.to_str().unwrap(),
-        "--episodes",
-        &(checkpoint_episodes(&run).unwrap() + 2).to_string(),
-    ]);
+    let more = (checkpoint_episodes(&run).unwrap() + 2).to_string();
+    let out = resume(&run, &["--episodes", &more]);
     assert!(out.status.success(), "{}", stderr(&out));
     let leftovers: Vec<String> = std::fs::read_dir(&run)
         .unwrap()
@@ -315,14 +295,7 @@ fn a_step_budget_stopped_inside_an_episode_resumes_inside_it() {
             .unwrap();
     assert!(ckp["episode"].is_object(), "{}", ckp["episode"]);
     for steps in ["20001", "30000"] {
-        let out = rltui(&[
-            "train",
-            "--headless",
-            "--resume",
-            parts.to_str().unwrap(),
-            "--steps",
-            steps,
-        ]);
+        let out = resume(&parts, &["--steps", steps]);
         assert!(out.status.success(), "{}", stderr(&out));
     }
     assert_eq!(

@@ -22,6 +22,27 @@ fn tmux(args: &[&str]) -> String {
     String::from_utf8_lossy(&out.stdout).to_string()
 }
 
+/// Starts `cmd` (rltui's arguments) in a detached 110x32 session, the program's exit code
+/// echoed after it; the session ends when the returned guard drops.
+fn start(name: String, args: &str) -> Session {
+    let cmd = format!(
+        "{} {args}; echo EXIT=$?; sleep 30",
+        env!("CARGO_BIN_EXE_rltui")
+    );
+    tmux(&[
+        "new-session",
+        "-d",
+        "-s",
+        &name,
+        "-x",
+        "110",
+        "-y",
+        "32",
+        &cmd,
+    ]);
+    Session(name)
+}
+
 fn screen(s: &Session) -> String {
     tmux(&["capture-pane", "-p", "-t", &s.0])
 }
@@ -58,24 +79,13 @@ fn a_person_pauses_changes_alpha_saves_and_quits() {
     }
     let dir = common::temp_dir("tmux_session");
     let run = dir.join("run");
-    let name = format!("rltui-test-{}", std::process::id());
-    let cmd = format!(
-        "{} --preset mountaincar_q --episodes 200000000 --out {}; echo EXIT=$?; sleep 30",
-        env!("CARGO_BIN_EXE_rltui"),
-        run.display()
+    let s = start(
+        format!("rltui-test-{}", std::process::id()),
+        &format!(
+            "--preset mountaincar_q --episodes 200000000 --out {}",
+            run.display()
+        ),
     );
-    tmux(&[
-        "new-session",
-        "-d",
-        "-s",
-        &name,
-        "-x",
-        "110",
-        "-y",
-        "32",
-        &cmd,
-    ]);
-    let s = Session(name);
 
     wait_for(&s, "RUNNING", 20);
     // Every panel is drawn (waited for one by one: a capture can catch a frame half drawn).
@@ -132,24 +142,10 @@ fn a_person_pauses_changes_alpha_saves_and_quits() {
 
     // The same run, resumed on the screen: the episodes go on from the quit, alpha is still
     // the one set by hand, and the curve is drawn from before the quit.
-    let name2 = format!("rltui-test-resume-{}", std::process::id());
-    let cmd = format!(
-        "{} train --resume {}; echo EXIT=$?; sleep 30",
-        env!("CARGO_BIN_EXE_rltui"),
-        run.display()
+    let s2 = start(
+        format!("rltui-test-resume-{}", std::process::id()),
+        &format!("train --resume {}", run.display()),
     );
-    tmux(&[
-        "new-session",
-        "-d",
-        "-s",
-        &name2,
-        "-x",
-        "110",
-        "-y",
-        "32",
-        &cmd,
-    ]);
-    let s2 = Session(name2);
     wait_for(&s2, "RUNNING", 20);
     // The parameter panel shows the alpha set by hand before the quit.
     wait_for(&s2, "0.1250", 10);
