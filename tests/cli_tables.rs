@@ -220,93 +220,26 @@ fn foreign_damaged_and_misfit_tables_are_refused_without_touching_disk() {
     fields[6] = "NaN".into();
     lines[3] = fields.join(",");
     std::fs::write(&nan_csv, lines.join("\n") + "\n").unwrap();
+    let eval = |preset: &str, file: &Path| -> Vec<String> {
+        let file = file.display().to_string();
+        ["eval", "--preset", preset, "--load", &file]
+            .map(String::from)
+            .to_vec()
+    };
+    let export_to = |file: &Path, to: &str| -> Vec<String> {
+        let file = file.display().to_string();
+        ["export", &file, "--to", to].map(String::from).to_vec()
+    };
     let cases: Vec<(Vec<String>, &str)> = vec![
-        (
-            vec![
-                "eval".into(),
-                "--preset".into(),
-                "taxi_q".into(),
-                "--load".into(),
-                png.display().to_string(),
-            ],
-            "magic",
-        ),
-        (
-            vec![
-                "eval".into(),
-                "--preset".into(),
-                "taxi_q".into(),
-                "--load".into(),
-                cut.display().to_string(),
-            ],
-            "truncated",
-        ),
-        (
-            vec![
-                "export".into(),
-                no_field.display().to_string(),
-                "--to".into(),
-                "npy".into(),
-            ],
-            "shape",
-        ),
-        (
-            vec![
-                "eval".into(),
-                "--preset".into(),
-                "taxi_q".into(),
-                "--load".into(),
-                nan_csv.display().to_string(),
-            ],
-            "finite",
-        ),
-        (
-            vec![
-                "eval".into(),
-                "--preset".into(),
-                "cartpole_q".into(),
-                "--load".into(),
-                npy.display().to_string(),
-            ],
-            "expects [6, 6, 6, 6, 2]",
-        ),
-        (
-            vec![
-                "eval".into(),
-                "--preset".into(),
-                "frozenlake_q".into(),
-                "--load".into(),
-                json.display().to_string(),
-            ],
-            "does not fit",
-        ),
-        (
-            vec![
-                "export".into(),
-                npy.display().to_string(),
-                "--to".into(),
-                "csv".into(),
-            ],
-            "add --preset",
-        ),
-        (
-            vec![
-                "export".into(),
-                npy.display().to_string(),
-                "--to".into(),
-                "png".into(),
-            ],
-            "not a table format",
-        ),
-        (
-            vec![
-                "export".into(),
-                json.display().to_string(),
-                "--to".into(),
-                "json".into(),
-            ],
-            "overwrite its own input",
-        ),
+        (eval("taxi_q", &png), "magic"),
+        (eval("taxi_q", &cut), "truncated"),
+        (export_to(&no_field, "npy"), "shape"),
+        (eval("taxi_q", &nan_csv), "finite"),
+        (eval("cartpole_q", &npy), "expects [6, 6, 6, 6, 2]"),
+        (eval("frozenlake_q", &json), "does not fit"),
+        (export_to(&npy, "csv"), "add --preset"),
+        (export_to(&npy, "png"), "not a table format"),
+        (export_to(&json, "json"), "overwrite its own input"),
         (
             vec!["eval".into(), "--load".into(), npy.display().to_string()],
             "--preset NAME",

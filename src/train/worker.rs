@@ -102,10 +102,18 @@ fn spawn_inner(
 ) -> Result<Handle> {
     let (cmd_tx, cmd_rx) = unbounded();
     let (evt_tx, evt_rx) = bounded(1024);
+    let start = Start {
+        config,
+        run,
+        cmd: cmd_rx,
+        events: evt_tx.clone(),
+        linger,
+        resume,
+    };
     let thread = std::thread::Builder::new()
         .name("rltui-worker".into())
         .spawn(move || {
-            let result = run_worker(config, run, cmd_rx, evt_tx.clone(), linger, resume);
+            let result = run_worker(start);
             if let Err(e) = &result {
                 let _ = evt_tx.send(Event::Failed(format!("{e:#}")));
             }
@@ -119,25 +127,11 @@ fn spawn_inner(
     })
 }
 
-fn run_worker(
-    config: RunConfig,
-    run: RunDir,
-    cmd: Receiver<Command>,
-    events: Sender<Event>,
-    linger: bool,
-    resume: Option<Box<Checkpoint>>,
-) -> Result<Summary> {
-    let kwargs = config.env_kwargs()?;
-    let id = config.env.id.clone();
-    let visitor = Start {
-        config,
-        run,
-        cmd,
-        events,
-        linger,
-        resume,
-    };
-    make_with(&id, &kwargs, visitor)?
+/// Makes the run's environment and trains on it, compiled for its concrete type.
+fn run_worker(start: Start) -> Result<Summary> {
+    let kwargs = start.config.env_kwargs()?;
+    let id = start.config.env.id.clone();
+    make_with(&id, &kwargs, start)?
 }
 
 struct Start {
