@@ -4,30 +4,29 @@
 use super::QTable;
 
 /// The expectation of `Q[s2, .]` under epsilon-greedy: `(1 - eps) * Q[s2, greedy] + eps *
-/// mean(Q[s2, .])`.
+/// mean(Q[s2, .])`, given the greedy action.
 #[inline]
-pub fn expected_value(q: &QTable, s2: usize, epsilon: f64) -> f64 {
+pub fn expected_value(q: &QTable, s2: usize, greedy: usize, epsilon: f64) -> f64 {
     let row = q.row(s2);
-    let greedy = row[super::qtable::argmax(row)];
     let mean = row.iter().sum::<f64>() / row.len() as f64;
-    (1.0 - epsilon) * greedy + epsilon * mean
+    (1.0 - epsilon) * row[greedy] + epsilon * mean
 }
 
+/// `r + gamma * E[Q[s2, .]]`; no bootstrap past a terminal state.
 #[inline]
-pub fn update(
-    q: &mut QTable,
-    (s, a, r, s2): (usize, usize, f64, usize),
+pub fn target(
+    q: &QTable,
+    (_, _, r, s2): (usize, usize, f64, usize),
+    greedy: usize,
     terminated: bool,
-    alpha: f64,
     gamma: f64,
     epsilon: f64,
-) {
-    let target = if terminated {
+) -> f64 {
+    if terminated {
         r
     } else {
-        r + gamma * expected_value(q, s2, epsilon)
-    };
-    q.nudge(s, a, target, alpha);
+        r + gamma * expected_value(q, s2, greedy, epsilon)
+    }
 }
 
 #[cfg(test)]
@@ -37,8 +36,8 @@ mod tests {
     #[test]
     fn expectation_blends_greedy_and_uniform() {
         let q = QTable::from_values(1, 2, vec![1.0, 3.0]).unwrap();
-        assert_eq!(expected_value(&q, 0, 0.0), 3.0);
-        assert_eq!(expected_value(&q, 0, 1.0), 2.0);
-        assert_eq!(expected_value(&q, 0, 0.5), 2.5);
+        assert_eq!(expected_value(&q, 0, 1, 0.0), 3.0);
+        assert_eq!(expected_value(&q, 0, 1, 1.0), 2.0);
+        assert_eq!(expected_value(&q, 0, 1, 0.5), 2.5);
     }
 }

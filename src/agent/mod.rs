@@ -1,6 +1,7 @@
 //! Agents: what acts in an environment and learns from it. They see state indices and action
 //! counts only, never the channel or the screen.
 
+mod best;
 mod double_q;
 mod expected_sarsa;
 pub mod planning;
@@ -13,6 +14,7 @@ use serde::{Deserialize, Serialize};
 
 pub use qtable::QTable;
 pub use td::TdAgent;
+pub use td::rule as td_rule;
 
 /// The agents a config can name (`agent.kind`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]

@@ -2,20 +2,18 @@
 
 use super::QTable;
 
-/// `Q[s,a] += alpha * (r + gamma * Q[s2,a2] - Q[s,a])`; no bootstrap past a terminal state.
-#[inline]
-pub fn update(
-    q: &mut QTable,
-    (s, a, r, s2): (usize, usize, f64, usize),
+/// `r + gamma * Q[s2,a2]`; no bootstrap past a terminal state.
+#[inline(always)]
+pub fn target(
+    q: &QTable,
+    (_, _, r, s2): (usize, usize, f64, usize),
     a2: usize,
     terminated: bool,
-    alpha: f64,
     gamma: f64,
-) {
-    let target = if terminated {
+) -> f64 {
+    if terminated {
         r
     } else {
         r + gamma * q.get(s2, a2)
-    };
-    q.nudge(s, a, target, alpha);
+    }
 }

@@ -5,13 +5,14 @@ use std::borrow::Cow;
 
 use rand::RngExt;
 
-use super::qtable::argmax_max;
+use super::best::BestActions;
 use super::{AgentKind, QTable, double_q, expected_sarsa, q_learning, sarsa};
 use crate::env::Rng;
 
 /// A tabular learner. The kind is matched on every update; the branch always goes the same
 /// way, so it costs nothing next to a generic per kind, and one type keeps the worker simple.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(from = "Stored")]
 pub struct TdAgent {
     kind: AgentKind,
     q: QTable,
@@ -21,6 +22,41 @@ pub struct TdAgent {
     visits: Vec<u32>,
     track_visits: bool,
     pub gamma: f64,
+    /// The greedy action of each row of `q` (empty for Double Q, whose greedy action is on
+    /// the sum of two tables). Derived from `q`, so not saved.
+    #[serde(skip)]
+    best: BestActions,
+}
+
+/// What a checkpoint holds of an agent; the greedy actions are rebuilt from the table.
+#[derive(serde::Deserialize)]
+struct Stored {
+    kind: AgentKind,
+    q: QTable,
+    q2: Option<QTable>,
+    visits: Vec<u32>,
+    track_visits: bool,
+    gamma: f64,
+}
+
+impl From<Stored> for TdAgent {
+    fn from(s: Stored) -> Self {
+        TdAgent {
+            // A table that does not fill its shape gets no greedy actions; `is_consistent`
+            // then refuses the agent.
+            best: if s.q2.is_none() && s.q.is_consistent() {
+                BestActions::of(&s.q)
+            } else {
+                BestActions::default()
+            },
+            kind: s.kind,
+            q: s.q,
+            q2: s.q2,
+            visits: s.visits,
+            track_visits: s.track_visits,
+            gamma: s.gamma,
+        }
+    }
 }
 
 impl TdAgent {
@@ -35,10 +71,17 @@ impl TdAgent {
         track_visits: bool,
     ) -> Self {
         assert!(!kind.is_planning(), "planners are not TD agents");
+        let q = QTable::new(n_states, n_actions, q_init);
+        let double = kind == AgentKind::DoubleQ;
         TdAgent {
             kind,
-            q: QTable::new(n_states, n_actions, q_init),
-            q2: (kind == AgentKind::DoubleQ).then(|| QTable::new(n_states, n_actions, q_init)),
+            best: if double {
+                BestActions::default()
+            } else {
+                BestActions::of(&q)
+            },
+            q2: double.then(|| QTable::new(n_states, n_actions, q_init)),
+            q,
             visits: if track_visits {
                 vec![0; n_states]
             } else {
@@ -53,6 +96,7 @@ impl TdAgent {
     pub fn from_table(kind: AgentKind, q: QTable, gamma: f64) -> Self {
         TdAgent {
             kind,
+            best: BestActions::of(&q),
             q,
             q2: None,
             visits: Vec::new(),
@@ -71,6 +115,7 @@ impl TdAgent {
                     && (q2.n_states(), q2.n_actions()) == (q.n_states(), q.n_actions())
             })
             && (!self.track_visits || self.visits.len() == q.n_states())
+            && (self.q2.is_some() || self.best.fits(q))
             && self.gamma.is_finite()
     }
 
@@ -93,7 +138,7 @@ impl TdAgent {
         }
         let n = self.q.n_actions();
         if self.kind == AgentKind::Random || rng.random::<f64>() < epsilon {
-            rng.random_range(0..n)
+            uniform_action(rng, n)
         } else {
             self.greedy(s)
         }
@@ -103,7 +148,7 @@ impl TdAgent {
     #[inline]
     pub fn greedy(&self, s: usize) -> usize {
         match &self.q2 {
-            None => self.q.argmax(s),
+            None => self.best.get(s),
             Some(q2) => {
                 let (r1, r2) = (self.q.row(s), q2.row(s));
                 let mut best = 0;
@@ -134,11 +179,16 @@ impl TdAgent {
         rng: &mut Rng,
     ) {
         let gamma = self.gamma;
-        match self.kind {
-            AgentKind::QLearning => q_learning::update(&mut self.q, tr, terminated, alpha, gamma),
-            AgentKind::Sarsa => sarsa::update(&mut self.q, tr, a2, terminated, alpha, gamma),
+        let (s, a, r, s2) = tr;
+        let target = match self.kind {
+            AgentKind::QLearning => {
+                let best_next = self.q.get(s2, self.best.get(s2));
+                q_learning::target(r, best_next, terminated, gamma)
+            }
+            AgentKind::Sarsa => sarsa::target(&self.q, tr, a2, terminated, gamma),
             AgentKind::ExpectedSarsa => {
-                expected_sarsa::update(&mut self.q, tr, terminated, alpha, gamma, epsilon)
+                let greedy = self.best.get(s2);
+                expected_sarsa::target(&self.q, tr, greedy, terminated, gamma, epsilon)
             }
             AgentKind::DoubleQ => {
                 let q2 = self.q2.as_mut().expect("double Q has two tables");
@@ -147,18 +197,19 @@ impl TdAgent {
                 } else {
                     double_q::update(q2, &self.q, tr, terminated, alpha, gamma);
                 }
+                return;
             }
-            AgentKind::Random | AgentKind::PolicyIteration | AgentKind::ValueIteration => {}
-        }
+            AgentKind::Random | AgentKind::PolicyIteration | AgentKind::ValueIteration => return,
+        };
+        self.best.nudge(&mut self.q, s, a, target, alpha);
     }
 
     /// One training step after a transition: learns from it and returns the next action,
     /// in the order the reports' loops use (SARSA picks the next action first, the others
-    /// update first). Q-learning reads the next state's row once for both its bootstrap and
-    /// its greedy choice; only when the update touched that very row is the choice redone.
+    /// update first).
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    pub fn step(
+    pub fn step<const RULE: u8>(
         &mut self,
         tr: (usize, usize, f64, usize),
         terminated: bool,
@@ -167,29 +218,43 @@ impl TdAgent {
         rng: &mut Rng,
     ) -> usize {
         let (s, a, r, s2) = tr;
-        match self.kind {
+        let kind = match RULE {
+            rule::Q_LEARNING => AgentKind::QLearning,
+            rule::SARSA => AgentKind::Sarsa,
+            _ => self.kind,
+        };
+        debug_assert_eq!(kind, self.kind, "the loop was built for another rule");
+        match kind {
             AgentKind::QLearning => {
-                let (mut best, best_v) = argmax_max(self.q.row(s2));
-                let target = if terminated {
-                    r
-                } else {
-                    r + self.gamma * best_v
-                };
-                self.q.nudge(s, a, target, alpha);
-                if s == s2 {
-                    best = self.q.argmax(s2);
-                }
+                // The next state's greedy action is read before the update and taken from
+                // the update itself when it touched that row, so no load waits on a store.
+                let next_best = self.best.get(s2);
+                let best_next = self.q.get(s2, next_best);
+                let target = q_learning::target(r, best_next, terminated, self.gamma);
+                let updated = self.best.nudge(&mut self.q, s, a, target, alpha);
+                let best = if s == s2 { updated } else { next_best };
                 self.choose(s2, best, epsilon, rng)
             }
             AgentKind::Sarsa => {
                 let a2 = self.act(s2, epsilon, rng);
-                self.learn(tr, a2, terminated, alpha, epsilon, rng);
+                let target = sarsa::target(&self.q, tr, a2, terminated, self.gamma);
+                self.best.nudge(&mut self.q, s, a, target, alpha);
                 a2
             }
             _ => {
                 self.learn(tr, 0, terminated, alpha, epsilon, rng);
                 self.act(s2, epsilon, rng)
             }
+        }
+    }
+
+    /// The [`rule`] to build the training loop for: the common rules get a loop of their own
+    /// with nothing of the others in it.
+    pub fn rule(&self) -> u8 {
+        match self.kind {
+            AgentKind::QLearning => rule::Q_LEARNING,
+            AgentKind::Sarsa => rule::SARSA,
+            _ => rule::ANY,
         }
     }
 
@@ -200,7 +265,7 @@ impl TdAgent {
             self.visits[s] = self.visits[s].saturating_add(1);
         }
         if rng.random::<f64>() < epsilon {
-            rng.random_range(0..self.q.n_actions())
+            uniform_action(rng, self.q.n_actions())
         } else {
             greedy
         }
@@ -225,6 +290,25 @@ impl TdAgent {
             }
         }
     }
+}
+
+/// Which update rule a training loop is compiled for (`TdAgent::step::<RULE>`).
+pub mod rule {
+    pub const Q_LEARNING: u8 = 0;
+    pub const SARSA: u8 = 1;
+    /// Any kind, matched on every step.
+    pub const ANY: u8 = 2;
+}
+
+/// A uniform action, drawn as `rng.random_range(0..n)` draws it. rand keeps that call out of
+/// line; given the caller's generator itself, the generator's address escapes and the whole
+/// training loop keeps it in memory. Given a copy, only this rare path pays.
+#[inline(always)]
+fn uniform_action(rng: &mut Rng, n: usize) -> usize {
+    let mut copy = rng.clone();
+    let a = copy.random_range(0..n);
+    *rng = copy;
+    a
 }
 
 #[cfg(test)]

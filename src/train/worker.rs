@@ -537,7 +537,15 @@ impl Trainer {
             }
             let cap = self.step_cap();
             let seed = (self.episodes == 0 && !ep.active).then_some(self.config.train.seed);
-            if advance(env, self, &mut ep, seed, cap) {
+            use crate::agent::td_rule as rule;
+            let ended = match self.agent.rule() {
+                rule::Q_LEARNING => {
+                    advance::<E, { rule::Q_LEARNING }>(env, self, &mut ep, seed, cap)
+                }
+                rule::SARSA => advance::<E, { rule::SARSA }>(env, self, &mut ep, seed, cap),
+                _ => advance::<E, { rule::ANY }>(env, self, &mut ep, seed, cap),
+            };
+            if ended {
                 self.current_ep = ep;
                 self.end_episode(&ep)?;
                 let every = self.config.train.checkpoint_every;
@@ -1080,7 +1088,7 @@ fn budget_text(b: Budget) -> String {
 /// Runs the episode `ep` for at most `max_steps` steps (starting it if needed); returns whether
 /// it ended. This is the loop every training step goes through.
 #[inline(never)]
-fn advance<E: Env>(
+fn advance<E: Env, const RULE: u8>(
     env: &mut E,
     t: &mut Trainer,
     ep: &mut Episode,
@@ -1103,22 +1111,26 @@ fn advance<E: Env>(
     }
     let (mut s, mut a) = (ep.s, ep.a);
     let mut n = 0u64;
+    // The generator and the return live in registers for the stretch: written through `t`
+    // and `ep`, every table store could alias them and each step would reload them.
+    let mut rng = t.rng.clone();
+    let mut ret = ep.ret;
     let ended = loop {
         let step = env.step(a);
         n += 1;
-        ep.ret += step.reward;
+        ret += step.reward;
         let s2 = t.map.index(&step.obs);
         if dynamic {
             let steps = t.steps + n;
             eps = schedule_at(&t.epsilon, t.agent.visits(s2), steps);
             alpha = schedule_at(&t.alpha, t.agent.visits(s), steps);
         }
-        let a2 = t.agent.step(
+        let a2 = t.agent.step::<RULE>(
             (s, a, step.reward, s2),
             step.terminated,
             alpha,
             eps,
-            &mut t.rng,
+            &mut rng,
         );
         s = s2;
         a = a2;
@@ -1136,6 +1148,8 @@ fn advance<E: Env>(
             break false;
         }
     };
+    t.rng = rng;
+    ep.ret = ret;
     ep.len += n;
     t.steps += n;
     t.since_check.1 += n;
