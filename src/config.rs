@@ -29,6 +29,9 @@ pub struct RunConfig {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub discretize: Option<DiscretizeConfig>,
     pub agent: AgentConfig,
+    /// Features of a model agent (`rbf_q`); absent: the defaults of the reports.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub features: Option<FeaturesConfig>,
     #[serde(default)]
     pub train: TrainConfig,
     #[serde(default)]
@@ -224,6 +227,10 @@ pub struct EvalConfig {
     /// never hangs a run.
     #[serde(default = "default_eval_max_steps")]
     pub max_steps: u64,
+    /// The time limit of evaluation episodes when it differs from training's (a report that
+    /// trains MountainCar with 1000 steps and tests at the standard 200); 0: none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_episode_steps: Option<u32>,
 }
 
 fn default_eval_episodes() -> u64 {
@@ -242,6 +249,7 @@ impl Default for EvalConfig {
             every: 0,
             periodic_episodes: None,
             max_steps: default_eval_max_steps(),
+            max_episode_steps: None,
         }
     }
 }
@@ -250,6 +258,80 @@ impl EvalConfig {
     /// The seed evaluation episodes use, apart from training's.
     pub fn seed_for(&self, train_seed: u64) -> u64 {
         self.seed.unwrap_or(train_seed.wrapping_add(1_000_003))
+    }
+}
+
+/// Whether uniform draws from these bounds look like observations: CartPole's velocities are
+/// "bounded" by float32's largest value, which no episode comes near.
+pub fn space_is_bounded(low: &[f32], high: &[f32]) -> bool {
+    low.iter()
+        .chain(high)
+        .all(|v| v.is_finite() && v.abs() <= 1e6)
+}
+
+/// Random-Fourier RBF features after a standard scaler, as scikit-learn's `StandardScaler`,
+/// `FeatureUnion` and `RBFSampler` build them.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FeaturesConfig {
+    /// Kernel widths, one sampler each.
+    #[serde(default = "default_rbf_gammas")]
+    pub gammas: Vec<f64>,
+    /// Features per sampler: one count for all, or one per gamma.
+    #[serde(default = "default_rbf_components")]
+    pub components: Counts,
+    /// Observations the scaler is fitted on.
+    #[serde(default = "default_fit_samples")]
+    pub samples: u64,
+    /// Where those observations come from: `space` (uniform over the observation space, as
+    /// the reports' `observation_space.sample()`) or `episodes` (a random policy's episodes,
+    /// for spaces with unbounded dimensions); absent: `space` when it is bounded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fit: Option<FitFrom>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FitFrom {
+    Space,
+    Episodes,
+}
+
+fn default_rbf_gammas() -> Vec<f64> {
+    vec![5.0, 2.0, 1.0, 0.5]
+}
+fn default_rbf_components() -> Counts {
+    Counts::All(100)
+}
+fn default_fit_samples() -> u64 {
+    10_000
+}
+
+impl Default for FeaturesConfig {
+    fn default() -> Self {
+        FeaturesConfig {
+            gammas: default_rbf_gammas(),
+            components: default_rbf_components(),
+            samples: default_fit_samples(),
+            fit: None,
+        }
+    }
+}
+
+impl FeaturesConfig {
+    /// `(components, gamma)` per sampler.
+    pub fn union(&self) -> Vec<(usize, f64)> {
+        self.gammas
+            .iter()
+            .enumerate()
+            .map(|(i, &g)| {
+                let n = match &self.components {
+                    Counts::All(n) => *n,
+                    Counts::Each(v) => v.get(i).copied().unwrap_or(0),
+                };
+                (n.max(0) as usize, g)
+            })
+            .collect()
     }
 }
 
@@ -302,6 +384,7 @@ const AGENT_KINDS: &[&str] = &[
     "double_q",
     "policy_iteration",
     "value_iteration",
+    "rbf_q",
 ];
 const SCHEDULE_KINDS: &[&str] = &["constant", "exponential", "linear", "window", "visits"];
 
@@ -325,6 +408,10 @@ const SCHEMA: &[(&str, Ty)] = &[
     ("agent.q_init", Ty::Float),
     ("agent.theta", Ty::Float),
     ("agent.max_iterations", Ty::Int),
+    ("features.gammas", Ty::FloatList),
+    ("features.components", Ty::Counts),
+    ("features.samples", Ty::Int),
+    ("features.fit", Ty::Choice(&["space", "episodes"])),
     ("train.episodes", Ty::Int),
     ("train.steps", Ty::Int),
     ("train.seed", Ty::Int),
@@ -338,6 +425,7 @@ const SCHEMA: &[(&str, Ty)] = &[
     ("eval.every", Ty::Int),
     ("eval.periodic_episodes", Ty::Int),
     ("eval.max_steps", Ty::Int),
+    ("eval.max_episode_steps", Ty::Int),
     ("output.dir", Ty::Str),
     ("output.metrics_every", Ty::Int),
 ];
@@ -907,6 +995,99 @@ impl RunConfig {
             })
     }
 
+    /// Makes the environment evaluation episodes run in: this run's, with `eval`'s own time
+    /// limit if it has one.
+    pub fn make_eval_env(&self) -> Result<Box<dyn env::Env>, ConfigError> {
+        let mut e = self.make_env()?;
+        if let Some(limit) = self.eval.max_episode_steps {
+            e.set_max_episode_steps((limit > 0).then_some(limit));
+        }
+        Ok(e)
+    }
+
+    /// The features of a model agent: the config's, or the defaults.
+    pub fn features_or_default(&self) -> FeaturesConfig {
+        self.features.clone().unwrap_or_default()
+    }
+
+    /// What a model agent needs of the environment and of `[features]`, and what a tabular
+    /// agent must not be given.
+    fn check_model_agent(&self, spec: &EnvSpec) -> Result<(), ConfigError> {
+        let kind = self.agent.kind;
+        if !kind.is_model() {
+            if self.features.is_some() {
+                return err(format!(
+                    "`[features]` is for the rbf_q agent, but {} learns a table: remove the [features] section",
+                    kind.name()
+                ));
+            }
+            return Ok(());
+        }
+        if spec.is_tabular() {
+            return err(format!(
+                "{} learns from continuous observations, but {} has {} discrete states: use a tabular agent such as q_learning",
+                kind.name(),
+                spec.id,
+                spec.n_states().unwrap_or(0)
+            ));
+        }
+        if self.discretize.is_some() {
+            return err(format!(
+                "{} reads the observations themselves: remove the [discretize] section (its features are set in [features])",
+                kind.name()
+            ));
+        }
+        let f = self.features_or_default();
+        if f.gammas.is_empty() {
+            return err(
+                "`features.gammas` is empty: give at least one kernel width, such as [5.0, 2.0, 1.0, 0.5]",
+            );
+        }
+        if let Some(g) = f.gammas.iter().find(|g| !(**g > 0.0 && g.is_finite())) {
+            return err(format!(
+                "`features.gammas` holds {g}; every kernel width must be a positive number"
+            ));
+        }
+        match &f.components {
+            Counts::Each(v) if v.len() != f.gammas.len() => {
+                return err(format!(
+                    "`features.components` has {} counts for {} gammas: give one count, or one per gamma",
+                    v.len(),
+                    f.gammas.len()
+                ));
+            }
+            Counts::All(n) if *n < 1 || *n > 100_000 => {
+                return err(format!(
+                    "`features.components` is {n}; give between 1 and 100000 features per gamma"
+                ));
+            }
+            Counts::Each(v) => {
+                if let Some(n) = v.iter().find(|n| **n < 1 || **n > 100_000) {
+                    return err(format!(
+                        "`features.components` holds {n}; give between 1 and 100000 features per gamma"
+                    ));
+                }
+            }
+            _ => {}
+        }
+        if f.samples < 2 || f.samples > 10_000_000 {
+            return err(format!(
+                "`features.samples` is {}; fit the scaler on between 2 and 10000000 observations",
+                f.samples
+            ));
+        }
+        if f.fit == Some(FitFrom::Space)
+            && let env::Space::Box { low, high } = &spec.observation_space
+            && let Some(i) = (0..low.len()).find(|&i| !space_is_bounded(&low[i..=i], &high[i..=i]))
+        {
+            return err(format!(
+                "`features.fit` is \"space\" but {}'s {} is unbounded: use fit = \"episodes\"",
+                spec.id, spec.obs_names[i]
+            ));
+        }
+        Ok(())
+    }
+
     /// Range and compatibility checks, each with the key and the fix.
     pub fn validate(&self) -> Result<(), ConfigError> {
         let a = &self.agent;
@@ -967,6 +1148,7 @@ impl RunConfig {
         }
         let env = self.make_env()?;
         let spec = env.spec();
+        self.check_model_agent(spec)?;
         match (spec.is_tabular(), &self.discretize) {
             (true, Some(_)) => {
                 return err(format!(
@@ -975,7 +1157,7 @@ impl RunConfig {
                     spec.n_states().unwrap_or(0)
                 ));
             }
-            (false, None) if !planning => {
+            (false, None) if !planning && !a.kind.is_model() => {
                 return err(format!(
                     "{} has continuous observations ({}); add a [discretize] section with bins, low and high for the tabular agent {}",
                     spec.id,

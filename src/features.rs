@@ -88,6 +88,16 @@ impl RbfSampler {
         self.offsets.len()
     }
 
+    fn is_consistent(&self, dims: usize) -> bool {
+        self.dims == dims
+            && self.weights.len() == self.offsets.len() * dims
+            && self
+                .weights
+                .iter()
+                .chain(&self.offsets)
+                .all(|v| v.is_finite())
+    }
+
     /// Writes this sampler's features of the scaled observation `x` into `out`.
     pub fn transform(&self, x: &[f64], out: &mut [f64]) {
         let norm = (2.0 / self.components() as f64).sqrt();
@@ -97,7 +107,7 @@ impl RbfSampler {
             .zip(&self.offsets)
         {
             let proj: f64 = w.iter().zip(x).map(|(a, b)| a * b).sum::<f64>() + b;
-            *o = norm * proj.cos();
+            *o = norm * fast_cos(proj);
         }
     }
 }
@@ -119,6 +129,22 @@ impl RbfFeatures {
             .map(|&(n, gamma)| RbfSampler::new(dims, n, gamma, rng))
             .collect();
         Some(RbfFeatures { scaler, samplers })
+    }
+
+    /// Whether the scaler and every sampler agree on the observation's length and hold
+    /// finite numbers (a saved model might not).
+    pub fn is_consistent(&self) -> bool {
+        let dims = self.scaler.mean.len();
+        dims > 0
+            && self.scaler.scale.len() == dims
+            && self
+                .scaler
+                .mean
+                .iter()
+                .chain(&self.scaler.scale)
+                .all(|v| v.is_finite())
+            && self.scaler.scale.iter().all(|s| *s != 0.0)
+            && self.samplers.iter().all(|s| s.is_consistent(dims))
     }
 
     /// Length of the feature vector.
@@ -143,6 +169,42 @@ impl RbfFeatures {
     }
 }
 
+/// `cos(x)` to within a few units in the last place for `|x| < 1e5`, without a call: glibc's
+/// `cos` was two thirds of a feature vector's cost (features need no bit parity with anything,
+/// only accuracy far below the learning noise). fdlibm's kernels after a two-part Cody-Waite
+/// reduction by pi/2.
+#[inline]
+pub fn fast_cos(x: f64) -> f64 {
+    const PIO2_HI: f64 = 1.570_796_326_734_125_6;
+    const PIO2_LO: f64 = 6.077_100_506_506_192e-11;
+    if x.is_nan() || x.abs() >= 1e5 {
+        return x.cos();
+    }
+    let k = (x * std::f64::consts::FRAC_2_PI).round();
+    let r = (x - k * PIO2_HI) - k * PIO2_LO;
+    let z = r * r;
+    let sin = r + r
+        * z
+        * (-1.666_666_666_666_663_2e-1
+            + z * (8.333_333_333_322_49e-3
+                + z * (-1.984_126_982_985_795e-4
+                    + z * (2.755_731_370_707_007e-6
+                        + z * (-2.505_076_025_340_686_3e-8 + z * 1.589_690_995_211_55e-10)))));
+    let cos = 1.0 - 0.5 * z
+        + z * z
+            * (4.166_666_666_666_66e-2
+                + z * (-1.388_888_888_887_411e-3
+                    + z * (2.480_158_728_947_673e-5
+                        + z * (-2.755_731_435_139_066_3e-7
+                            + z * (2.087_572_321_298_175e-9 + z * -1.135_964_755_778_819_5e-11)))));
+    match (k as i64) & 3 {
+        0 => cos,
+        1 => -sin,
+        2 => -cos,
+        _ => sin,
+    }
+}
+
 /// A standard normal draw (Box-Muller on the run's own generator), so features depend on
 /// nothing but the seed.
 mod rand_distr_lite {
@@ -162,6 +224,31 @@ mod rand_distr_lite {
 mod tests {
     use super::*;
     use rand::SeedableRng;
+
+    #[test]
+    fn fast_cos_agrees_with_the_library_cos() {
+        let mut rng = Rng::seed_from_u64(11);
+        let mut worst: f64 = 0.0;
+        for i in 0..200_000 {
+            let x = match i % 3 {
+                0 => rng.random_range(-7.0..7.0),
+                1 => rng.random_range(-100.0..100.0),
+                _ => rng.random_range(-1e5..1e5),
+            };
+            worst = worst.max((fast_cos(x) - x.cos()).abs());
+        }
+        assert!(worst < 1e-11, "worst difference {worst:e}");
+        for x in [
+            0.0,
+            std::f64::consts::FRAC_PI_2,
+            std::f64::consts::PI,
+            -3.0 * std::f64::consts::FRAC_PI_2,
+        ] {
+            assert!((fast_cos(x) - x.cos()).abs() < 1e-15, "{x}");
+        }
+        assert!(fast_cos(f64::NAN).is_nan());
+        assert_eq!(fast_cos(1e300), 1e300f64.cos());
+    }
 
     #[test]
     fn the_scaler_centres_and_scales_like_sklearn() {

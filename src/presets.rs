@@ -3,6 +3,10 @@
 /// Every preset: name and TOML text, in name order.
 pub const PRESETS: &[(&str, &str)] = &[
     ("acrobot_q", include_str!("../presets/acrobot_q.toml")),
+    (
+        "acrobot_rbf_q",
+        include_str!("../presets/acrobot_rbf_q.toml"),
+    ),
     ("cartpole_q", include_str!("../presets/cartpole_q.toml")),
     (
         "cartpole_q_linear_decay",
@@ -43,6 +47,10 @@ pub const PRESETS: &[(&str, &str)] = &[
     (
         "mountaincar_q_window",
         include_str!("../presets/mountaincar_q_window.toml"),
+    ),
+    (
+        "mountaincar_rbf_q",
+        include_str!("../presets/mountaincar_rbf_q.toml"),
     ),
     (
         "mountaincar_sarsa",

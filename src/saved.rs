@@ -97,14 +97,19 @@ pub fn eval(
     file: &Path,
     episodes: Option<u64>,
 ) -> Result<EvalResult> {
-    let (ctx, mut env, map) = context_of_run(config, label)?;
+    let episodes_n = episodes.unwrap_or(config.eval.episodes);
+    if config.agent.kind.is_model() {
+        return eval_model(config, label, file, episodes_n);
+    }
+    let (ctx, _, map) = context_of_run(config, label)?;
+    let mut env = config.make_eval_env()?;
     let q = load_for(file, &ctx)?;
     let policy = Policy {
         kind: AgentKind::QLearning,
         q: &q,
         epsilon: config.eval.epsilon,
     };
-    let episodes = episodes.unwrap_or(config.eval.episodes);
+    let episodes = episodes_n;
     if episodes == 0 {
         bail!("nothing to evaluate: give --episodes 1 or more (or set eval.episodes)");
     }
@@ -115,5 +120,57 @@ pub fn eval(
         episodes,
         config.eval.max_steps,
         config.eval.seed_for(config.train.seed),
+    ))
+}
+
+/// [`eval`] of a model agent's saved parameters (`model.json`).
+fn eval_model(config: &RunConfig, label: &str, file: &Path, episodes: u64) -> Result<EvalResult> {
+    use crate::agent::model::ModelAgent;
+    if episodes == 0 {
+        bail!("nothing to evaluate: give --episodes 1 or more (or set eval.episodes)");
+    }
+    let mut env = config.make_eval_env()?;
+    let text =
+        std::fs::read_to_string(file).with_context(|| format!("cannot read {}", file.display()))?;
+    let mut model: ModelAgent = serde_json::from_str(&text).map_err(|e| {
+        anyhow::anyhow!(
+            "{} is not a saved rltui model ({e}); runs of {} save theirs as model.json",
+            file.display(),
+            config.agent.kind.name()
+        )
+    })?;
+    let spec = env.spec().clone();
+    if !model.is_consistent() {
+        bail!(
+            "{} is damaged: its parameters do not fit each other",
+            file.display()
+        );
+    }
+    if model.n_actions() != spec.n_actions() || model.obs_dims() != spec.observation_space.dim() {
+        bail!(
+            "{} is a model for {} actions and {}-dimensional observations, but {label} runs {} ({} actions, {} dimensions)",
+            file.display(),
+            model.n_actions(),
+            model.obs_dims(),
+            spec.id,
+            spec.n_actions(),
+            spec.observation_space.dim()
+        );
+    }
+    let epsilon = config.eval.epsilon;
+    let n = spec.n_actions();
+    Ok(crate::train::eval::evaluate_with(
+        env.as_mut(),
+        episodes,
+        config.eval.max_steps,
+        config.eval.seed_for(config.train.seed),
+        |obs, rng| {
+            use rand::RngExt;
+            if epsilon > 0.0 && rng.random::<f64>() < epsilon {
+                rng.random_range(0..n)
+            } else {
+                model.greedy(&crate::train::model_run::as_f64(obs))
+            }
+        },
     ))
 }

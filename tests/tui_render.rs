@@ -98,6 +98,31 @@ fn mountaincar_shows_position_by_velocity_and_the_hill() {
 }
 
 #[test]
+fn a_model_agent_is_shown_on_a_grid_of_its_values() {
+    let app = app_after(
+        "acrobot_rbf_q",
+        &[
+            "train.episodes=6",
+            "eval.episodes=2",
+            "features.components=20",
+        ],
+    );
+    let s = screen(&app, 120, 36);
+    has_all(&s, PANELS);
+    has_all(
+        &s,
+        &[
+            "acrobot_rbf_q",
+            "Q-learning on RBF features",
+            "ep 6/6",
+            // The first two observation dimensions, the others held at their mean.
+            "max Q over cos_theta1 × sin_theta1",
+            "greedy replay",
+        ],
+    );
+}
+
+#[test]
 fn taxi_shows_its_map_and_the_table_on_it() {
     let mut app = app_after("taxi_q", &["train.episodes=500"]);
     let s = screen(&app, 100, 30);

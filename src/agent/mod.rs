@@ -4,6 +4,8 @@
 mod best;
 mod double_q;
 mod expected_sarsa;
+pub mod linear_rbf;
+pub mod model;
 pub mod planning;
 mod q_learning;
 pub mod qtable;
@@ -27,10 +29,12 @@ pub enum AgentKind {
     DoubleQ,
     PolicyIteration,
     ValueIteration,
+    /// Q-learning with a linear model per action on RBF features of the observation.
+    RbfQ,
 }
 
 impl AgentKind {
-    pub const ALL: [AgentKind; 7] = [
+    pub const ALL: [AgentKind; 8] = [
         AgentKind::Random,
         AgentKind::QLearning,
         AgentKind::Sarsa,
@@ -38,6 +42,7 @@ impl AgentKind {
         AgentKind::DoubleQ,
         AgentKind::PolicyIteration,
         AgentKind::ValueIteration,
+        AgentKind::RbfQ,
     ];
 
     /// The config name (`q_learning`, ...).
@@ -50,6 +55,7 @@ impl AgentKind {
             AgentKind::DoubleQ => "double_q",
             AgentKind::PolicyIteration => "policy_iteration",
             AgentKind::ValueIteration => "value_iteration",
+            AgentKind::RbfQ => "rbf_q",
         }
     }
 
@@ -63,11 +69,17 @@ impl AgentKind {
             AgentKind::DoubleQ => "Double Q-learning",
             AgentKind::PolicyIteration => "policy iteration",
             AgentKind::ValueIteration => "value iteration",
+            AgentKind::RbfQ => "Q-learning on RBF features",
         }
     }
 
     pub fn parse(name: &str) -> Option<AgentKind> {
         Self::ALL.into_iter().find(|k| k.name() == name)
+    }
+
+    /// Agents that learn a model of the observations instead of a table.
+    pub fn is_model(self) -> bool {
+        matches!(self, AgentKind::RbfQ)
     }
 
     /// Planners solve the environment's model instead of learning from episodes.

@@ -70,7 +70,10 @@ impl TdAgent {
         gamma: f64,
         track_visits: bool,
     ) -> Self {
-        assert!(!kind.is_planning(), "planners are not TD agents");
+        assert!(
+            !kind.is_planning() && !kind.is_model(),
+            "planners and model agents are not TD agents"
+        );
         let q = QTable::new(n_states, n_actions, q_init);
         let double = kind == AgentKind::DoubleQ;
         TdAgent {
@@ -199,7 +202,10 @@ impl TdAgent {
                 }
                 return;
             }
-            AgentKind::Random | AgentKind::PolicyIteration | AgentKind::ValueIteration => return,
+            AgentKind::Random
+            | AgentKind::PolicyIteration
+            | AgentKind::ValueIteration
+            | AgentKind::RbfQ => return,
         };
         self.best.nudge(&mut self.q, s, a, target, alpha);
     }

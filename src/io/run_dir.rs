@@ -29,10 +29,13 @@ pub struct MetricsRow {
     pub eval_return: Option<f64>,
     pub eval_success: Option<f64>,
     pub q_rmse: Option<f64>,
+    /// A model agent's mean update loss over the window (squared TD error, or the network's
+    /// loss); empty for tables.
+    pub loss: Option<f64>,
     pub wall_s: f64,
 }
 
-pub const METRICS_HEADER: &str = "episode,steps,return,return_min,return_max,length,success,epsilon,alpha,eval_return,eval_success,q_rmse,wall_s";
+pub const METRICS_HEADER: &str = "episode,steps,return,return_min,return_max,length,success,epsilon,alpha,eval_return,eval_success,q_rmse,loss,wall_s";
 pub const EVENTS_HEADER: &str = "episode,steps,event,key,old,new,wall_s";
 pub const EVAL_HEADER: &str =
     "episode,steps,episodes,mean_return,std_return,mean_length,success_rate,q_rmse,wall_s";
@@ -179,6 +182,7 @@ impl RunDir {
                     eval_return: num(f.next()),
                     eval_success: num(f.next()),
                     q_rmse: num(f.next()),
+                    loss: num(f.next()),
                     wall_s: num(f.next()).unwrap_or(0.0),
                 })
             })
@@ -228,6 +232,7 @@ impl RunDir {
             r.eval_return,
             r.eval_success,
             r.q_rmse,
+            r.loss,
         ] {
             line.push(',');
             if let Some(v) = v {
@@ -328,6 +333,7 @@ mod tests {
             eval_return: eval,
             eval_success: eval,
             q_rmse: None,
+            loss: None,
             wall_s,
         };
         let rows = [

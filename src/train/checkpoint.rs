@@ -14,9 +14,9 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 
+use super::Learner;
 use super::protocol::Budget;
 use super::stats::{Chunk, Rolling};
-use crate::agent::TdAgent;
 use crate::config::RunConfig;
 use crate::env::{EnvState, Rng};
 use crate::io::FileLengths;
@@ -48,7 +48,7 @@ pub struct Checkpoint {
     pub episodes: u64,
     pub steps: u64,
     pub budget: Budget,
-    pub agent: TdAgent,
+    pub agent: Learner,
     pub alpha: Schedule,
     pub epsilon: Schedule,
     pub rng: Rng,
@@ -57,6 +57,9 @@ pub struct Checkpoint {
     pub last100: Rolling,
     pub stop_window: Rolling,
     pub row_chunk: Chunk,
+    /// A model agent's loss sum and count in the metrics row being filled.
+    #[serde(default)]
+    pub loss: (f64, u64),
     pub pending_eval: Option<(f64, f64, Option<f64>)>,
     pub next_eval: u64,
     pub next_change: usize,
@@ -76,8 +79,8 @@ impl Checkpoint {
     /// Writes the checkpoint into `dir` atomically. A table holding NaN or infinity is not
     /// written: the previous checkpoint, the last good one, stays.
     pub fn save(&self, dir: &Path) -> Result<PathBuf> {
-        if !self.agent.q_table().all_finite() {
-            bail!("the Q-table holds NaN or infinite values; the last good checkpoint is kept");
+        if !self.agent.all_finite() {
+            bail!("the agent's values hold NaN or infinities; the last good checkpoint is kept");
         }
         let path = dir.join(FILE);
         let mut text = serde_json::to_string(self).context("cannot encode the checkpoint")?;
@@ -120,8 +123,12 @@ impl Checkpoint {
             .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
         if !ckp.agent.is_consistent() {
             bail!(
-                "{} is not a valid checkpoint: its tables do not fill their shapes",
-                path.display()
+                "{} is not a valid checkpoint: {}",
+                path.display(),
+                match ckp.agent {
+                    Learner::Table(_) => "its tables do not fill their shapes",
+                    Learner::Model(_) => "its model's parts do not fit each other",
+                }
             );
         }
         Ok(ckp)

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use super::StateMap;
 use crate::agent::{AgentKind, QTable};
-use crate::env::{Env, Rng, SuccessRule};
+use crate::env::{Env, Obs, Rng, SuccessRule};
 
 /// The `eval` block of a summary.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -46,7 +46,7 @@ impl Policy<'_> {
     }
 }
 
-/// Runs `episodes` evaluation episodes, each at most `max_steps` long.
+/// Runs `episodes` evaluation episodes of a table policy, each at most `max_steps` long.
 pub fn evaluate<E: Env + ?Sized>(
     env: &mut E,
     map: &StateMap,
@@ -55,17 +55,30 @@ pub fn evaluate<E: Env + ?Sized>(
     max_steps: u64,
     seed: u64,
 ) -> EvalResult {
+    evaluate_with(env, episodes, max_steps, seed, |obs, rng| {
+        policy.act(map.index(obs), rng)
+    })
+}
+
+/// Runs `episodes` evaluation episodes of any policy (`act` picks an action for an
+/// observation, drawing from the evaluation's own generator if it explores).
+pub fn evaluate_with<E: Env + ?Sized>(
+    env: &mut E,
+    episodes: u64,
+    max_steps: u64,
+    seed: u64,
+    mut act: impl FnMut(&Obs, &mut Rng) -> usize,
+) -> EvalResult {
     let spec = env.spec().clone();
     let mut rng = Rng::seed_from_u64(seed ^ 0x5eed_e7a1);
     let mut returns = Vec::with_capacity(episodes as usize);
     let (mut len_sum, mut successes, mut penalties, mut cut) = (0u64, 0u64, 0u64, 0u64);
     for e in 0..episodes {
-        let obs = env.reset(Some(seed.wrapping_add(e)));
-        let mut s = map.index(&obs);
+        let mut obs = env.reset(Some(seed.wrapping_add(e)));
         let mut ret = 0.0;
         let mut len = 0u64;
         let success = loop {
-            let step = env.step(policy.act(s, &mut rng));
+            let step = env.step(act(&obs, &mut rng));
             ret += step.reward;
             len += 1;
             if Some(step.reward) == spec.penalty_reward {
@@ -82,7 +95,7 @@ pub fn evaluate<E: Env + ?Sized>(
                 cut += 1;
                 break false;
             }
-            s = map.index(&step.obs);
+            obs = step.obs;
         };
         successes += success as u64;
         len_sum += len;

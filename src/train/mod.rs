@@ -4,6 +4,8 @@
 
 pub mod checkpoint;
 pub mod eval;
+mod learner;
+pub mod model_run;
 pub mod protocol;
 mod state_map;
 pub mod stats;
@@ -11,6 +13,7 @@ pub mod summary;
 mod worker;
 
 pub use eval::{EvalResult, Policy, evaluate};
+pub use learner::Learner;
 pub use protocol::{
     Budget, Change, Command, Event, Param, PastWindow, Progress, RunInfo, RunState,
 };

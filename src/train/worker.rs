@@ -13,18 +13,21 @@ use anyhow::{Context, Result};
 use crossbeam_channel::{Receiver, Sender, TryRecvError, TrySendError, bounded, unbounded};
 use rand::SeedableRng;
 
+use super::Learner;
 use super::StateMap;
 use super::checkpoint::{Checkpoint, EpisodeState};
-use super::eval::{EvalResult, Policy, evaluate, rmse};
+use super::eval::{EvalResult, Policy, evaluate, evaluate_with, rmse};
+use super::model_run::{self, Grid};
 use super::protocol::{
     Budget, Change, Command, EvalPoint, Event, Param, Progress, RunInfo, RunState,
 };
 use super::stats::{Chunk, Rolling};
 use super::summary::{PlanningSummary, Summary};
+use crate::agent::model::{Explore, Transition};
 use crate::agent::planning::{self, Plan};
 use crate::agent::{AgentKind, QTable, TdAgent};
 use crate::config::RunConfig;
-use crate::env::{Env, EnvSpec, EnvVisitor, Rng, View, make_with};
+use crate::env::{Env, EnvSpec, EnvVisitor, Obs, Rng, View, make_with};
 use crate::io::{MetricsRow, RunDir};
 use crate::schedule::Schedule;
 
@@ -38,6 +41,10 @@ const PROGRESS_PERIOD: Duration = Duration::from_millis(40);
 /// early greedy policy can go round in circles for ever).
 const MAX_FRAMES: usize = 1_000;
 const MAX_FRAMES_UNLIMITED: usize = 300;
+/// The "rule" that sends a model agent to its own loop.
+const MODEL_RULE: u8 = u8::MAX;
+/// Where a model agent's parameters are saved in the run folder.
+pub const MODEL_FILE: &str = "model.json";
 /// Salts that give the agent and the environment different streams from one seed.
 const AGENT_SALT: u64 = 0xA6E7_5A17;
 const REPLAY_SALT: u64 = 0x2E91_A7F0;
@@ -161,20 +168,39 @@ impl EnvVisitor for Start {
 
 /// The episode in progress: it can be interrupted (a step budget, an evaluation every N
 /// steps, a look at the commands) and resumed where it stood.
-#[derive(Clone, Copy, Default)]
+#[derive(Clone, Copy)]
 struct Episode {
     active: bool,
     s: usize,
     a: usize,
+    /// The current observation (what a model agent reads; a table agent reads `s`).
+    obs: Obs,
     ret: f64,
     len: u64,
+}
+
+impl Default for Episode {
+    fn default() -> Self {
+        Episode {
+            active: false,
+            s: 0,
+            a: 0,
+            obs: Obs::Discrete(0),
+            ret: 0.0,
+            len: 0,
+        }
+    }
 }
 
 /// Everything the training loop owns except the environment.
 struct Trainer {
     config: RunConfig,
     spec: EnvSpec,
-    agent: TdAgent,
+    learner: Learner,
+    /// Where the screen evaluates a model agent (model runs only).
+    grid: Option<Grid>,
+    /// Sum and count of the model's update losses since the last metrics row.
+    loss: (f64, u64),
     map: StateMap,
     alpha: Schedule,
     epsilon: Schedule,
@@ -236,19 +262,27 @@ impl Trainer {
         let epsilon = Schedule::new(a.epsilon.clone());
         let track_visits = a.alpha.per_visit() || a.epsilon.per_visit();
         let dynamic = track_visits || a.alpha.per_step() || a.epsilon.per_step();
-        let kind = if a.kind.is_planning() {
-            AgentKind::QLearning
+        let mut eval_env = config.make_eval_env()?;
+        let (learner, grid) = if a.kind.is_model() {
+            // Fitted on the evaluation env, so the training env's generator is untouched.
+            let m = model_run::build(&config, eval_env.as_mut())?;
+            (Learner::Model(Box::new(m.agent)), Some(m.grid))
         } else {
-            a.kind
+            let kind = if a.kind.is_planning() {
+                AgentKind::QLearning
+            } else {
+                a.kind
+            };
+            let agent = TdAgent::new(
+                kind,
+                map.n_states(),
+                spec.n_actions(),
+                a.q_init,
+                a.gamma,
+                track_visits,
+            );
+            (Learner::Table(agent), None)
         };
-        let agent = TdAgent::new(
-            kind,
-            map.n_states(),
-            spec.n_actions(),
-            a.q_init,
-            a.gamma,
-            track_visits,
-        );
         let budget = match (
             config.agent.kind.is_planning(),
             config.train.episodes,
@@ -264,7 +298,6 @@ impl Trainer {
             (0, _) => 1,
             (n, _) => n,
         };
-        let eval_env = config.make_env()?;
         // Written (and synced) before the clock starts: the training rate is training's.
         run.write_config(&config.to_toml())?;
         let now = Instant::now();
@@ -275,7 +308,9 @@ impl Trainer {
             stop_window: Rolling::new(config.train.stop_window as usize),
             config,
             spec,
-            agent,
+            learner,
+            grid,
+            loss: (0.0, 0),
             map,
             alpha,
             epsilon,
@@ -344,7 +379,7 @@ impl Trainer {
             episodes: self.episodes,
             steps: self.steps,
             budget: self.budget,
-            agent: self.agent.clone(),
+            agent: self.learner.clone(),
             alpha: self.alpha.clone(),
             epsilon: self.epsilon.clone(),
             rng: self.rng.clone(),
@@ -353,6 +388,7 @@ impl Trainer {
             last100: self.last100.clone(),
             stop_window: self.stop_window.clone(),
             row_chunk: self.row_chunk,
+            loss: self.loss,
             pending_eval: self.pending_eval,
             next_eval: self.next_eval,
             next_change: self.next_change,
@@ -393,8 +429,13 @@ impl Trainer {
 
     /// Puts a checkpoint's state in place of a fresh run's.
     fn restore<E: Env>(&mut self, ckp: Checkpoint, env: &mut E) -> Result<()> {
-        let q = ckp.agent.q_table();
-        if (q.n_states(), q.n_actions()) != (self.map.n_states(), self.spec.n_actions()) {
+        match (&ckp.agent, &self.learner) {
+            (Learner::Table(_), Learner::Table(_)) | (Learner::Model(_), Learner::Model(_)) => {}
+            _ => anyhow::bail!("the checkpoint's agent is not of the run's kind"),
+        }
+        if let Some(q) = ckp.agent.q_table()
+            && (q.n_states(), q.n_actions()) != (self.map.n_states(), self.spec.n_actions())
+        {
             anyhow::bail!(
                 "the checkpoint's table is {} x {} but the run's bins and actions make {} x {}",
                 q.n_states(),
@@ -406,7 +447,7 @@ impl Trainer {
         self.episodes = ckp.episodes;
         self.steps = ckp.steps;
         self.budget = ckp.budget;
-        self.agent = ckp.agent;
+        self.learner = ckp.agent;
         self.alpha = ckp.alpha;
         self.epsilon = ckp.epsilon;
         self.dynamic = self.alpha.spec().per_step()
@@ -418,6 +459,7 @@ impl Trainer {
         self.last100 = ckp.last100;
         self.stop_window = ckp.stop_window;
         self.row_chunk = ckp.row_chunk;
+        self.loss = ckp.loss;
         self.pending_eval = ckp.pending_eval;
         self.next_eval = ckp.next_eval;
         self.next_change = ckp.next_change;
@@ -430,13 +472,15 @@ impl Trainer {
         self.segment = now;
         let mut ep = Episode::default();
         if let Some(e) = ckp.episode {
-            env.set_state(&e.env_state)
+            let obs = env
+                .set_state(&e.env_state)
                 .map_err(|err| anyhow::anyhow!("the checkpoint's episode: {err}"))?;
             env.set_elapsed_steps(e.elapsed);
             ep = Episode {
                 active: true,
                 s: e.s,
                 a: e.a,
+                obs,
                 ret: e.ret,
                 len: e.len,
             };
@@ -452,12 +496,18 @@ impl Trainer {
             name: self.config.name(),
             agent: self.config.agent.kind.title().to_string(),
             spec: self.spec.clone(),
-            shape: self.map.shape(),
-            centres: self
-                .map
-                .discretizer()
-                .map(|d| (0..d.dims()).map(|i| d.centres(i)).collect())
-                .unwrap_or_default(),
+            shape: match &self.grid {
+                Some(g) => g.shape(),
+                None => self.map.shape(),
+            },
+            centres: match &self.grid {
+                Some(g) => g.centres.clone(),
+                None => self
+                    .map
+                    .discretizer()
+                    .map(|d| (0..d.dims()).map(|i| d.centres(i)).collect())
+                    .unwrap_or_default(),
+            },
             budget: self.budget,
             run_dir: self.run.path().to_path_buf(),
             seed: self.config.train.seed,
@@ -538,7 +588,12 @@ impl Trainer {
             let cap = self.step_cap();
             let seed = (self.episodes == 0 && !ep.active).then_some(self.config.train.seed);
             use crate::agent::td_rule as rule;
-            let ended = match self.agent.rule() {
+            let rule = match &self.learner {
+                Learner::Table(agent) => agent.rule(),
+                Learner::Model(_) => MODEL_RULE,
+            };
+            let ended = match rule {
+                MODEL_RULE => advance_model(env, self, &mut ep, seed, cap),
                 rule::Q_LEARNING => {
                     advance::<E, { rule::Q_LEARNING }>(env, self, &mut ep, seed, cap)
                 }
@@ -653,6 +708,10 @@ impl Trainer {
             eval_return: eval.map(|e| e.0),
             eval_success: eval.map(|e| e.1),
             q_rmse: eval.and_then(|e| e.2),
+            loss: {
+                let (sum, n) = std::mem::take(&mut self.loss);
+                (n > 0).then(|| sum / n as f64)
+            },
             wall_s: self.started.elapsed().as_secs_f64(),
         })
     }
@@ -755,18 +814,28 @@ impl Trainer {
             }
             Command::Save => {
                 let path = self.save_table()?;
-                self.record("save", "qtable", "", &path.display().to_string())?;
+                let what = if self.grid.is_some() {
+                    "model"
+                } else {
+                    "qtable"
+                };
+                self.record("save", what, "", &path.display().to_string())?;
                 let ckp = self.checkpoint(env)?;
                 self.record("save", "checkpoint", "", &ckp.display().to_string())?;
                 let _ = self.events.try_send(Event::Saved(path));
             }
-            Command::Export(format) => {
-                let path = self.export_table(&format)?;
-                self.record("export", "qtable", "", &path.display().to_string())?;
-                let _ = self.events.try_send(Event::Saved(path));
-            }
+            Command::Export(format) => match self.export_table(&format) {
+                Ok(path) => {
+                    self.record("export", "qtable", "", &path.display().to_string())?;
+                    let _ = self.events.try_send(Event::Saved(path));
+                }
+                Err(e) if self.learner.q_table().is_none() => {
+                    let _ = self.events.try_send(Event::Log(format!("{e:#}")));
+                }
+                Err(e) => return Err(e),
+            },
             Command::Snapshot => {
-                let q = Arc::new(self.agent.q_table().into_owned());
+                let q = Arc::new(self.shown_table());
                 let _ = self.events.try_send(Event::Snapshot(q));
             }
             Command::Replay => {
@@ -795,7 +864,7 @@ impl Trainer {
                 self.epsilon.set_constant(value);
                 old
             }
-            Param::Gamma => std::mem::replace(&mut self.agent.gamma, value),
+            Param::Gamma => self.learner.set_gamma(value),
         };
         if matches!(param, Param::Alpha | Param::Epsilon) {
             self.dynamic = self.alpha.spec().per_step()
@@ -845,7 +914,7 @@ impl Trainer {
             chunk,
             epsilon: self.epsilon.value(),
             alpha: self.alpha.value(),
-            gamma: self.agent.gamma,
+            gamma: self.learner.gamma(),
             mean_last100: self.last100.mean(),
             steps_per_s: if secs > 0.0 {
                 self.steps as f64 / secs
@@ -890,20 +959,57 @@ impl Trainer {
     // ------------------------------------------------------------------------ evaluation
 
     fn evaluate_now(&mut self, episodes: u64) -> EvalResult {
-        let q = self.agent.q_table();
-        let policy = Policy {
-            kind: self.agent.kind(),
-            q: &q,
-            epsilon: self.config.eval.epsilon,
-        };
-        evaluate(
-            self.eval_env.as_mut(),
-            &self.map,
-            &policy,
-            episodes,
+        let (max_steps, seed, epsilon) = (
             self.config.eval.max_steps,
             self.eval_seed,
-        )
+            self.config.eval.epsilon,
+        );
+        match &self.learner {
+            Learner::Table(agent) => {
+                let q = agent.q_table();
+                let policy = Policy {
+                    kind: agent.kind(),
+                    q: &q,
+                    epsilon,
+                };
+                evaluate(
+                    self.eval_env.as_mut(),
+                    &self.map,
+                    &policy,
+                    episodes,
+                    max_steps,
+                    seed,
+                )
+            }
+            Learner::Model(m) => {
+                // A copy acts: evaluating must not touch the learner's caches.
+                let mut m = m.clone();
+                let n = m.n_actions();
+                evaluate_with(
+                    self.eval_env.as_mut(),
+                    episodes,
+                    max_steps,
+                    seed,
+                    |obs, rng| {
+                        use rand::RngExt;
+                        if epsilon > 0.0 && rng.random::<f64>() < epsilon {
+                            rng.random_range(0..n)
+                        } else {
+                            m.greedy(&model_run::as_f64(obs))
+                        }
+                    },
+                )
+            }
+        }
+    }
+
+    /// The table the screen shows: the Q-table, or a model's values on its grid.
+    fn shown_table(&mut self) -> QTable {
+        match (&mut self.learner, &self.grid) {
+            (Learner::Table(agent), _) => agent.q_table().into_owned(),
+            (Learner::Model(m), Some(grid)) => grid.table(m),
+            (Learner::Model(m), None) => QTable::new(1, m.n_actions(), 0.0),
+        }
     }
 
     fn periodic_eval(&mut self) -> Result<()> {
@@ -918,13 +1024,13 @@ impl Trainer {
         if self.q_star.is_none()
             && let Some(model) = self.eval_env.model()
         {
-            let plan = planning::value_iteration(model, self.agent.gamma, 1e-10, 100_000);
+            let plan = planning::value_iteration(model, self.learner.gamma(), 1e-10, 100_000);
             self.q_star = Some(plan.q);
         }
-        let q_rmse = self
-            .q_star
-            .as_ref()
-            .map(|q_star| rmse(&self.agent.q_table(), q_star));
+        let q_rmse = match (&self.q_star, self.learner.q_table()) {
+            (Some(q_star), Some(q)) => Some(rmse(&q, q_star)),
+            _ => None,
+        };
         self.run.eval_row(
             self.episodes,
             self.steps,
@@ -947,9 +1053,15 @@ impl Trainer {
         Ok(())
     }
 
-    /// One greedy episode with the current table, frame by frame.
+    /// One greedy episode with the current table (or model), frame by frame.
     fn replay(&mut self) -> Vec<View> {
-        let q = self.agent.q_table().into_owned();
+        let mut model = match &self.learner {
+            Learner::Model(m) => Some(m.clone()),
+            Learner::Table(_) => None,
+        };
+        let q = self.learner.q_table().map(|q| q.into_owned());
+        let random = self.config.agent.kind == AgentKind::Random;
+        let n_actions = self.spec.n_actions();
         let mut replay_rng = Rng::seed_from_u64(self.episodes ^ REPLAY_SALT);
         let env = self.eval_env.as_mut();
         let mut obs = env.reset(None);
@@ -960,12 +1072,15 @@ impl Trainer {
             MAX_FRAMES_UNLIMITED
         };
         while frames.len() < cap {
-            let a = if self.agent.kind() == AgentKind::Random {
-                use rand::RngExt;
-                // Its own generator: watching must not change what training draws.
-                replay_rng.random_range(0..q.n_actions())
-            } else {
-                q.argmax(self.map.index(&obs))
+            let a = match (&q, &mut model) {
+                _ if random => {
+                    use rand::RngExt;
+                    // Its own generator: watching must not change what training draws.
+                    replay_rng.random_range(0..n_actions)
+                }
+                (_, Some(m)) => m.greedy(&model_run::as_f64(&obs)),
+                (Some(q), None) => q.argmax(self.map.index(&obs)),
+                (None, None) => 0,
             };
             let step = env.step(a);
             frames.push(env.view());
@@ -986,18 +1101,35 @@ impl Trainer {
         self.map.table_context(&self.spec, &label)
     }
 
+    /// Saves what the run learned: the Q-table (`qtable.npy`), or a model's parameters
+    /// (`model.json`).
     fn save_table(&self) -> Result<std::path::PathBuf> {
-        self.export_table("npy")
+        match &self.learner {
+            Learner::Table(_) => self.export_table("npy"),
+            Learner::Model(m) => {
+                let path = self.run.path().join(MODEL_FILE);
+                let mut text = serde_json::to_string(m).context("cannot encode the model")?;
+                text.push('\n');
+                crate::io::write_atomic(&path, text.as_bytes())?;
+                Ok(path)
+            }
+        }
     }
 
     fn export_table(&self, format: &str) -> Result<std::path::PathBuf> {
         use crate::io::table_file::{Format, write};
         let format = Format::parse(format)?;
+        let Some(q) = self.learner.q_table() else {
+            anyhow::bail!(
+                "a {} run has no Q-table to export; its model is saved as {MODEL_FILE} (press s)",
+                self.config.agent.kind.name()
+            );
+        };
         let path = self
             .run
             .path()
             .join(format!("qtable.{}", format.extension()));
-        write(&path, &self.agent.q_table(), format, &self.table_context())?;
+        write(&path, &q, format, &self.table_context())?;
         Ok(path)
     }
 
@@ -1023,7 +1155,7 @@ impl Trainer {
             "",
             &format!("{} iterations, V(start) {v_start}", plan.iterations),
         )?;
-        self.agent = TdAgent::from_table(a.kind, plan.q.clone(), a.gamma);
+        self.learner = Learner::Table(TdAgent::from_table(a.kind, plan.q.clone(), a.gamma));
         self.stopped = Some("planned");
         let planning = PlanningSummary {
             v_start,
@@ -1095,6 +1227,9 @@ fn advance<E: Env, const RULE: u8>(
     seed: Option<u64>,
     max_steps: u64,
 ) -> bool {
+    let Learner::Table(agent) = &mut t.learner else {
+        unreachable!("model agents train in advance_model");
+    };
     let dynamic = t.dynamic;
     let mut eps = t.epsilon.value();
     let mut alpha = t.alpha.value();
@@ -1102,9 +1237,9 @@ fn advance<E: Env, const RULE: u8>(
         let obs = env.reset(seed);
         ep.s = t.map.index(&obs);
         if dynamic {
-            eps = schedule_at(&t.epsilon, t.agent.visits(ep.s), t.steps);
+            eps = schedule_at(&t.epsilon, agent.visits(ep.s), t.steps);
         }
-        ep.a = t.agent.act(ep.s, eps, &mut t.rng);
+        ep.a = agent.act(ep.s, eps, &mut t.rng);
         ep.ret = 0.0;
         ep.len = 0;
         ep.active = true;
@@ -1122,10 +1257,10 @@ fn advance<E: Env, const RULE: u8>(
         let s2 = t.map.index(&step.obs);
         if dynamic {
             let steps = t.steps + n;
-            eps = schedule_at(&t.epsilon, t.agent.visits(s2), steps);
-            alpha = schedule_at(&t.alpha, t.agent.visits(s), steps);
+            eps = schedule_at(&t.epsilon, agent.visits(s2), steps);
+            alpha = schedule_at(&t.alpha, agent.visits(s), steps);
         }
-        let a2 = t.agent.step::<RULE>(
+        let a2 = agent.step::<RULE>(
             (s, a, step.reward, s2),
             step.terminated,
             alpha,
@@ -1169,5 +1304,97 @@ fn schedule_at(s: &Schedule, visits: u32, steps: u64) -> f64 {
         s.at_visits(visits)
     } else {
         s.at_step(steps)
+    }
+}
+
+/// [`advance`] for a model agent: the same episode bookkeeping, the agent reading the
+/// observation itself.
+#[inline(never)]
+fn advance_model<E: Env>(
+    env: &mut E,
+    t: &mut Trainer,
+    ep: &mut Episode,
+    seed: Option<u64>,
+    max_steps: u64,
+) -> bool {
+    let Learner::Model(agent) = &mut t.learner else {
+        unreachable!("table agents train in advance");
+    };
+    let mut explore = Explore {
+        epsilon: t.epsilon.value(),
+        alpha: t.alpha.value(),
+    };
+    let mut obs = Vec::with_capacity(crate::env::MAX_OBS_DIM);
+    let mut next = Vec::with_capacity(crate::env::MAX_OBS_DIM);
+    fill(&mut obs, &ep.obs);
+    if !ep.active {
+        ep.obs = env.reset(seed);
+        fill(&mut obs, &ep.obs);
+        if t.dynamic {
+            explore.epsilon = schedule_at(&t.epsilon, 0, t.steps);
+        }
+        ep.a = agent.start(&obs, &explore, &mut t.rng);
+        ep.ret = 0.0;
+        ep.len = 0;
+        ep.active = true;
+    }
+    let mut a = ep.a;
+    let mut n = 0u64;
+    let ended = loop {
+        let step = env.step(a);
+        n += 1;
+        ep.ret += step.reward;
+        fill(&mut next, &step.obs);
+        if t.dynamic {
+            let steps = t.steps + n;
+            explore.epsilon = schedule_at(&t.epsilon, 0, steps);
+            explore.alpha = schedule_at(&t.alpha, 0, steps);
+        }
+        let tr = Transition {
+            obs: &obs,
+            action: a,
+            reward: step.reward,
+            next: &next,
+            terminated: step.terminated,
+        };
+        let (a2, loss) = agent.step(&tr, &explore, &mut t.rng);
+        if let Some(l) = loss {
+            t.loss.0 += l;
+            t.loss.1 += 1;
+        }
+        a = a2;
+        std::mem::swap(&mut obs, &mut next);
+        ep.obs = step.obs;
+        if step.done() {
+            t.last_success = match t.spec.success {
+                crate::env::SuccessRule::Terminated => step.terminated,
+                crate::env::SuccessRule::TerminatedWithReward => {
+                    step.terminated && step.reward > 0.0
+                }
+                crate::env::SuccessRule::Survived => step.truncated && !step.terminated,
+            };
+            break true;
+        }
+        if n >= max_steps {
+            break false;
+        }
+    };
+    ep.len += n;
+    t.steps += n;
+    t.since_check.1 += n;
+    if ended {
+        ep.active = false;
+    } else {
+        ep.a = a;
+    }
+    ended
+}
+
+/// An observation into a model's `f64` buffer.
+fn fill(buf: &mut Vec<f64>, obs: &Obs) {
+    buf.clear();
+    match obs {
+        Obs::Box(b) => buf.extend(b.iter().map(|v| *v as f64)),
+        Obs::Discrete(s) => buf.push(*s as f64),
     }
 }

@@ -1,0 +1,197 @@
+//! Model agents through the real binary: a run of Q-learning on RBF features writes its
+//! model and its loss, resumes to the uninterrupted run's files, and refuses the settings it
+//! cannot take with one line each.
+
+mod common;
+
+use std::path::Path;
+
+use common::{rltui, stderr, temp_dir, train_json};
+
+/// `metrics.csv` without its last column, `wall_s`.
+fn metrics_but_wall(dir: &Path) -> Vec<String> {
+    std::fs::read_to_string(dir.join("metrics.csv"))
+        .unwrap()
+        .lines()
+        .map(|l| l.rsplit_once(',').map_or(l, |(head, _)| head).to_string())
+        .collect()
+}
+
+#[test]
+fn an_rbf_run_saves_its_model_and_logs_its_loss() {
+    let dir = temp_dir("rbf-run");
+    let out = dir.join("run");
+    let s = train_json(&[
+        "--preset",
+        "mountaincar_rbf_q",
+        "--episodes",
+        "5",
+        "--set",
+        "eval.episodes=3",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(s["agent"], "rbf_q");
+    assert_eq!(s["episodes"], 5);
+    assert_eq!(s["eval"]["episodes"], 3);
+    // Evaluated at the standard limit although training ran with 1000 steps.
+    assert!(s["eval"]["mean_length"].as_f64().unwrap() <= 200.0, "{s}");
+    let model: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("model.json")).unwrap()).unwrap();
+    let weights = model["LinearQ"]["weights"].as_array().unwrap();
+    assert_eq!(
+        weights.len(),
+        3 * 401,
+        "3 actions x (400 features + intercept)"
+    );
+    assert!(weights.iter().any(|w| w.as_f64().unwrap() != 0.0));
+    assert!(!out.join("qtable.npy").exists());
+    let metrics = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
+    let header: Vec<&str> = metrics.lines().next().unwrap().split(',').collect();
+    let loss = header
+        .iter()
+        .position(|h| *h == "loss")
+        .expect("a loss column");
+    for row in metrics.lines().skip(1) {
+        let v: f64 = row
+            .split(',')
+            .nth(loss)
+            .unwrap()
+            .parse()
+            .expect("a loss value");
+        assert!(v.is_finite() && v >= 0.0, "{row}");
+    }
+    // The same seed gives the same run.
+    let again = dir.join("again");
+    train_json(&[
+        "--preset",
+        "mountaincar_rbf_q",
+        "--episodes",
+        "5",
+        "--set",
+        "eval.episodes=3",
+        "--out",
+        again.to_str().unwrap(),
+    ]);
+    assert_eq!(metrics_but_wall(&out), metrics_but_wall(&again));
+    assert_eq!(
+        std::fs::read(out.join("model.json")).unwrap(),
+        std::fs::read(again.join("model.json")).unwrap()
+    );
+}
+
+#[test]
+fn a_resumed_rbf_run_matches_the_uninterrupted_one() {
+    let dir = temp_dir("rbf-resume");
+    let (whole, parts) = (dir.join("whole"), dir.join("parts"));
+    let base = |out: &Path, episodes: &str| {
+        vec![
+            "--preset".to_string(),
+            "acrobot_rbf_q".into(),
+            "--episodes".into(),
+            episodes.into(),
+            "--set".into(),
+            "eval.episodes=2".into(),
+            "--set".into(),
+            "features.components=20".into(),
+            "--out".into(),
+            out.to_str().unwrap().to_string(),
+        ]
+    };
+    fn strs(v: &[String]) -> Vec<&str> {
+        v.iter().map(String::as_str).collect()
+    }
+    train_json(&strs(&base(&whole, "8")));
+    train_json(&strs(&base(&parts, "3")));
+    let out = rltui(&[
+        "train",
+        "--headless",
+        "--resume",
+        parts.to_str().unwrap(),
+        "--episodes",
+        "8",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_eq!(metrics_but_wall(&whole), metrics_but_wall(&parts));
+    assert_eq!(
+        std::fs::read(whole.join("model.json")).unwrap(),
+        std::fs::read(parts.join("model.json")).unwrap()
+    );
+}
+
+#[test]
+fn settings_a_model_agent_cannot_take_are_refused_with_one_line() {
+    let dir = temp_dir("rbf-bad");
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &["--preset", "taxi_q", "--set", "agent.kind=rbf_q"],
+            "learns from continuous observations, but Taxi-v3 has 500 discrete states",
+        ),
+        (
+            &["--preset", "cartpole_q", "--set", "agent.kind=rbf_q"],
+            "remove the [discretize] section",
+        ),
+        (
+            &["--preset", "mountaincar_q", "--set", "features.samples=100"],
+            "`[features]` is for the rbf_q agent",
+        ),
+        (
+            &[
+                "--preset",
+                "mountaincar_rbf_q",
+                "--set",
+                "features.gammas=[]",
+            ],
+            "`features.gammas` is empty",
+        ),
+        (
+            &[
+                "--preset",
+                "mountaincar_rbf_q",
+                "--set",
+                "features.gammas=[1.0, -2.0]",
+            ],
+            "every kernel width must be a positive number",
+        ),
+        (
+            &[
+                "--preset",
+                "mountaincar_rbf_q",
+                "--set",
+                "features.components=[10, 20]",
+            ],
+            "has 2 counts for 4 gammas",
+        ),
+        (
+            &[
+                "--preset",
+                "mountaincar_rbf_q",
+                "--set",
+                "features.samples=1",
+            ],
+            "`features.samples` is 1",
+        ),
+        (
+            &[
+                "--preset",
+                "mountaincar_rbf_q",
+                "--set",
+                "features.gamma=[1.0]",
+            ],
+            "did you mean `features.gammas`?",
+        ),
+    ];
+    for (args, want) in cases {
+        let mut all = vec!["train", "--headless", "--out"];
+        let out_dir = dir.join("never");
+        all.push(out_dir.to_str().unwrap());
+        all.extend_from_slice(args);
+        let out = rltui(&all);
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(want), "{args:?}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        assert!(!out_dir.exists(), "{args:?} made a run folder");
+    }
+}
