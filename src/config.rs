@@ -32,6 +32,9 @@ pub struct RunConfig {
     /// Features of a model agent (`rbf_q`); absent: the defaults of the reports.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub features: Option<FeaturesConfig>,
+    /// The network, replay and target of a `dqn` agent; absent: the defaults.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dqn: Option<DqnConfig>,
     #[serde(default)]
     pub train: TrainConfig,
     #[serde(default)]
@@ -269,6 +272,74 @@ pub fn space_is_bounded(low: &[f32], high: &[f32]) -> bool {
         .all(|v| v.is_finite() && v.abs() <= 1e6)
 }
 
+/// A DQN agent's own settings (its learning rate is `agent.alpha`, its exploration
+/// `agent.epsilon`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DqnConfig {
+    /// Hidden layer widths (ReLU).
+    #[serde(default = "default_hidden")]
+    pub hidden: Vec<i64>,
+    #[serde(default = "default_batch")]
+    pub batch: i64,
+    /// Transitions the replay buffer keeps.
+    #[serde(default = "default_replay")]
+    pub replay: i64,
+    /// Steps before learning starts.
+    #[serde(default = "default_warmup")]
+    pub warmup: i64,
+    /// Steps between updates.
+    #[serde(default = "default_one")]
+    pub train_every: i64,
+    /// The target network is copied from the online one every this many `target_unit`s.
+    #[serde(default = "default_target_every")]
+    pub target_every: i64,
+    #[serde(default = "default_target_unit")]
+    pub target_unit: crate::agent::dqn::Period,
+    #[serde(default = "default_loss")]
+    pub loss: crate::agent::dqn::Loss,
+}
+
+fn default_hidden() -> Vec<i64> {
+    vec![128, 128]
+}
+fn default_batch() -> i64 {
+    64
+}
+fn default_replay() -> i64 {
+    10_000
+}
+fn default_warmup() -> i64 {
+    1_000
+}
+fn default_one() -> i64 {
+    1
+}
+fn default_target_every() -> i64 {
+    10
+}
+fn default_target_unit() -> crate::agent::dqn::Period {
+    crate::agent::dqn::Period::Episodes
+}
+fn default_loss() -> crate::agent::dqn::Loss {
+    crate::agent::dqn::Loss::Huber
+}
+
+impl Default for DqnConfig {
+    fn default() -> Self {
+        DqnConfig {
+            hidden: default_hidden(),
+            batch: default_batch(),
+            replay: default_replay(),
+            warmup: default_warmup(),
+            train_every: default_one(),
+            target_every: default_target_every(),
+            target_unit: default_target_unit(),
+            loss: default_loss(),
+        }
+    }
+}
+
 /// Random-Fourier RBF features after a standard scaler, as scikit-learn's `StandardScaler`,
 /// `FeatureUnion` and `RBFSampler` build them.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -385,6 +456,7 @@ const AGENT_KINDS: &[&str] = &[
     "policy_iteration",
     "value_iteration",
     "rbf_q",
+    "dqn",
 ];
 const SCHEDULE_KINDS: &[&str] = &["constant", "exponential", "linear", "window", "visits"];
 
@@ -412,6 +484,14 @@ const SCHEMA: &[(&str, Ty)] = &[
     ("features.components", Ty::Counts),
     ("features.samples", Ty::Int),
     ("features.fit", Ty::Choice(&["space", "episodes"])),
+    ("dqn.hidden", Ty::Counts),
+    ("dqn.batch", Ty::Int),
+    ("dqn.replay", Ty::Int),
+    ("dqn.warmup", Ty::Int),
+    ("dqn.train_every", Ty::Int),
+    ("dqn.target_every", Ty::Int),
+    ("dqn.target_unit", Ty::Choice(&["episodes", "steps"])),
+    ("dqn.loss", Ty::Choice(&["huber", "mse"])),
     ("train.episodes", Ty::Int),
     ("train.steps", Ty::Int),
     ("train.seed", Ty::Int),
@@ -1014,13 +1094,19 @@ impl RunConfig {
     /// agent must not be given.
     fn check_model_agent(&self, spec: &EnvSpec) -> Result<(), ConfigError> {
         let kind = self.agent.kind;
+        if kind != AgentKind::RbfQ && self.features.is_some() {
+            return err(format!(
+                "`[features]` is for the rbf_q agent, not {}: remove the [features] section",
+                kind.name()
+            ));
+        }
+        if kind != AgentKind::Dqn && self.dqn.is_some() {
+            return err(format!(
+                "`[dqn]` is for the dqn agent, not {}: remove the [dqn] section",
+                kind.name()
+            ));
+        }
         if !kind.is_model() {
-            if self.features.is_some() {
-                return err(format!(
-                    "`[features]` is for the rbf_q agent, but {} learns a table: remove the [features] section",
-                    kind.name()
-                ));
-            }
             return Ok(());
         }
         if spec.is_tabular() {
@@ -1036,6 +1122,9 @@ impl RunConfig {
                 "{} reads the observations themselves: remove the [discretize] section (its features are set in [features])",
                 kind.name()
             ));
+        }
+        if kind == AgentKind::Dqn {
+            return self.check_dqn();
         }
         let f = self.features_or_default();
         if f.gammas.is_empty() {
@@ -1083,6 +1172,40 @@ impl RunConfig {
             return err(format!(
                 "`features.fit` is \"space\" but {}'s {} is unbounded: use fit = \"episodes\"",
                 spec.id, spec.obs_names[i]
+            ));
+        }
+        Ok(())
+    }
+
+    /// The `[dqn]` settings in range.
+    fn check_dqn(&self) -> Result<(), ConfigError> {
+        let d = self.dqn.clone().unwrap_or_default();
+        if d.hidden.is_empty() || d.hidden.len() > 8 {
+            return err("`dqn.hidden` needs 1 to 8 hidden layer widths, such as [128, 128]");
+        }
+        if let Some(w) = d.hidden.iter().find(|w| !(1..=4096).contains(*w)) {
+            return err(format!(
+                "`dqn.hidden` holds {w}; every layer width must be between 1 and 4096"
+            ));
+        }
+        let range = |key: &str, v: i64, lo: i64, hi: i64| -> Result<(), ConfigError> {
+            if (lo..=hi).contains(&v) {
+                Ok(())
+            } else {
+                err(format!(
+                    "`dqn.{key}` is {v}; give a value between {lo} and {hi}"
+                ))
+            }
+        };
+        range("batch", d.batch, 1, 65_536)?;
+        range("replay", d.replay, 1, 10_000_000)?;
+        range("warmup", d.warmup, 0, i64::MAX)?;
+        range("train_every", d.train_every, 1, 1_000_000)?;
+        range("target_every", d.target_every, 1, i64::MAX)?;
+        if d.replay < d.batch {
+            return err(format!(
+                "`dqn.replay` ({}) is smaller than `dqn.batch` ({}): the buffer must hold a batch",
+                d.replay, d.batch
             ));
         }
         Ok(())

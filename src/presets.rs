@@ -7,6 +7,11 @@ pub const PRESETS: &[(&str, &str)] = &[
         "acrobot_rbf_q",
         include_str!("../presets/acrobot_rbf_q.toml"),
     ),
+    ("cartpole_dqn", include_str!("../presets/cartpole_dqn.toml")),
+    (
+        "cartpole_dqn_fast",
+        include_str!("../presets/cartpole_dqn_fast.toml"),
+    ),
     ("cartpole_q", include_str!("../presets/cartpole_q.toml")),
     (
         "cartpole_q_linear_decay",
@@ -36,6 +41,10 @@ pub const PRESETS: &[(&str, &str)] = &[
         include_str!("../presets/maze_q_visits.toml"),
     ),
     ("maze_vi", include_str!("../presets/maze_vi.toml")),
+    (
+        "mountaincar_dqn",
+        include_str!("../presets/mountaincar_dqn.toml"),
+    ),
     (
         "mountaincar_q",
         include_str!("../presets/mountaincar_q.toml"),

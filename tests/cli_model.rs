@@ -119,6 +119,87 @@ fn a_resumed_rbf_run_matches_the_uninterrupted_one() {
     );
 }
 
+/// A DQN small enough for a debug build: it learns, saves both networks, its optimiser and
+/// its replay buffer, and a resumed run gives the uninterrupted one's files.
+#[test]
+fn a_small_dqn_run_learns_saves_and_resumes() {
+    let dir = temp_dir("dqn-run");
+    let base = |out: &Path, episodes: &str| {
+        vec![
+            "--preset".to_string(),
+            "cartpole_dqn".into(),
+            "--episodes".into(),
+            episodes.into(),
+            "--set".into(),
+            "dqn.hidden=[16]".into(),
+            "--set".into(),
+            "dqn.batch=8".into(),
+            "--set".into(),
+            "dqn.warmup=50".into(),
+            "--set".into(),
+            "dqn.target_every=2".into(),
+            "--set".into(),
+            "eval.episodes=2".into(),
+            "--out".into(),
+            out.to_str().unwrap().to_string(),
+        ]
+    };
+    fn strs(v: &[String]) -> Vec<&str> {
+        v.iter().map(String::as_str).collect()
+    }
+    let (whole, parts) = (dir.join("whole"), dir.join("parts"));
+    let s = train_json(&strs(&base(&whole, "12")));
+    assert_eq!(s["agent"], "dqn");
+    let model: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(whole.join("model.json")).unwrap()).unwrap();
+    let dqn = &model["Dqn"];
+    assert_eq!(
+        dqn["online"]["layers"].as_array().unwrap().len(),
+        2,
+        "4-16-2"
+    );
+    assert!(dqn["updates"].as_u64().unwrap() > 0, "it learned");
+    assert!(
+        dqn["replay"]["actions"].as_array().unwrap().len() as u64 == s["steps"].as_u64().unwrap()
+    );
+    let metrics = std::fs::read_to_string(whole.join("metrics.csv")).unwrap();
+    assert!(
+        metrics.lines().skip(1).any(|l| {
+            let loss = l.split(',').nth(12).unwrap();
+            loss.parse::<f64>().is_ok_and(|v| v.is_finite())
+        }),
+        "a loss once learning started:\n{metrics}"
+    );
+    train_json(&strs(&base(&parts, "5")));
+    let out = rltui(&[
+        "train",
+        "--headless",
+        "--resume",
+        parts.to_str().unwrap(),
+        "--episodes",
+        "12",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_eq!(metrics_but_wall(&whole), metrics_but_wall(&parts));
+    assert_eq!(
+        std::fs::read(whole.join("model.json")).unwrap(),
+        std::fs::read(parts.join("model.json")).unwrap()
+    );
+    let eval = rltui(&[
+        "eval",
+        "--preset",
+        "cartpole_dqn",
+        "--set",
+        "dqn.hidden=[16]",
+        "--load",
+        whole.join("model.json").to_str().unwrap(),
+        "--episodes",
+        "3",
+        "--json",
+    ]);
+    assert!(eval.status.success(), "{}", stderr(&eval));
+}
+
 #[test]
 fn settings_a_model_agent_cannot_take_are_refused_with_one_line() {
     let dir = temp_dir("rbf-bad");

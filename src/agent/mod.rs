@@ -3,9 +3,11 @@
 
 mod best;
 mod double_q;
+pub mod dqn;
 mod expected_sarsa;
 pub mod linear_rbf;
 pub mod model;
+pub mod nn;
 pub mod planning;
 mod q_learning;
 pub mod qtable;
@@ -31,10 +33,12 @@ pub enum AgentKind {
     ValueIteration,
     /// Q-learning with a linear model per action on RBF features of the observation.
     RbfQ,
+    /// Deep Q-learning: an MLP, a replay buffer and a target network.
+    Dqn,
 }
 
 impl AgentKind {
-    pub const ALL: [AgentKind; 8] = [
+    pub const ALL: [AgentKind; 9] = [
         AgentKind::Random,
         AgentKind::QLearning,
         AgentKind::Sarsa,
@@ -43,6 +47,7 @@ impl AgentKind {
         AgentKind::PolicyIteration,
         AgentKind::ValueIteration,
         AgentKind::RbfQ,
+        AgentKind::Dqn,
     ];
 
     /// The config name (`q_learning`, ...).
@@ -56,6 +61,7 @@ impl AgentKind {
             AgentKind::PolicyIteration => "policy_iteration",
             AgentKind::ValueIteration => "value_iteration",
             AgentKind::RbfQ => "rbf_q",
+            AgentKind::Dqn => "dqn",
         }
     }
 
@@ -70,6 +76,7 @@ impl AgentKind {
             AgentKind::PolicyIteration => "policy iteration",
             AgentKind::ValueIteration => "value iteration",
             AgentKind::RbfQ => "Q-learning on RBF features",
+            AgentKind::Dqn => "DQN",
         }
     }
 
@@ -79,7 +86,7 @@ impl AgentKind {
 
     /// Agents that learn a model of the observations instead of a table.
     pub fn is_model(self) -> bool {
-        matches!(self, AgentKind::RbfQ)
+        matches!(self, AgentKind::RbfQ | AgentKind::Dqn)
     }
 
     /// Planners solve the environment's model instead of learning from episodes.

@@ -3,6 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::dqn::Dqn;
 use super::linear_rbf::LinearQ;
 use crate::env::Rng;
 
@@ -26,13 +27,15 @@ pub struct Explore {
 /// A learner on observations.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum ModelAgent {
-    LinearQ(LinearQ),
+    LinearQ(Box<LinearQ>),
+    Dqn(Box<Dqn>),
 }
 
 impl ModelAgent {
     pub fn n_actions(&self) -> usize {
         match self {
             ModelAgent::LinearQ(m) => m.n_actions(),
+            ModelAgent::Dqn(m) => m.n_actions(),
         }
     }
 
@@ -40,18 +43,21 @@ impl ModelAgent {
     pub fn obs_dims(&self) -> usize {
         match self {
             ModelAgent::LinearQ(m) => m.obs_dims(),
+            ModelAgent::Dqn(m) => m.obs_dims(),
         }
     }
 
     pub fn gamma(&self) -> f64 {
         match self {
             ModelAgent::LinearQ(m) => m.gamma,
+            ModelAgent::Dqn(m) => m.gamma(),
         }
     }
 
     pub fn set_gamma(&mut self, gamma: f64) {
         match self {
             ModelAgent::LinearQ(m) => m.gamma = gamma,
+            ModelAgent::Dqn(m) => m.set_gamma(gamma),
         }
     }
 
@@ -59,6 +65,7 @@ impl ModelAgent {
     pub fn start(&mut self, obs: &[f64], explore: &Explore, rng: &mut Rng) -> usize {
         match self {
             ModelAgent::LinearQ(m) => m.act(obs, explore, rng),
+            ModelAgent::Dqn(m) => m.act(obs, explore, rng),
         }
     }
 
@@ -75,6 +82,15 @@ impl ModelAgent {
                 let (a, loss) = m.step(tr, explore, rng);
                 (a, Some(loss))
             }
+            ModelAgent::Dqn(m) => m.step(tr, explore, rng),
+        }
+    }
+
+    /// An episode ended (DQN's target network may follow).
+    pub fn end_episode(&mut self) {
+        match self {
+            ModelAgent::LinearQ(_) => {}
+            ModelAgent::Dqn(m) => m.end_episode(),
         }
     }
 
@@ -82,6 +98,7 @@ impl ModelAgent {
     pub fn greedy(&mut self, obs: &[f64]) -> usize {
         match self {
             ModelAgent::LinearQ(m) => m.greedy(obs),
+            ModelAgent::Dqn(m) => m.greedy(obs),
         }
     }
 
@@ -89,6 +106,7 @@ impl ModelAgent {
     pub fn values(&mut self, obs: &[f64], out: &mut [f64]) {
         match self {
             ModelAgent::LinearQ(m) => m.values(obs, out),
+            ModelAgent::Dqn(m) => m.values(obs, out),
         }
     }
 
@@ -96,6 +114,7 @@ impl ModelAgent {
     pub fn is_consistent(&self) -> bool {
         match self {
             ModelAgent::LinearQ(m) => m.is_consistent(),
+            ModelAgent::Dqn(m) => m.is_consistent(),
         }
     }
 }

@@ -205,7 +205,8 @@ impl TdAgent {
             AgentKind::Random
             | AgentKind::PolicyIteration
             | AgentKind::ValueIteration
-            | AgentKind::RbfQ => return,
+            | AgentKind::RbfQ
+            | AgentKind::Dqn => return,
         };
         self.best.nudge(&mut self.q, s, a, target, alpha);
     }

@@ -5,7 +5,9 @@
 use anyhow::{Result, bail};
 use rand::{RngExt, SeedableRng};
 
+use crate::agent::AgentKind;
 use crate::agent::QTable;
+use crate::agent::dqn::{Dqn, DqnParams};
 use crate::agent::linear_rbf::LinearQ;
 use crate::agent::model::ModelAgent;
 use crate::config::{FitFrom, RunConfig};
@@ -26,8 +28,11 @@ pub struct ModelRun {
 /// the features are fitted on episodes.
 pub fn build(config: &RunConfig, env: &mut dyn Env) -> Result<ModelRun> {
     let spec = env.spec().clone();
-    let f = config.features_or_default();
     let mut rng = Rng::seed_from_u64(config.train.seed ^ FEATURE_SALT);
+    if config.agent.kind == AgentKind::Dqn {
+        return build_dqn(config, &spec, &mut rng);
+    }
+    let f = config.features_or_default();
     let (low, high) = match &spec.observation_space {
         Space::Box { low, high } => (low.clone(), high.clone()),
         Space::Discrete(_) => bail!("{} has no continuous observations", spec.id),
@@ -45,8 +50,45 @@ pub fn build(config: &RunConfig, env: &mut dyn Env) -> Result<ModelRun> {
     let Some(features) = RbfFeatures::fit(&samples, &f.union(), &mut rng) else {
         bail!("no observations to fit the features on");
     };
-    let agent = ModelAgent::LinearQ(LinearQ::new(features, spec.n_actions(), config.agent.gamma));
+    let agent = ModelAgent::LinearQ(Box::new(LinearQ::new(
+        features,
+        spec.n_actions(),
+        config.agent.gamma,
+    )));
     let grid = Grid::over(&samples, &low, &high, [0, 1.min(low.len() - 1)]);
+    Ok(ModelRun { agent, grid })
+}
+
+/// A DQN with the config's network, its weights drawn from the run's seed; the screen's grid
+/// spans the observation space where it is bounded, else a range typical of the env.
+fn build_dqn(config: &RunConfig, spec: &crate::env::EnvSpec, rng: &mut Rng) -> Result<ModelRun> {
+    let d = config.dqn.clone().unwrap_or_default();
+    let Space::Box { low, high } = &spec.observation_space else {
+        bail!("{} has no continuous observations", spec.id);
+    };
+    let params = DqnParams {
+        hidden: d.hidden.iter().map(|w| *w as usize).collect(),
+        batch: d.batch as usize,
+        replay: d.replay as usize,
+        warmup: d.warmup as u64,
+        train_every: d.train_every as u64,
+        target_every: d.target_every as u64,
+        target_unit: d.target_unit,
+        loss: d.loss,
+        gamma: config.agent.gamma,
+    };
+    let lr = config.agent.alpha.initial();
+    let agent = ModelAgent::Dqn(Box::new(Dqn::new(
+        low.len(),
+        spec.n_actions(),
+        params,
+        lr,
+        rng,
+    )));
+    // Typical observations for the grid's extent where the space gives none (velocities).
+    let mut probe = config.make_env()?;
+    let samples = sample_episodes(probe.as_mut(), 5_000, rng);
+    let grid = Grid::over(&samples, low, high, [0, 1.min(low.len() - 1)]);
     Ok(ModelRun { agent, grid })
 }
 

@@ -1366,6 +1366,7 @@ fn advance_model<E: Env>(
         std::mem::swap(&mut obs, &mut next);
         ep.obs = step.obs;
         if step.done() {
+            agent.end_episode();
             t.last_success = match t.spec.success {
                 crate::env::SuccessRule::Terminated => step.terminated,
                 crate::env::SuccessRule::TerminatedWithReward => {

@@ -1,0 +1,309 @@
+//! Deep Q-learning (Mnih et al.): an MLP Q-network trained on minibatches drawn from a replay
+//! buffer, toward targets from a second network copied from the first every so often.
+
+use rand::RngExt;
+use serde::{Deserialize, Serialize};
+
+use super::model::{Explore, Transition};
+use super::nn::{Adam, Grads, Mlp, Tape};
+use crate::env::Rng;
+
+/// How the network's error is measured.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Loss {
+    /// PyTorch's `SmoothL1Loss` (Huber with delta 1): quadratic near 0, linear beyond.
+    Huber,
+    Mse,
+}
+
+/// What the target network's period counts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Period {
+    Episodes,
+    Steps,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DqnParams {
+    pub hidden: Vec<usize>,
+    pub batch: usize,
+    pub replay: usize,
+    /// Steps before the first update.
+    pub warmup: u64,
+    /// Steps between updates.
+    pub train_every: u64,
+    pub target_every: u64,
+    pub target_unit: Period,
+    pub loss: Loss,
+    pub gamma: f64,
+}
+
+/// The last `capacity` transitions, overwritten oldest first.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Replay {
+    capacity: usize,
+    dims: usize,
+    obs: Vec<f32>,
+    next: Vec<f32>,
+    actions: Vec<u32>,
+    rewards: Vec<f32>,
+    terminated: Vec<bool>,
+    head: usize,
+}
+
+impl Replay {
+    fn new(capacity: usize, dims: usize) -> Replay {
+        Replay {
+            capacity,
+            dims,
+            obs: Vec::new(),
+            next: Vec::new(),
+            actions: Vec::new(),
+            rewards: Vec::new(),
+            terminated: Vec::new(),
+            head: 0,
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.actions.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.actions.is_empty()
+    }
+
+    fn push(&mut self, tr: &Transition) {
+        let d = self.dims;
+        let f = |v: &[f64]| v.iter().map(|x| *x as f32).collect::<Vec<f32>>();
+        if self.len() < self.capacity {
+            self.obs.extend(f(tr.obs));
+            self.next.extend(f(tr.next));
+            self.actions.push(tr.action as u32);
+            self.rewards.push(tr.reward as f32);
+            self.terminated.push(tr.terminated);
+        } else {
+            let i = self.head;
+            self.obs[i * d..(i + 1) * d].copy_from_slice(&f(tr.obs));
+            self.next[i * d..(i + 1) * d].copy_from_slice(&f(tr.next));
+            self.actions[i] = tr.action as u32;
+            self.rewards[i] = tr.reward as f32;
+            self.terminated[i] = tr.terminated;
+        }
+        self.head = (self.head + 1) % self.capacity;
+    }
+
+    fn is_consistent(&self) -> bool {
+        let n = self.len();
+        self.capacity > 0
+            && n <= self.capacity
+            && self.head < self.capacity
+            && self.obs.len() == n * self.dims
+            && self.next.len() == n * self.dims
+            && self.rewards.len() == n
+            && self.terminated.len() == n
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Dqn {
+    pub params: DqnParams,
+    online: Mlp,
+    target: Mlp,
+    adam: Adam,
+    replay: Replay,
+    steps: u64,
+    episodes: u64,
+    updates: u64,
+    #[serde(skip)]
+    work: Work,
+}
+
+/// Buffers reused by every update and every action, so training allocates nothing.
+#[derive(Clone, Debug, Default)]
+struct Work {
+    x: Vec<f32>,
+    x2: Vec<f32>,
+    tape: Tape,
+    target_tape: Tape,
+    grads: Grads,
+    d_out: Vec<f32>,
+    picks: Vec<usize>,
+    one_in: Vec<f32>,
+    one_out: Vec<f32>,
+    scratch: [Vec<f32>; 2],
+}
+
+impl PartialEq for Work {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl Dqn {
+    pub fn new(dims: usize, n_actions: usize, params: DqnParams, lr: f64, rng: &mut Rng) -> Dqn {
+        let mut sizes = vec![dims];
+        sizes.extend(&params.hidden);
+        sizes.push(n_actions);
+        let online = Mlp::new(&sizes, rng);
+        Dqn {
+            target: online.clone(),
+            adam: Adam::new(&online, lr as f32),
+            replay: Replay::new(params.replay, dims),
+            online,
+            params,
+            steps: 0,
+            episodes: 0,
+            updates: 0,
+            work: Work::default(),
+        }
+    }
+
+    pub fn n_actions(&self) -> usize {
+        self.online.outputs()
+    }
+
+    pub fn obs_dims(&self) -> usize {
+        self.online.inputs()
+    }
+
+    pub fn gamma(&self) -> f64 {
+        self.params.gamma
+    }
+
+    pub fn set_gamma(&mut self, gamma: f64) {
+        self.params.gamma = gamma;
+    }
+
+    pub fn is_consistent(&self) -> bool {
+        self.online.is_consistent()
+            && self.target.is_consistent()
+            && self.target.inputs() == self.online.inputs()
+            && self.target.outputs() == self.online.outputs()
+            && self.adam.fits(&self.online)
+            && self.replay.is_consistent()
+            && self.replay.dims == self.online.inputs()
+            && self.params.batch > 0
+            && self.params.gamma.is_finite()
+    }
+
+    /// The online network's Q values at `obs`.
+    pub fn values(&mut self, obs: &[f64], out: &mut [f64]) {
+        let w = &mut self.work;
+        w.one_in.clear();
+        w.one_in.extend(obs.iter().map(|v| *v as f32));
+        w.one_out.resize(self.online.outputs(), 0.0);
+        self.online
+            .forward_one(&w.one_in, &mut w.one_out, &mut w.scratch);
+        for (o, v) in out.iter_mut().zip(&w.one_out) {
+            *o = *v as f64;
+        }
+    }
+
+    pub fn greedy(&mut self, obs: &[f64]) -> usize {
+        let mut q = [0.0; 16];
+        let n = self.n_actions().min(16);
+        self.values(obs, &mut q[..n]);
+        let mut best = 0;
+        for a in 1..n {
+            if q[a] > q[best] {
+                best = a;
+            }
+        }
+        best
+    }
+
+    pub fn act(&mut self, obs: &[f64], explore: &Explore, rng: &mut Rng) -> usize {
+        if rng.random::<f64>() < explore.epsilon {
+            rng.random_range(0..self.n_actions())
+        } else {
+            self.greedy(obs)
+        }
+    }
+
+    /// Stores the transition, learns when it is time, and picks the next action.
+    pub fn step(
+        &mut self,
+        tr: &Transition,
+        explore: &Explore,
+        rng: &mut Rng,
+    ) -> (usize, Option<f64>) {
+        self.replay.push(tr);
+        self.steps += 1;
+        let p = &self.params;
+        let mut loss = None;
+        if self.steps >= p.warmup
+            && self.steps.is_multiple_of(p.train_every.max(1))
+            && self.replay.len() >= p.batch
+        {
+            self.adam.lr = explore.alpha as f32;
+            loss = Some(self.learn(rng));
+        }
+        if self.params.target_unit == Period::Steps
+            && self.steps.is_multiple_of(self.params.target_every.max(1))
+        {
+            self.target.clone_from(&self.online);
+        }
+        (self.act(tr.next, explore, rng), loss)
+    }
+
+    /// An episode ended: the target network follows on an episode period.
+    pub fn end_episode(&mut self) {
+        self.episodes += 1;
+        if self.params.target_unit == Period::Episodes
+            && self
+                .episodes
+                .is_multiple_of(self.params.target_every.max(1))
+        {
+            self.target.clone_from(&self.online);
+        }
+    }
+
+    /// One minibatch update; gives its loss.
+    fn learn(&mut self, rng: &mut Rng) -> f64 {
+        let (b, d, n_actions) = (self.params.batch, self.replay.dims, self.n_actions());
+        let r = &self.replay;
+        let w = &mut self.work;
+        w.picks.clear();
+        w.picks.extend((0..b).map(|_| rng.random_range(0..r.len())));
+        w.x.clear();
+        w.x2.clear();
+        for &i in &w.picks {
+            w.x.extend_from_slice(&r.obs[i * d..(i + 1) * d]);
+            w.x2.extend_from_slice(&r.next[i * d..(i + 1) * d]);
+        }
+        self.target.forward(&w.x2, b, &mut w.target_tape);
+        self.online.forward(&w.x, b, &mut w.tape);
+        let next_q = self.target.outputs_of(&w.target_tape);
+        let q = self.online.outputs_of(&w.tape);
+        w.d_out.clear();
+        w.d_out.resize(b * n_actions, 0.0);
+        let gamma = self.params.gamma as f32;
+        let mut loss = 0.0f64;
+        for (row, &i) in w.picks.iter().enumerate() {
+            let best = next_q[row * n_actions..(row + 1) * n_actions]
+                .iter()
+                .fold(f32::NEG_INFINITY, |m, v| m.max(*v));
+            let y = if r.terminated[i] {
+                r.rewards[i]
+            } else {
+                r.rewards[i] + gamma * best
+            };
+            let a = r.actions[i] as usize;
+            let diff = q[row * n_actions + a] - y;
+            let (l, g) = match self.params.loss {
+                Loss::Huber if diff.abs() > 1.0 => (diff.abs() - 0.5, diff.signum()),
+                Loss::Huber => (0.5 * diff * diff, diff),
+                Loss::Mse => (diff * diff, 2.0 * diff),
+            };
+            loss += l as f64;
+            w.d_out[row * n_actions + a] = g / b as f32;
+        }
+        self.online.backward(&mut w.tape, &w.d_out, &mut w.grads);
+        self.adam.step(&mut self.online, &w.grads);
+        self.updates += 1;
+        loss / b as f64
+    }
+}
