@@ -32,6 +32,9 @@ pub struct RunConfig {
     /// Features of a model agent (`rbf_q`); absent: the defaults of the reports.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub features: Option<FeaturesConfig>,
+    /// A `reinforce` agent's action hold and baseline learning rate; absent: the defaults.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reinforce: Option<ReinforceConfig>,
     /// The network, replay and target of a `dqn` agent; absent: the defaults.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dqn: Option<DqnConfig>,
@@ -272,6 +275,31 @@ pub fn space_is_bounded(low: &[f32], high: &[f32]) -> bool {
         .all(|v| v.is_finite() && v.abs() <= 1e6)
 }
 
+/// A REINFORCE agent's own settings (its policy's learning rate is `agent.alpha`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReinforceConfig {
+    /// Steps each sampled action is held for (one decision).
+    #[serde(default = "default_one")]
+    pub hold: i64,
+    /// Learning rate of the state-value baseline.
+    #[serde(default = "default_baseline_alpha")]
+    pub baseline_alpha: f64,
+}
+
+fn default_baseline_alpha() -> f64 {
+    0.01
+}
+
+impl Default for ReinforceConfig {
+    fn default() -> Self {
+        ReinforceConfig {
+            hold: 1,
+            baseline_alpha: default_baseline_alpha(),
+        }
+    }
+}
+
 /// A DQN agent's own settings (its learning rate is `agent.alpha`, its exploration
 /// `agent.epsilon`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -457,6 +485,7 @@ const AGENT_KINDS: &[&str] = &[
     "value_iteration",
     "rbf_q",
     "dqn",
+    "reinforce",
 ];
 const SCHEDULE_KINDS: &[&str] = &["constant", "exponential", "linear", "window", "visits"];
 
@@ -484,6 +513,8 @@ const SCHEMA: &[(&str, Ty)] = &[
     ("features.components", Ty::Counts),
     ("features.samples", Ty::Int),
     ("features.fit", Ty::Choice(&["space", "episodes"])),
+    ("reinforce.hold", Ty::Int),
+    ("reinforce.baseline_alpha", Ty::Float),
     ("dqn.hidden", Ty::Counts),
     ("dqn.batch", Ty::Int),
     ("dqn.replay", Ty::Int),
@@ -1094,11 +1125,31 @@ impl RunConfig {
     /// agent must not be given.
     fn check_model_agent(&self, spec: &EnvSpec) -> Result<(), ConfigError> {
         let kind = self.agent.kind;
-        if kind != AgentKind::RbfQ && self.features.is_some() {
+        if !matches!(kind, AgentKind::RbfQ | AgentKind::Reinforce) && self.features.is_some() {
             return err(format!(
-                "`[features]` is for the rbf_q agent, not {}: remove the [features] section",
+                "`[features]` is for the rbf_q and reinforce agents, not {}: remove the [features] section",
                 kind.name()
             ));
+        }
+        if kind != AgentKind::Reinforce && self.reinforce.is_some() {
+            return err(format!(
+                "`[reinforce]` is for the reinforce agent, not {}: remove the [reinforce] section",
+                kind.name()
+            ));
+        }
+        if let Some(r) = &self.reinforce {
+            if !(1..=1000).contains(&r.hold) {
+                return err(format!(
+                    "`reinforce.hold` is {}; hold each action for 1 to 1000 steps",
+                    r.hold
+                ));
+            }
+            if !(r.baseline_alpha > 0.0 && r.baseline_alpha <= 1.0) {
+                return err(format!(
+                    "`reinforce.baseline_alpha` is {}, outside (0, 1]",
+                    r.baseline_alpha
+                ));
+            }
         }
         if kind != AgentKind::Dqn && self.dqn.is_some() {
             return err(format!(

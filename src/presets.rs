@@ -7,6 +7,10 @@ pub const PRESETS: &[(&str, &str)] = &[
         "acrobot_rbf_q",
         include_str!("../presets/acrobot_rbf_q.toml"),
     ),
+    (
+        "acrobot_reinforce",
+        include_str!("../presets/acrobot_reinforce.toml"),
+    ),
     ("cartpole_dqn", include_str!("../presets/cartpole_dqn.toml")),
     (
         "cartpole_dqn_fast",
@@ -60,6 +64,10 @@ pub const PRESETS: &[(&str, &str)] = &[
     (
         "mountaincar_rbf_q",
         include_str!("../presets/mountaincar_rbf_q.toml"),
+    ),
+    (
+        "mountaincar_reinforce",
+        include_str!("../presets/mountaincar_reinforce.toml"),
     ),
     (
         "mountaincar_sarsa",

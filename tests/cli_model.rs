@@ -200,6 +200,63 @@ fn a_small_dqn_run_learns_saves_and_resumes() {
     assert!(eval.status.success(), "{}", stderr(&eval));
 }
 
+/// REINFORCE learns once per episode and holds its actions: a resumed run (stopped between
+/// episodes, and cut inside one by a step budget) gives the uninterrupted one's files.
+#[test]
+fn a_reinforce_run_resumes_to_the_uninterrupted_one() {
+    let dir = temp_dir("reinforce-run");
+    // The preset on a step budget.
+    let preset = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/presets/mountaincar_reinforce.toml"
+    ))
+    .unwrap();
+    let config = |steps: u64| {
+        let path = dir.join(format!("steps{steps}.toml"));
+        let text = preset.replace("episodes = 1000", &format!("steps = {steps}"));
+        std::fs::write(&path, text).unwrap();
+        path.to_str().unwrap().to_string()
+    };
+    let base = |out: &Path, steps: u64| {
+        vec![
+            "--config".to_string(),
+            config(steps),
+            "--set".into(),
+            "features.components=10".into(),
+            "--set".into(),
+            "eval.episodes=2".into(),
+            "--out".into(),
+            out.to_str().unwrap().to_string(),
+        ]
+    };
+    fn strs(v: &[String]) -> Vec<&str> {
+        v.iter().map(String::as_str).collect()
+    }
+    let (whole, parts) = (dir.join("whole"), dir.join("parts"));
+    let s = train_json(&strs(&base(&whole, 2500)));
+    assert_eq!(s["agent"], "reinforce");
+    assert_eq!(s["steps"], 2500);
+    let model: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(whole.join("model.json")).unwrap()).unwrap();
+    assert_eq!(model["Reinforce"]["hold"], 5);
+    // 1234 steps: inside the second 1000-step episode, inside a held action.
+    train_json(&strs(&base(&parts, 1234)));
+    let out = rltui(&[
+        "train",
+        "--headless",
+        "--resume",
+        parts.to_str().unwrap(),
+        "--steps",
+        "2500",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_eq!(metrics_but_wall(&whole), metrics_but_wall(&parts));
+    assert_eq!(
+        std::fs::read(whole.join("model.json")).unwrap(),
+        std::fs::read(parts.join("model.json")).unwrap()
+    );
+}
+
 #[test]
 fn settings_a_model_agent_cannot_take_are_refused_with_one_line() {
     let dir = temp_dir("rbf-bad");
@@ -214,7 +271,7 @@ fn settings_a_model_agent_cannot_take_are_refused_with_one_line() {
         ),
         (
             &["--preset", "mountaincar_q", "--set", "features.samples=100"],
-            "`[features]` is for the rbf_q agent",
+            "`[features]` is for the rbf_q and reinforce agents",
         ),
         (
             &[

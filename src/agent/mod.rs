@@ -11,6 +11,7 @@ pub mod nn;
 pub mod planning;
 mod q_learning;
 pub mod qtable;
+pub mod reinforce;
 mod sarsa;
 mod td;
 
@@ -35,10 +36,12 @@ pub enum AgentKind {
     RbfQ,
     /// Deep Q-learning: an MLP, a replay buffer and a target network.
     Dqn,
+    /// REINFORCE with a learned baseline, a softmax policy on RBF features.
+    Reinforce,
 }
 
 impl AgentKind {
-    pub const ALL: [AgentKind; 9] = [
+    pub const ALL: [AgentKind; 10] = [
         AgentKind::Random,
         AgentKind::QLearning,
         AgentKind::Sarsa,
@@ -48,6 +51,7 @@ impl AgentKind {
         AgentKind::ValueIteration,
         AgentKind::RbfQ,
         AgentKind::Dqn,
+        AgentKind::Reinforce,
     ];
 
     /// The config name (`q_learning`, ...).
@@ -62,6 +66,7 @@ impl AgentKind {
             AgentKind::ValueIteration => "value_iteration",
             AgentKind::RbfQ => "rbf_q",
             AgentKind::Dqn => "dqn",
+            AgentKind::Reinforce => "reinforce",
         }
     }
 
@@ -77,6 +82,7 @@ impl AgentKind {
             AgentKind::ValueIteration => "value iteration",
             AgentKind::RbfQ => "Q-learning on RBF features",
             AgentKind::Dqn => "DQN",
+            AgentKind::Reinforce => "REINFORCE with baseline",
         }
     }
 
@@ -86,7 +92,10 @@ impl AgentKind {
 
     /// Agents that learn a model of the observations instead of a table.
     pub fn is_model(self) -> bool {
-        matches!(self, AgentKind::RbfQ | AgentKind::Dqn)
+        matches!(
+            self,
+            AgentKind::RbfQ | AgentKind::Dqn | AgentKind::Reinforce
+        )
     }
 
     /// Planners solve the environment's model instead of learning from episodes.

@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use super::dqn::Dqn;
 use super::linear_rbf::LinearQ;
+use super::reinforce::Reinforce;
 use crate::env::Rng;
 
 /// One transition as a model-based agent sees it: observations as `f64` vectors.
@@ -29,6 +30,7 @@ pub struct Explore {
 pub enum ModelAgent {
     LinearQ(Box<LinearQ>),
     Dqn(Box<Dqn>),
+    Reinforce(Box<Reinforce>),
 }
 
 impl ModelAgent {
@@ -36,6 +38,7 @@ impl ModelAgent {
         match self {
             ModelAgent::LinearQ(m) => m.n_actions(),
             ModelAgent::Dqn(m) => m.n_actions(),
+            ModelAgent::Reinforce(m) => m.n_actions(),
         }
     }
 
@@ -44,6 +47,7 @@ impl ModelAgent {
         match self {
             ModelAgent::LinearQ(m) => m.obs_dims(),
             ModelAgent::Dqn(m) => m.obs_dims(),
+            ModelAgent::Reinforce(m) => m.obs_dims(),
         }
     }
 
@@ -51,6 +55,7 @@ impl ModelAgent {
         match self {
             ModelAgent::LinearQ(m) => m.gamma,
             ModelAgent::Dqn(m) => m.gamma(),
+            ModelAgent::Reinforce(m) => m.gamma,
         }
     }
 
@@ -58,6 +63,7 @@ impl ModelAgent {
         match self {
             ModelAgent::LinearQ(m) => m.gamma = gamma,
             ModelAgent::Dqn(m) => m.set_gamma(gamma),
+            ModelAgent::Reinforce(m) => m.gamma = gamma,
         }
     }
 
@@ -66,6 +72,7 @@ impl ModelAgent {
         match self {
             ModelAgent::LinearQ(m) => m.act(obs, explore, rng),
             ModelAgent::Dqn(m) => m.act(obs, explore, rng),
+            ModelAgent::Reinforce(m) => m.start(obs, rng),
         }
     }
 
@@ -83,14 +90,20 @@ impl ModelAgent {
                 (a, Some(loss))
             }
             ModelAgent::Dqn(m) => m.step(tr, explore, rng),
+            ModelAgent::Reinforce(m) => (m.step(tr, explore, rng), None),
         }
     }
 
-    /// An episode ended (DQN's target network may follow).
-    pub fn end_episode(&mut self) {
+    /// An episode ended (DQN's target network may follow, REINFORCE learns); gives the
+    /// loss of an update made now.
+    pub fn end_episode(&mut self, explore: &Explore) -> Option<f64> {
         match self {
-            ModelAgent::LinearQ(_) => {}
-            ModelAgent::Dqn(m) => m.end_episode(),
+            ModelAgent::LinearQ(_) => None,
+            ModelAgent::Dqn(m) => {
+                m.end_episode();
+                None
+            }
+            ModelAgent::Reinforce(m) => m.end_episode(explore),
         }
     }
 
@@ -99,6 +112,7 @@ impl ModelAgent {
         match self {
             ModelAgent::LinearQ(m) => m.greedy(obs),
             ModelAgent::Dqn(m) => m.greedy(obs),
+            ModelAgent::Reinforce(m) => m.greedy(obs),
         }
     }
 
@@ -107,6 +121,7 @@ impl ModelAgent {
         match self {
             ModelAgent::LinearQ(m) => m.values(obs, out),
             ModelAgent::Dqn(m) => m.values(obs, out),
+            ModelAgent::Reinforce(m) => m.values(obs, out),
         }
     }
 
@@ -115,6 +130,7 @@ impl ModelAgent {
         match self {
             ModelAgent::LinearQ(m) => m.is_consistent(),
             ModelAgent::Dqn(m) => m.is_consistent(),
+            ModelAgent::Reinforce(m) => m.is_consistent(),
         }
     }
 }

@@ -206,7 +206,8 @@ impl TdAgent {
             | AgentKind::PolicyIteration
             | AgentKind::ValueIteration
             | AgentKind::RbfQ
-            | AgentKind::Dqn => return,
+            | AgentKind::Dqn
+            | AgentKind::Reinforce => return,
         };
         self.best.nudge(&mut self.q, s, a, target, alpha);
     }

@@ -10,6 +10,7 @@ use crate::agent::QTable;
 use crate::agent::dqn::{Dqn, DqnParams};
 use crate::agent::linear_rbf::LinearQ;
 use crate::agent::model::ModelAgent;
+use crate::agent::reinforce::Reinforce;
 use crate::config::{FitFrom, RunConfig};
 use crate::env::{Env, Obs, Rng, Space};
 use crate::features::RbfFeatures;
@@ -50,11 +51,22 @@ pub fn build(config: &RunConfig, env: &mut dyn Env) -> Result<ModelRun> {
     let Some(features) = RbfFeatures::fit(&samples, &f.union(), &mut rng) else {
         bail!("no observations to fit the features on");
     };
-    let agent = ModelAgent::LinearQ(Box::new(LinearQ::new(
-        features,
-        spec.n_actions(),
-        config.agent.gamma,
-    )));
+    let agent = if config.agent.kind == AgentKind::Reinforce {
+        let r = config.reinforce.clone().unwrap_or_default();
+        ModelAgent::Reinforce(Box::new(Reinforce::new(
+            features,
+            spec.n_actions(),
+            config.agent.gamma,
+            r.hold as u32,
+            r.baseline_alpha,
+        )))
+    } else {
+        ModelAgent::LinearQ(Box::new(LinearQ::new(
+            features,
+            spec.n_actions(),
+            config.agent.gamma,
+        )))
+    };
     let grid = Grid::over(&samples, &low, &high, [0, 1.min(low.len() - 1)]);
     Ok(ModelRun { agent, grid })
 }

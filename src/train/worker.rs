@@ -1366,7 +1366,10 @@ fn advance_model<E: Env>(
         std::mem::swap(&mut obs, &mut next);
         ep.obs = step.obs;
         if step.done() {
-            agent.end_episode();
+            if let Some(l) = agent.end_episode(&explore) {
+                t.loss.0 += l;
+                t.loss.1 += 1;
+            }
             t.last_success = match t.spec.success {
                 crate::env::SuccessRule::Terminated => step.terminated,
                 crate::env::SuccessRule::TerminatedWithReward => {

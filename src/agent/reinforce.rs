@@ -1,0 +1,292 @@
+//! REINFORCE with a learned state-value baseline (Williams; Sutton and Barto 13.4): a softmax
+//! policy, linear on RBF features, updated once per episode from Monte-Carlo returns; a linear
+//! baseline on the same features takes the variance out of the returns.
+//!
+//! An action can be held for several steps (`hold`): the policy then decides every `hold`
+//! steps and learns from each decision with the rewards it collected, which makes
+//! MountainCar's long episodes short enough for Monte-Carlo returns.
+
+use rand::RngExt;
+use serde::{Deserialize, Serialize};
+
+use super::model::{Explore, Transition};
+use crate::env::Rng;
+use crate::features::RbfFeatures;
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Reinforce {
+    features: RbfFeatures,
+    n_actions: usize,
+    /// Policy weights `[action][feature]`, intercept last.
+    theta: Vec<f64>,
+    /// Baseline weights, intercept last.
+    w: Vec<f64>,
+    pub gamma: f64,
+    pub hold: u32,
+    pub baseline_alpha: f64,
+    /// This episode's decisions: features, action, rewards collected until the next one.
+    episode: Vec<Decision>,
+    /// The action being held and for how many more steps.
+    held: Option<(usize, u32)>,
+    #[serde(skip)]
+    scratch: Vec<f64>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+struct Decision {
+    phi: Vec<f64>,
+    action: usize,
+    reward: f64,
+}
+
+impl Reinforce {
+    pub fn new(
+        features: RbfFeatures,
+        n_actions: usize,
+        gamma: f64,
+        hold: u32,
+        baseline_alpha: f64,
+    ) -> Reinforce {
+        let width = features.len() + 1;
+        Reinforce {
+            features,
+            n_actions,
+            theta: vec![0.0; n_actions * width],
+            w: vec![0.0; width],
+            gamma,
+            hold: hold.max(1),
+            baseline_alpha,
+            episode: Vec::new(),
+            held: None,
+            scratch: Vec::new(),
+        }
+    }
+
+    pub fn n_actions(&self) -> usize {
+        self.n_actions
+    }
+
+    pub fn obs_dims(&self) -> usize {
+        self.features.scaler.mean.len()
+    }
+
+    fn width(&self) -> usize {
+        self.features.len() + 1
+    }
+
+    pub fn is_consistent(&self) -> bool {
+        let width = self.width();
+        self.n_actions > 0
+            && self.features.is_consistent()
+            && self.theta.len() == self.n_actions * width
+            && self.w.len() == width
+            && self.theta.iter().chain(&self.w).all(|v| v.is_finite())
+            && self
+                .episode
+                .iter()
+                .all(|d| d.phi.len() == width && d.action < self.n_actions)
+            && self.held.is_none_or(|(a, _)| a < self.n_actions)
+            && self.gamma.is_finite()
+            && self.baseline_alpha.is_finite()
+    }
+
+    fn phi(&mut self, obs: &[f64]) -> Vec<f64> {
+        let width = self.width();
+        let mut phi = vec![0.0; width];
+        self.scratch.resize(obs.len(), 0.0);
+        self.features
+            .transform(obs, &mut self.scratch, &mut phi[..width - 1]);
+        phi[width - 1] = 1.0;
+        phi
+    }
+
+    /// The policy's action probabilities at features `phi`.
+    fn probs(&self, phi: &[f64], out: &mut [f64]) {
+        let width = phi.len();
+        for (a, o) in out.iter_mut().enumerate() {
+            *o = dot(&self.theta[a * width..(a + 1) * width], phi);
+        }
+        let max = out.iter().fold(f64::NEG_INFINITY, |m, v| m.max(*v));
+        let mut sum = 0.0;
+        for o in out.iter_mut() {
+            *o = (*o - max).exp();
+            sum += *o;
+        }
+        for o in out.iter_mut() {
+            *o /= sum;
+        }
+    }
+
+    /// The policy's probabilities at `obs` (what the screen shows for this agent).
+    pub fn values(&mut self, obs: &[f64], out: &mut [f64]) {
+        let phi = self.phi(obs);
+        self.probs(&phi, out);
+    }
+
+    /// The most probable action.
+    pub fn greedy(&mut self, obs: &[f64]) -> usize {
+        let mut p = vec![0.0; self.n_actions];
+        self.values(obs, &mut p);
+        let mut best = 0;
+        for a in 1..p.len() {
+            if p[a] > p[best] {
+                best = a;
+            }
+        }
+        best
+    }
+
+    /// Samples an action from the policy at `obs` and opens a decision for it.
+    fn decide(&mut self, obs: &[f64], rng: &mut Rng) -> usize {
+        let phi = self.phi(obs);
+        let mut p = vec![0.0; self.n_actions];
+        self.probs(&phi, &mut p);
+        let u: f64 = rng.random();
+        let mut acc = 0.0;
+        let mut action = self.n_actions - 1;
+        for (a, pa) in p.iter().enumerate() {
+            acc += pa;
+            if u < acc {
+                action = a;
+                break;
+            }
+        }
+        self.episode.push(Decision {
+            phi,
+            action,
+            reward: 0.0,
+        });
+        self.held = Some((action, self.hold - 1));
+        action
+    }
+
+    /// The first action of an episode (a new episode forgets an unfinished one).
+    pub fn start(&mut self, obs: &[f64], rng: &mut Rng) -> usize {
+        self.episode.clear();
+        self.decide(obs, rng)
+    }
+
+    /// Collects the reward; the action is held or a new one decided.
+    pub fn step(&mut self, tr: &Transition, _explore: &Explore, rng: &mut Rng) -> usize {
+        if let Some(d) = self.episode.last_mut() {
+            d.reward += tr.reward;
+        }
+        match self.held {
+            Some((a, left)) if left > 0 => {
+                self.held = Some((a, left - 1));
+                a
+            }
+            _ => self.decide(tr.next, rng),
+        }
+    }
+
+    /// The episode ended: one Monte-Carlo update of policy and baseline over its decisions.
+    /// Gives the mean policy loss `-(G - v) log pi(a|s)`.
+    pub fn end_episode(&mut self, explore: &Explore) -> Option<f64> {
+        let episode = std::mem::take(&mut self.episode);
+        self.held = None;
+        if episode.is_empty() {
+            return None;
+        }
+        // Returns per decision; the discount counts decisions (a held action is one step of
+        // the decision process).
+        let mut returns = vec![0.0; episode.len()];
+        let mut g = 0.0;
+        for (i, d) in episode.iter().enumerate().rev() {
+            g = d.reward + self.gamma * g;
+            returns[i] = g;
+        }
+        let width = self.width();
+        let mut p = vec![0.0; self.n_actions];
+        let mut loss = 0.0;
+        for (d, g) in episode.iter().zip(&returns) {
+            let v = dot(&self.w, &d.phi);
+            let delta = g - v;
+            for (w, f) in self.w.iter_mut().zip(&d.phi) {
+                *w += self.baseline_alpha * delta * f;
+            }
+            self.probs(&d.phi, &mut p);
+            loss -= delta * p[d.action].max(1e-300).ln();
+            for (b, pb) in p.iter().enumerate() {
+                let grad = if b == d.action { 1.0 - pb } else { -pb };
+                let step = explore.alpha * delta * grad;
+                for (t, f) in self.theta[b * width..(b + 1) * width]
+                    .iter_mut()
+                    .zip(&d.phi)
+                {
+                    *t += step * f;
+                }
+            }
+        }
+        Some(loss / episode.len() as f64)
+    }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    /// A one-step bandit: action 1 pays 1, action 0 nothing. The policy learns to prefer 1.
+    #[test]
+    fn the_policy_moves_toward_the_rewarded_action() {
+        let samples: Vec<Vec<f64>> = (0..50).map(|i| vec![i as f64 / 50.0]).collect();
+        let f = RbfFeatures::fit(&samples, &[(20, 1.0)], &mut Rng::seed_from_u64(1)).unwrap();
+        let mut agent = Reinforce::new(f, 2, 1.0, 1, 0.1);
+        let mut rng = Rng::seed_from_u64(2);
+        let explore = Explore {
+            epsilon: 0.0,
+            alpha: 0.1,
+        };
+        let s = [0.5];
+        for _ in 0..300 {
+            let a = agent.start(&s, &mut rng);
+            agent.step(
+                &Transition {
+                    obs: &s,
+                    action: a,
+                    reward: a as f64,
+                    next: &s,
+                    terminated: true,
+                },
+                &explore,
+                &mut rng,
+            );
+            agent.end_episode(&explore);
+        }
+        let mut p = [0.0; 2];
+        agent.values(&s, &mut p);
+        assert!(p[1] > 0.9, "{p:?}");
+        assert_eq!(agent.greedy(&s), 1);
+        assert!(agent.is_consistent());
+    }
+
+    #[test]
+    fn a_held_action_is_one_decision() {
+        let samples: Vec<Vec<f64>> = (0..50).map(|i| vec![i as f64]).collect();
+        let f = RbfFeatures::fit(&samples, &[(10, 1.0)], &mut Rng::seed_from_u64(1)).unwrap();
+        let mut agent = Reinforce::new(f, 3, 0.9, 5, 0.1);
+        let mut rng = Rng::seed_from_u64(3);
+        let explore = Explore {
+            epsilon: 0.0,
+            alpha: 0.01,
+        };
+        let first = agent.start(&[1.0], &mut rng);
+        for i in 0..4 {
+            let tr = Transition {
+                obs: &[1.0],
+                action: first,
+                reward: -1.0,
+                next: &[2.0],
+                terminated: false,
+            };
+            assert_eq!(agent.step(&tr, &explore, &mut rng), first, "step {i}");
+        }
+        assert_eq!(agent.episode.len(), 1);
+        assert_eq!(agent.episode[0].reward, -4.0);
+    }
+}
