@@ -118,7 +118,14 @@ fn a_model_agent_is_shown_on_a_grid_of_its_values() {
             // The first two observation dimensions, the others held at their mean.
             "max Q over cos_theta1 × sin_theta1",
             "greedy replay",
+            // The loss panel beside the return curve.
+            "loss · ",
         ],
+    );
+    let tabular = screen(&app_after("mountaincar_q", &["train.episodes=50"]), 120, 36);
+    assert!(
+        !tabular.contains("loss · "),
+        "a table run has no loss panel"
     );
 }
 

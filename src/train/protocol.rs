@@ -103,6 +103,8 @@ pub struct Progress {
     pub gamma: f64,
     pub mean_last100: Option<f64>,
     pub steps_per_s: f64,
+    /// A model agent's mean update loss since the previous progress event.
+    pub loss: Option<f64>,
     pub wall_s: f64,
     pub state: RunState,
     pub budget: Budget,
@@ -135,6 +137,8 @@ pub struct PastWindow {
     pub chunk: super::stats::Chunk,
     pub epsilon: f64,
     pub alpha: f64,
+    /// The window's mean loss (model agents).
+    pub loss: Option<f64>,
 }
 
 #[derive(Clone, Debug)]

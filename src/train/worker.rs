@@ -201,6 +201,8 @@ struct Trainer {
     grid: Option<Grid>,
     /// Sum and count of the model's update losses since the last metrics row.
     loss: (f64, u64),
+    /// The same since the last progress event.
+    progress_loss: (f64, u64),
     map: StateMap,
     alpha: Schedule,
     epsilon: Schedule,
@@ -311,6 +313,7 @@ impl Trainer {
             learner,
             grid,
             loss: (0.0, 0),
+            progress_loss: (0.0, 0),
             map,
             alpha,
             epsilon,
@@ -422,6 +425,7 @@ impl Trainer {
                     },
                     epsilon: r.epsilon,
                     alpha: r.alpha,
+                    loss: r.loss,
                 }
             })
             .collect())
@@ -921,6 +925,7 @@ impl Trainer {
             } else {
                 0.0
             },
+            loss: None,
             wall_s: self.started.elapsed().as_secs_f64(),
             state: if self.stopped.is_some() {
                 RunState::Done
@@ -939,6 +944,8 @@ impl Trainer {
     fn send_progress(&mut self, state_change: bool) {
         let chunk = std::mem::take(&mut self.progress_chunk);
         let mut p = self.progress(chunk);
+        let (sum, n) = std::mem::take(&mut self.progress_loss);
+        p.loss = (n > 0).then(|| sum / n as f64);
         if let Some(old) = self.unsent.take() {
             let mut merged = old.chunk;
             merged.merge(&p.chunk);
@@ -1361,6 +1368,8 @@ fn advance_model<E: Env>(
         if let Some(l) = loss {
             t.loss.0 += l;
             t.loss.1 += 1;
+            t.progress_loss.0 += l;
+            t.progress_loss.1 += 1;
         }
         a = a2;
         std::mem::swap(&mut obs, &mut next);
@@ -1369,6 +1378,8 @@ fn advance_model<E: Env>(
             if let Some(l) = agent.end_episode(&explore) {
                 t.loss.0 += l;
                 t.loss.1 += 1;
+                t.progress_loss.0 += l;
+                t.progress_loss.1 += 1;
             }
             t.last_success = match t.spec.success {
                 crate::env::SuccessRule::Terminated => step.terminated,

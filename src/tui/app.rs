@@ -223,7 +223,8 @@ impl App {
             }
             Event::History(windows) => {
                 for w in &windows {
-                    self.history.push(w.episode, &w.chunk, w.epsilon, w.alpha);
+                    self.history
+                        .push(w.episode, &w.chunk, w.epsilon, w.alpha, w.loss);
                     if self.recent.len() == RECENT {
                         self.recent.pop_front();
                     }
@@ -236,7 +237,8 @@ impl App {
                     self.finished = None;
                 }
                 if p.chunk.episodes > 0 {
-                    self.history.push(p.episodes, &p.chunk, p.epsilon, p.alpha);
+                    self.history
+                        .push(p.episodes, &p.chunk, p.epsilon, p.alpha, p.loss);
                     if self.recent.len() == RECENT {
                         self.recent.pop_front();
                     }
@@ -512,6 +514,7 @@ mod tests {
             gamma: 0.99,
             mean_last100: Some(-150.0),
             steps_per_s: 1e7,
+            loss: None,
             wall_s: 1.0,
             state,
             budget: Budget::Episodes(1000),
@@ -530,6 +533,7 @@ mod tests {
                     chunk,
                     epsilon: 0.5,
                     alpha: 0.1,
+                    loss: None,
                 }
             })
             .collect();

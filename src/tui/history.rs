@@ -14,11 +14,19 @@ pub struct Point {
     pub max: f64,
     pub epsilon: f64,
     pub alpha: f64,
+    /// Sum and count of the loss values reported in the window (model agents).
+    pub loss_sum: f64,
+    pub loss_n: u64,
 }
 
 impl Point {
     pub fn mean(&self) -> f64 {
         self.sum / self.count.max(1) as f64
+    }
+
+    /// The window's mean loss, if any was reported.
+    pub fn loss(&self) -> Option<f64> {
+        (self.loss_n > 0).then(|| self.loss_sum / self.loss_n as f64)
     }
 
     fn merge(&mut self, later: &Point) {
@@ -29,6 +37,8 @@ impl Point {
         self.max = self.max.max(later.max);
         self.epsilon = later.epsilon;
         self.alpha = later.alpha;
+        self.loss_sum += later.loss_sum;
+        self.loss_n += later.loss_n;
     }
 }
 
@@ -55,7 +65,14 @@ impl History {
     }
 
     /// Adds the episodes of a progress chunk ending at `episode`.
-    pub fn push(&mut self, episode: u64, chunk: &Chunk, epsilon: f64, alpha: f64) {
+    pub fn push(
+        &mut self,
+        episode: u64,
+        chunk: &Chunk,
+        epsilon: f64,
+        alpha: f64,
+        loss: Option<f64>,
+    ) {
         if chunk.episodes == 0 {
             return;
         }
@@ -67,6 +84,8 @@ impl History {
             max: chunk.ret_max,
             epsilon,
             alpha,
+            loss_sum: loss.filter(|l| l.is_finite()).unwrap_or(0.0),
+            loss_n: loss.filter(|l| l.is_finite()).is_some() as u64,
         };
         match self.points.last_mut() {
             Some(last) if last.count < self.window => last.merge(&p),
@@ -125,7 +144,7 @@ mod tests {
     fn stays_bounded_and_keeps_every_episode() {
         let mut h = History::new(8, 1);
         for e in 1..=1000u64 {
-            h.push(e, &chunk(1, e as f64), 0.5, 0.1);
+            h.push(e, &chunk(1, e as f64), 0.5, 0.1, None);
         }
         assert!(h.points().len() <= 8);
         assert_eq!(h.points().iter().map(|p| p.count).sum::<u64>(), 1000);
@@ -137,7 +156,7 @@ mod tests {
     fn smoothing_is_debiased_and_weight_zero_is_raw() {
         let mut h = History::new(16, 1);
         for (e, r) in [(1, -200.0), (2, -100.0), (3, -150.0)] {
-            h.push(e, &chunk(1, r), 0.0, 0.0);
+            h.push(e, &chunk(1, r), 0.0, 0.0, None);
         }
         let s = h.smoothed(0.6);
         assert_eq!(s[0], -200.0);

@@ -8,7 +8,7 @@ use ratatui::text::Line;
 use ratatui::widgets::Paragraph;
 
 use super::app::App;
-use super::widgets::{env_view, header, heatmap, help, params, reward_chart, schedule};
+use super::widgets::{env_view, header, heatmap, help, loss_chart, params, reward_chart, schedule};
 
 pub const MIN_WIDTH: u16 = 80;
 pub const MIN_HEIGHT: u16 = 24;
@@ -39,7 +39,15 @@ pub fn draw(f: &mut Frame, app: &App) {
     let [chart, side] =
         Layout::horizontal([Constraint::Percentage(62), Constraint::Percentage(38)]).areas(upper);
     let [sched, par] = Layout::vertical([Constraint::Min(4), Constraint::Length(6)]).areas(side);
-    reward_chart::render(f, chart, app);
+    if loss_chart::has_loss(app) {
+        let [ret, loss] =
+            Layout::horizontal([Constraint::Percentage(68), Constraint::Percentage(32)])
+                .areas(chart);
+        reward_chart::render(f, ret, app);
+        loss_chart::render(f, loss, app);
+    } else {
+        reward_chart::render(f, chart, app);
+    }
     schedule::render(f, sched, app);
     params::render(f, par, app);
     let [heat, env] =

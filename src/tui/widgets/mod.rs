@@ -4,6 +4,7 @@ pub mod env_view;
 pub mod header;
 pub mod heatmap;
 pub mod help;
+pub mod loss_chart;
 pub mod params;
 pub mod reward_chart;
 pub mod schedule;

@@ -1,0 +1,63 @@
+//! A model agent's update loss over training (mean per window), beside the return curve.
+//! On a log scale when it spans more than two decades: TD losses start large and fall by
+//! orders of magnitude.
+
+use ratatui::Frame;
+use ratatui::layout::Rect;
+use ratatui::style::{Color, Style};
+use ratatui::widgets::{Axis, Chart, Paragraph};
+
+use super::{braille_line, panel, short};
+use crate::tui::app::App;
+
+/// Whether the run reports a loss at all (the panel is drawn only then).
+pub fn has_loss(app: &App) -> bool {
+    app.history.points().iter().any(|p| p.loss().is_some())
+}
+
+pub fn render(f: &mut Frame, area: Rect, app: &App) {
+    let pts: Vec<(f64, f64)> = app
+        .history
+        .points()
+        .iter()
+        .filter_map(|p| p.loss().map(|l| (p.episode as f64, l)))
+        .collect();
+    let last = pts.last().map_or(String::from("-"), |p| short(p.1));
+    let block = panel(format!(" loss · {last} "));
+    let inner = block.inner(area);
+    f.render_widget(block, area);
+    if pts.is_empty() {
+        f.render_widget(Paragraph::new("no update yet"), inner);
+        return;
+    }
+    let lo = pts.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
+    let hi = pts.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
+    let log = lo > 0.0 && hi / lo > 100.0;
+    let data: Vec<(f64, f64)> = if log {
+        pts.iter().map(|(x, y)| (*x, y.log10())).collect()
+    } else {
+        pts
+    };
+    let (y0, y1) = if log {
+        (lo.log10(), hi.log10())
+    } else {
+        (lo, hi)
+    };
+    let (y0, y1) = if y1 - y0 < 1e-12 {
+        (y0 - 1.0, y1 + 1.0)
+    } else {
+        (y0, y1)
+    };
+    let x0 = data.first().map_or(0.0, |p| p.0);
+    let x1 = data.last().map_or(1.0, |p| p.0).max(x0 + 1.0);
+    let label = |v: f64| if log { short(10f64.powf(v)) } else { short(v) };
+    let chart = Chart::new(vec![braille_line(&data, Color::LightRed)])
+        .x_axis(Axis::default().bounds([x0, x1]))
+        .y_axis(
+            Axis::default()
+                .bounds([y0, y1])
+                .labels([label(y0), label(y1)])
+                .style(Style::default().fg(Color::DarkGray)),
+        );
+    f.render_widget(chart, inner);
+}
