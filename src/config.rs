@@ -908,6 +908,21 @@ pub fn load(source: Source, overrides: &Overrides) -> Result<RunConfig, ConfigEr
         }
     };
     check_table("", &mut doc)?;
+    // A budget given on the command line replaces the file's, whichever kind each is: a
+    // preset trained on episodes runs on steps with `--set train.steps=N`, and the reverse.
+    let given = |key: &str| {
+        overrides
+            .sets
+            .iter()
+            .any(|s| s.split_once('=').is_some_and(|(k, _)| k.trim() == key))
+    };
+    let cli_episodes = overrides.episodes.is_some() || given("train.episodes");
+    let cli_steps = given("train.steps");
+    if cli_episodes != cli_steps
+        && let Some(Value::Table(train)) = doc.get_mut("train")
+    {
+        train.remove(if cli_episodes { "steps" } else { "episodes" });
+    }
     for s in &overrides.sets {
         apply_set(&mut doc, s)?;
     }

@@ -238,3 +238,35 @@ fn maze_planners_and_learner_score_like_the_course() {
     });
     assert!(score >= 1.9, "{score}");
 }
+
+#[test]
+fn a_budget_on_the_command_line_replaces_the_presets_whatever_its_kind() {
+    let dir = temp_dir("budget-kind");
+    // An episode preset on steps, a step preset on episodes.
+    let s = run(
+        "cartpole_q",
+        &dir.join("steps"),
+        &["--set", "train.steps=777"],
+    );
+    assert_eq!(s["steps"], 777);
+    let s = run("maze_q", &dir.join("episodes"), &["--episodes", "20"]);
+    assert_eq!(s["episodes"], 20);
+    let s = run(
+        "maze_q",
+        &dir.join("set-episodes"),
+        &["--set", "train.episodes=15"],
+    );
+    assert_eq!(s["episodes"], 15);
+    // Both on the command line is still a contradiction.
+    let out = rltui(&[
+        "--preset",
+        "cartpole_q",
+        "--headless",
+        "--set",
+        "train.steps=5",
+        "--episodes",
+        "5",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("not both"), "{}", stderr(&out));
+}
