@@ -6,15 +6,29 @@ mod common;
 
 use std::path::Path;
 
-use common::{rltui, stderr, temp_dir, train_json};
+use common::{metrics_but_wall, rltui, stderr, temp_dir, train_json};
 
-/// `metrics.csv` without its last column, `wall_s`.
-fn metrics_but_wall(dir: &Path) -> Vec<String> {
-    std::fs::read_to_string(dir.join("metrics.csv"))
-        .unwrap()
-        .lines()
-        .map(|l| l.rsplit_once(',').map_or(l, |(head, _)| head).to_string())
-        .collect()
+fn strs(v: &[String]) -> Vec<&str> {
+    v.iter().map(String::as_str).collect()
+}
+
+/// Resumes `parts` to `budget` (`--episodes N` or `--steps N`) and checks it then holds the
+/// uninterrupted run's metrics (but wall_s) and model byte for byte.
+fn resume_matches(parts: &Path, whole: &Path, flag: &str, budget: &str) {
+    let out = rltui(&[
+        "train",
+        "--headless",
+        "--resume",
+        parts.to_str().unwrap(),
+        flag,
+        budget,
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_eq!(metrics_but_wall(whole), metrics_but_wall(parts));
+    assert_eq!(
+        std::fs::read(whole.join("model.json")).unwrap(),
+        std::fs::read(parts.join("model.json")).unwrap()
+    );
 }
 
 #[test]
@@ -98,25 +112,9 @@ fn a_resumed_rbf_run_matches_the_uninterrupted_one() {
             out.to_str().unwrap().to_string(),
         ]
     };
-    fn strs(v: &[String]) -> Vec<&str> {
-        v.iter().map(String::as_str).collect()
-    }
     train_json(&strs(&base(&whole, "8")));
     train_json(&strs(&base(&parts, "3")));
-    let out = rltui(&[
-        "train",
-        "--headless",
-        "--resume",
-        parts.to_str().unwrap(),
-        "--episodes",
-        "8",
-    ]);
-    assert!(out.status.success(), "{}", stderr(&out));
-    assert_eq!(metrics_but_wall(&whole), metrics_but_wall(&parts));
-    assert_eq!(
-        std::fs::read(whole.join("model.json")).unwrap(),
-        std::fs::read(parts.join("model.json")).unwrap()
-    );
+    resume_matches(&parts, &whole, "--episodes", "8");
 }
 
 /// A DQN small enough for a debug build: it learns, saves both networks, its optimiser and
@@ -144,9 +142,6 @@ fn a_small_dqn_run_learns_saves_and_resumes() {
             out.to_str().unwrap().to_string(),
         ]
     };
-    fn strs(v: &[String]) -> Vec<&str> {
-        v.iter().map(String::as_str).collect()
-    }
     let (whole, parts) = (dir.join("whole"), dir.join("parts"));
     let s = train_json(&strs(&base(&whole, "12")));
     assert_eq!(s["agent"], "dqn");
@@ -171,20 +166,7 @@ fn a_small_dqn_run_learns_saves_and_resumes() {
         "a loss once learning started:\n{metrics}"
     );
     train_json(&strs(&base(&parts, "5")));
-    let out = rltui(&[
-        "train",
-        "--headless",
-        "--resume",
-        parts.to_str().unwrap(),
-        "--episodes",
-        "12",
-    ]);
-    assert!(out.status.success(), "{}", stderr(&out));
-    assert_eq!(metrics_but_wall(&whole), metrics_but_wall(&parts));
-    assert_eq!(
-        std::fs::read(whole.join("model.json")).unwrap(),
-        std::fs::read(parts.join("model.json")).unwrap()
-    );
+    resume_matches(&parts, &whole, "--episodes", "12");
     let eval = rltui(&[
         "eval",
         "--preset",
@@ -229,9 +211,6 @@ fn a_reinforce_run_resumes_to_the_uninterrupted_one() {
             out.to_str().unwrap().to_string(),
         ]
     };
-    fn strs(v: &[String]) -> Vec<&str> {
-        v.iter().map(String::as_str).collect()
-    }
     let (whole, parts) = (dir.join("whole"), dir.join("parts"));
     let s = train_json(&strs(&base(&whole, 2500)));
     assert_eq!(s["agent"], "reinforce");
@@ -241,20 +220,7 @@ fn a_reinforce_run_resumes_to_the_uninterrupted_one() {
     assert_eq!(model["Reinforce"]["hold"], 5);
     // 1234 steps: inside the second 1000-step episode, inside a held action.
     train_json(&strs(&base(&parts, 1234)));
-    let out = rltui(&[
-        "train",
-        "--headless",
-        "--resume",
-        parts.to_str().unwrap(),
-        "--steps",
-        "2500",
-    ]);
-    assert!(out.status.success(), "{}", stderr(&out));
-    assert_eq!(metrics_but_wall(&whole), metrics_but_wall(&parts));
-    assert_eq!(
-        std::fs::read(whole.join("model.json")).unwrap(),
-        std::fs::read(parts.join("model.json")).unwrap()
-    );
+    resume_matches(&parts, &whole, "--steps", "2500");
 }
 
 #[test]

@@ -8,7 +8,7 @@ use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use common::{rltui, stderr, temp_dir};
+use common::{metrics_but_wall, rltui, stderr, temp_dir};
 
 fn spawn(args: &[&str]) -> Child {
     Command::new(env!("CARGO_BIN_EXE_rltui"))
@@ -24,15 +24,6 @@ fn resume(dir: &Path, extra: &[&str]) -> std::process::Output {
     let mut args = vec!["train", "--headless", "--resume", dir.to_str().unwrap()];
     args.extend_from_slice(extra);
     rltui(&args)
-}
-
-/// `metrics.csv` without its last column, `wall_s`.
-fn metrics_but_wall(dir: &Path) -> Vec<String> {
-    std::fs::read_to_string(dir.join("metrics.csv"))
-        .unwrap()
-        .lines()
-        .map(|l| l.rsplit_once(',').map_or(l, |(head, _)| head).to_string())
-        .collect()
 }
 
 fn checkpoint_episodes(dir: &Path) -> Option<u64> {

@@ -84,6 +84,18 @@ pub enum SuccessRule {
     Survived,
 }
 
+impl SuccessRule {
+    /// Whether an episode whose last step was `step` succeeded.
+    #[inline]
+    pub fn judge(self, step: &super::Step) -> bool {
+        match self {
+            SuccessRule::Terminated => step.terminated,
+            SuccessRule::TerminatedWithReward => step.terminated && step.reward > 0.0,
+            SuccessRule::Survived => step.truncated && !step.terminated,
+        }
+    }
+}
+
 impl EnvSpec {
     pub fn n_actions(&self) -> usize {
         self.action_space.n().unwrap_or(0)

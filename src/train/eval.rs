@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use super::StateMap;
 use crate::agent::{AgentKind, QTable};
-use crate::env::{Env, Obs, Rng, SuccessRule};
+use crate::env::{Env, Obs, Rng};
 
 /// The `eval` block of a summary.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -85,11 +85,7 @@ pub fn evaluate_with<E: Env + ?Sized>(
                 penalties += 1;
             }
             if step.done() {
-                break match spec.success {
-                    SuccessRule::Terminated => step.terminated,
-                    SuccessRule::TerminatedWithReward => step.terminated && step.reward > 0.0,
-                    SuccessRule::Survived => step.truncated && !step.terminated,
-                };
+                break spec.success.judge(&step);
             }
             if len >= max_steps {
                 cut += 1;

@@ -1277,13 +1277,7 @@ fn advance<E: Env, const RULE: u8>(
         s = s2;
         a = a2;
         if step.done() {
-            t.last_success = match t.spec.success {
-                crate::env::SuccessRule::Terminated => step.terminated,
-                crate::env::SuccessRule::TerminatedWithReward => {
-                    step.terminated && step.reward > 0.0
-                }
-                crate::env::SuccessRule::Survived => step.truncated && !step.terminated,
-            };
+            t.last_success = t.spec.success.judge(&step);
             break true;
         }
         if n >= max_steps {
@@ -1381,13 +1375,7 @@ fn advance_model<E: Env>(
                 t.progress_loss.0 += l;
                 t.progress_loss.1 += 1;
             }
-            t.last_success = match t.spec.success {
-                crate::env::SuccessRule::Terminated => step.terminated,
-                crate::env::SuccessRule::TerminatedWithReward => {
-                    step.terminated && step.reward > 0.0
-                }
-                crate::env::SuccessRule::Survived => step.truncated && !step.terminated,
-            };
+            t.last_success = t.spec.success.judge(&step);
             break true;
         }
         if n >= max_steps {

@@ -39,3 +39,12 @@ pub fn train_json(args: &[&str]) -> serde_json::Value {
     );
     serde_json::from_str(stdout(&out).trim()).expect("summary JSON on stdout")
 }
+
+/// `metrics.csv` of a run folder without its last column, `wall_s`.
+pub fn metrics_but_wall(dir: &std::path::Path) -> Vec<String> {
+    std::fs::read_to_string(dir.join("metrics.csv"))
+        .unwrap()
+        .lines()
+        .map(|l| l.rsplit_once(',').map_or(l, |(head, _)| head).to_string())
+        .collect()
+}
