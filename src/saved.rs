@@ -157,20 +157,12 @@ fn eval_model(config: &RunConfig, label: &str, file: &Path, episodes: u64) -> Re
             spec.observation_space.dim()
         );
     }
-    let epsilon = config.eval.epsilon;
-    let n = spec.n_actions();
-    Ok(crate::train::eval::evaluate_with(
+    Ok(crate::train::model_run::evaluate_model(
         env.as_mut(),
+        &mut model,
         episodes,
         config.eval.max_steps,
         config.eval.seed_for(config.train.seed),
-        |obs, rng| {
-            use rand::RngExt;
-            if epsilon > 0.0 && rng.random::<f64>() < epsilon {
-                rng.random_range(0..n)
-            } else {
-                model.greedy(&crate::train::model_run::as_f64(obs))
-            }
-        },
+        config.eval.epsilon,
     ))
 }

@@ -24,10 +24,15 @@ fn resume_matches(parts: &Path, whole: &Path, flag: &str, budget: &str) {
         budget,
     ]);
     assert!(out.status.success(), "{}", stderr(&out));
-    assert_eq!(metrics_but_wall(whole), metrics_but_wall(parts));
+    assert_same_run(whole, parts);
+}
+
+/// The same metrics (but wall_s) and the same model, byte for byte.
+fn assert_same_run(a: &Path, b: &Path) {
+    assert_eq!(metrics_but_wall(a), metrics_but_wall(b));
     assert_eq!(
-        std::fs::read(whole.join("model.json")).unwrap(),
-        std::fs::read(parts.join("model.json")).unwrap()
+        std::fs::read(a.join("model.json")).unwrap(),
+        std::fs::read(b.join("model.json")).unwrap()
     );
 }
 
@@ -87,11 +92,7 @@ fn an_rbf_run_saves_its_model_and_logs_its_loss() {
         "--out",
         again.to_str().unwrap(),
     ]);
-    assert_eq!(metrics_but_wall(&out), metrics_but_wall(&again));
-    assert_eq!(
-        std::fs::read(out.join("model.json")).unwrap(),
-        std::fs::read(again.join("model.json")).unwrap()
-    );
+    assert_same_run(&out, &again);
 }
 
 #[test]

@@ -138,10 +138,40 @@ fn sample_episodes(env: &mut dyn Env, n: usize, rng: &mut Rng) -> Vec<Vec<f64>> 
 
 /// An observation as the model reads it.
 pub fn as_f64(obs: &Obs) -> Vec<f64> {
+    let mut buf = Vec::with_capacity(crate::env::MAX_OBS_DIM);
+    fill(&mut buf, obs);
+    buf
+}
+
+/// An observation into a model's `f64` buffer (the training loop reuses one).
+pub fn fill(buf: &mut Vec<f64>, obs: &Obs) {
+    buf.clear();
     match obs {
-        Obs::Box(b) => b.iter().map(|v| *v as f64).collect(),
-        Obs::Discrete(s) => vec![*s as f64],
+        Obs::Box(b) => buf.extend(b.iter().map(|v| *v as f64)),
+        Obs::Discrete(s) => buf.push(*s as f64),
     }
+}
+
+/// Evaluation episodes of a model agent: greedy, or with `epsilon` exploration drawn from
+/// the evaluation's own generator.
+pub fn evaluate_model(
+    env: &mut dyn Env,
+    model: &mut ModelAgent,
+    episodes: u64,
+    max_steps: u64,
+    seed: u64,
+    epsilon: f64,
+) -> crate::train::EvalResult {
+    let n = model.n_actions();
+    let mut obs_buf = Vec::with_capacity(crate::env::MAX_OBS_DIM);
+    crate::train::eval::evaluate_with(env, episodes, max_steps, seed, |obs, rng| {
+        if epsilon > 0.0 && rng.random::<f64>() < epsilon {
+            rng.random_range(0..n)
+        } else {
+            fill(&mut obs_buf, obs);
+            model.greedy(&obs_buf)
+        }
+    })
 }
 
 /// Where the screen evaluates the model: `GRID` cells over each of two chosen dimensions

@@ -16,7 +16,7 @@ use rand::SeedableRng;
 use super::Learner;
 use super::StateMap;
 use super::checkpoint::{Checkpoint, EpisodeState};
-use super::eval::{EvalResult, Policy, evaluate, evaluate_with, rmse};
+use super::eval::{EvalResult, Policy, evaluate, rmse};
 use super::model_run::{self, Grid};
 use super::protocol::{
     Budget, Change, Command, EvalPoint, Event, Param, Progress, RunInfo, RunState,
@@ -991,20 +991,13 @@ impl Trainer {
             Learner::Model(m) => {
                 // A copy acts: evaluating must not touch the learner's caches.
                 let mut m = m.clone();
-                let n = m.n_actions();
-                evaluate_with(
+                model_run::evaluate_model(
                     self.eval_env.as_mut(),
+                    &mut m,
                     episodes,
                     max_steps,
                     seed,
-                    |obs, rng| {
-                        use rand::RngExt;
-                        if epsilon > 0.0 && rng.random::<f64>() < epsilon {
-                            rng.random_range(0..n)
-                        } else {
-                            m.greedy(&model_run::as_f64(obs))
-                        }
-                    },
+                    epsilon,
                 )
             }
         }
@@ -1286,14 +1279,19 @@ fn advance<E: Env, const RULE: u8>(
     };
     t.rng = rng;
     ep.ret = ret;
+    ep.s = s;
+    ep.a = a;
+    close_stretch(t, ep, n, ended)
+}
+
+/// After a stretch of `n` steps: the counters, and whether the episode is still open.
+#[inline]
+fn close_stretch(t: &mut Trainer, ep: &mut Episode, n: u64, ended: bool) -> bool {
     ep.len += n;
     t.steps += n;
     t.since_check.1 += n;
     if ended {
         ep.active = false;
-    } else {
-        ep.s = s;
-        ep.a = a;
     }
     ended
 }
@@ -1327,10 +1325,10 @@ fn advance_model<E: Env>(
     };
     let mut obs = Vec::with_capacity(crate::env::MAX_OBS_DIM);
     let mut next = Vec::with_capacity(crate::env::MAX_OBS_DIM);
-    fill(&mut obs, &ep.obs);
+    model_run::fill(&mut obs, &ep.obs);
     if !ep.active {
         ep.obs = env.reset(seed);
-        fill(&mut obs, &ep.obs);
+        model_run::fill(&mut obs, &ep.obs);
         if t.dynamic {
             explore.epsilon = schedule_at(&t.epsilon, 0, t.steps);
         }
@@ -1345,7 +1343,7 @@ fn advance_model<E: Env>(
         let step = env.step(a);
         n += 1;
         ep.ret += step.reward;
-        fill(&mut next, &step.obs);
+        model_run::fill(&mut next, &step.obs);
         if t.dynamic {
             let steps = t.steps + n;
             explore.epsilon = schedule_at(&t.epsilon, 0, steps);
@@ -1382,22 +1380,6 @@ fn advance_model<E: Env>(
             break false;
         }
     };
-    ep.len += n;
-    t.steps += n;
-    t.since_check.1 += n;
-    if ended {
-        ep.active = false;
-    } else {
-        ep.a = a;
-    }
-    ended
-}
-
-/// An observation into a model's `f64` buffer.
-fn fill(buf: &mut Vec<f64>, obs: &Obs) {
-    buf.clear();
-    match obs {
-        Obs::Box(b) => buf.extend(b.iter().map(|v| *v as f64)),
-        Obs::Discrete(s) => buf.push(*s as f64),
-    }
+    ep.a = a;
+    close_stretch(t, ep, n, ended)
 }
