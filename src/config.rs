@@ -13,6 +13,7 @@ use toml::Value;
 use crate::agent::AgentKind;
 use crate::discretize::{Discretizer, Mode};
 use crate::env::{self, EnvSpec, closest};
+use crate::param::Param;
 use crate::schedule::{ScheduleSpec, Unit};
 
 /// Everything a run needs, fully resolved: the `config.toml` written into the run folder.
@@ -696,10 +697,16 @@ fn check_leaf(path: &str, ty: Ty, v: &mut Value) -> Result<(), ConfigError> {
                     _ => return err(format!("`{path}[{i}].episode` must be a whole number")),
                 }
                 match t.get("key").and_then(Value::as_str) {
-                    Some("alpha" | "gamma" | "epsilon") => {}
-                    _ => {
+                    Some(k) if Param::from_name(k).is_some() => {}
+                    given => {
+                        let names: Vec<&str> = Param::ALL.iter().map(|p| p.name()).collect();
+                        let hint = given
+                            .and_then(|k| closest(k, &names))
+                            .map(|c| format!(" (did you mean \"{c}\"?)"))
+                            .unwrap_or_default();
                         return err(format!(
-                            "`{path}[{i}].key` must be \"alpha\", \"gamma\" or \"epsilon\""
+                            "`{path}[{i}].key` must be one of {}{hint}",
+                            names.join(", ")
                         ));
                     }
                 }
@@ -1140,6 +1147,21 @@ impl RunConfig {
     /// agent must not be given.
     fn check_model_agent(&self, spec: &EnvSpec) -> Result<(), ConfigError> {
         let kind = self.agent.kind;
+        for (i, c) in self.train.changes.iter().enumerate() {
+            let owner = match Param::from_name(&c.key) {
+                Some(Param::Batch | Param::TargetEvery) => AgentKind::Dqn,
+                Some(Param::BaselineAlpha) => AgentKind::Reinforce,
+                _ => continue,
+            };
+            if kind != owner {
+                return err(format!(
+                    "`train.changes[{i}].key` \"{}\" is a parameter of the {} agent, not {}: remove that change",
+                    c.key,
+                    owner.name(),
+                    kind.name()
+                ));
+            }
+        }
         if !matches!(kind, AgentKind::RbfQ | AgentKind::Reinforce) && self.features.is_some() {
             return err(format!(
                 "`[features]` is for the rbf_q and reinforce agents, not {}: remove the [features] section",

@@ -9,6 +9,7 @@ pub mod env;
 pub mod features;
 pub mod headless;
 pub mod io;
+pub mod param;
 pub mod presets;
 pub mod saved;
 pub mod schedule;

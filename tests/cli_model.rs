@@ -224,6 +224,52 @@ fn a_reinforce_run_resumes_to_the_uninterrupted_one() {
     resume_matches(&parts, &whole, "--steps", "2500");
 }
 
+/// The parameters the screen changes live, replayed from `train.changes`: each takes effect at
+/// its episode, lands in `events.csv` and in the saved model, and a batch larger than the
+/// replay buffer is held to the buffer's size.
+#[test]
+fn a_dqn_takes_batch_and_target_changes_at_their_episodes() {
+    let dir = temp_dir("dqn-changes").join("run");
+    let out = dir.to_str().unwrap();
+    train_json(&[
+        "--preset",
+        "cartpole_dqn",
+        "--episodes",
+        "6",
+        "--set",
+        "dqn.hidden=[16]",
+        "--set",
+        "dqn.batch=8",
+        "--set",
+        "dqn.warmup=50",
+        "--set",
+        "dqn.replay=100",
+        "--set",
+        "eval.episodes=1",
+        "--set",
+        "train.changes=[{episode = 2, key = \"batch\", value = 4}, \
+         {episode = 3, key = \"target_every\", value = 3}, \
+         {episode = 4, key = \"batch\", value = 500}]",
+        "--out",
+        out,
+    ]);
+    let events = std::fs::read_to_string(dir.join("events.csv")).unwrap();
+    let sets: Vec<Vec<&str>> = events
+        .lines()
+        .filter(|l| l.contains(",set,"))
+        .map(|l| l.split(',').collect())
+        .collect();
+    let at = |i: usize| (sets[i][0], sets[i][3], sets[i][4], sets[i][5]);
+    assert_eq!(sets.len(), 3, "{events}");
+    assert_eq!(at(0), ("2", "batch", "8", "4"));
+    assert_eq!(at(1), ("3", "target_every", "10", "3"));
+    assert_eq!(at(2), ("4", "batch", "4", "100"), "held to the replay size");
+    let model: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("model.json")).unwrap()).unwrap();
+    assert_eq!(model["Dqn"]["params"]["batch"], 100);
+    assert_eq!(model["Dqn"]["params"]["target_every"], 3);
+}
+
 #[test]
 fn settings_a_model_agent_cannot_take_are_refused_with_one_line() {
     let dir = temp_dir("rbf-bad");
@@ -284,6 +330,24 @@ fn settings_a_model_agent_cannot_take_are_refused_with_one_line() {
                 "features.gamma=[1.0]",
             ],
             "did you mean `features.gammas`?",
+        ),
+        (
+            &[
+                "--preset",
+                "cartpole_q",
+                "--set",
+                "train.changes=[{episode = 2, key = \"batch\", value = 4}]",
+            ],
+            "\"batch\" is a parameter of the dqn agent, not q_learning",
+        ),
+        (
+            &[
+                "--preset",
+                "cartpole_dqn",
+                "--set",
+                "train.changes=[{episode = 2, key = \"bach\", value = 4}]",
+            ],
+            "(did you mean \"batch\"?)",
         ),
     ];
     for (args, want) in cases {

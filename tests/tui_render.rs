@@ -108,7 +108,10 @@ fn a_model_agent_is_shown_on_a_grid_of_its_values() {
         ],
     );
     let s = screen(&app, 120, 36);
-    has_all(&s, PANELS);
+    // Every panel, the table's named for what it is.
+    let panels: Vec<&str> = PANELS.iter().copied().filter(|p| *p != "Q-table").collect();
+    has_all(&s, &panels);
+    has_all(&s, &["Q on features · max Q"]);
     has_all(
         &s,
         &[
@@ -121,6 +124,27 @@ fn a_model_agent_is_shown_on_a_grid_of_its_values() {
             // The loss panel beside the return curve.
             "loss · ",
         ],
+    );
+    // A DQN's panel holds its own parameters, its alpha named as the learning rate.
+    let dqn = app_after(
+        "cartpole_dqn",
+        &[
+            "train.episodes=4",
+            "eval.episodes=1",
+            "dqn.hidden=[8]",
+            "dqn.warmup=10",
+            "dqn.batch=4",
+        ],
+    );
+    let panel: Vec<String> = dqn.panel_rows().iter().map(|r| r.label.clone()).collect();
+    assert_eq!(
+        panel,
+        ["lr", "gamma", "epsilon", "batch", "target", "budget"]
+    );
+    let s = screen(&dqn, 120, 36);
+    has_all(
+        &s,
+        &["lr       0.2000", "batch    4", "target   10", "episodes"],
     );
     let tabular = screen(&app_after("mountaincar_q", &["train.episodes=50"]), 120, 36);
     assert!(

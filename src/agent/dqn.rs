@@ -177,6 +177,17 @@ impl Dqn {
         self.params.gamma = gamma;
     }
 
+    /// Sets the minibatch size, kept within what the replay buffer can hold; gives the old one.
+    pub fn set_batch(&mut self, batch: usize) -> usize {
+        let batch = batch.clamp(1, self.replay.capacity.max(1));
+        std::mem::replace(&mut self.params.batch, batch)
+    }
+
+    /// Sets the target network's period (at least 1, in the run's unit); gives the old one.
+    pub fn set_target_every(&mut self, every: u64) -> u64 {
+        std::mem::replace(&mut self.params.target_every, every.max(1))
+    }
+
     pub fn is_consistent(&self) -> bool {
         self.online.is_consistent()
             && self.target.is_consistent()

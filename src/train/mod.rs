@@ -15,7 +15,7 @@ mod worker;
 pub use eval::{EvalResult, Policy, evaluate};
 pub use learner::Learner;
 pub use protocol::{
-    Budget, Change, Command, Event, Param, PastWindow, Progress, RunInfo, RunState,
+    Budget, Change, Command, Event, Param, ParamSlot, PastWindow, Progress, RunInfo, RunState,
 };
 pub use state_map::StateMap;
 pub use summary::Summary;

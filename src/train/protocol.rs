@@ -8,31 +8,16 @@ use super::stats::Chunk;
 use super::summary::Summary;
 use crate::agent::QTable;
 use crate::env::{EnvSpec, View};
+pub use crate::param::Param;
 
-/// A hyperparameter that can change while training runs.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Param {
-    Alpha,
-    Gamma,
-    Epsilon,
-}
-
-impl Param {
-    pub fn name(self) -> &'static str {
-        match self {
-            Param::Alpha => "alpha",
-            Param::Gamma => "gamma",
-            Param::Epsilon => "epsilon",
-        }
-    }
-
-    /// The values a parameter may take, inclusive.
-    pub fn range(self) -> (f64, f64) {
-        match self {
-            Param::Alpha => (1e-6, 1.0),
-            Param::Gamma | Param::Epsilon => (0.0, 1.0),
-        }
-    }
+/// One line of the parameter panel: a parameter this run's agent takes, the name the panel
+/// gives it (a model agent's alpha is its learning rate), and what drives it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ParamSlot {
+    pub param: Param,
+    pub label: &'static str,
+    /// The schedule or the unit, in grey beside the value.
+    pub note: String,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -86,9 +71,12 @@ pub struct RunInfo {
     pub seed: u64,
     /// Whether the worker stays after the run has finished, to train on when the budget grows.
     pub lingers: bool,
-    /// Schedules as text, for the parameter panel.
-    pub alpha_schedule: String,
-    pub epsilon_schedule: String,
+    /// The parameters the panel lists (the budget follows them), in order.
+    pub params: Vec<ParamSlot>,
+    /// What the heatmap draws: the table's name ("Q-table", "Q-network", "policy") and what
+    /// its value mode shows ("max Q", or a policy's "top probability").
+    pub heat_title: &'static str,
+    pub heat_value: &'static str,
 }
 
 /// Training so far, sent a few dozen times a second at most.
@@ -108,6 +96,20 @@ pub struct Progress {
     pub wall_s: f64,
     pub state: RunState,
     pub budget: Budget,
+    /// The model agent's own parameters ([`Param::Batch`] and the like) and their values.
+    pub own: Vec<(Param, f64)>,
+}
+
+impl Progress {
+    /// The current value of any parameter, if this run's agent has it.
+    pub fn value(&self, param: Param) -> Option<f64> {
+        match param {
+            Param::Alpha => Some(self.alpha),
+            Param::Gamma => Some(self.gamma),
+            Param::Epsilon => Some(self.epsilon),
+            _ => self.own.iter().find(|(p, _)| *p == param).map(|(_, v)| *v),
+        }
+    }
 }
 
 /// A change applied to the run, with when it took effect.

@@ -19,10 +19,11 @@ use super::checkpoint::{Checkpoint, EpisodeState};
 use super::eval::{EvalResult, Policy, evaluate, rmse};
 use super::model_run::{self, Grid};
 use super::protocol::{
-    Budget, Change, Command, EvalPoint, Event, Param, Progress, RunInfo, RunState,
+    Budget, Change, Command, EvalPoint, Event, Param, ParamSlot, Progress, RunInfo, RunState,
 };
 use super::stats::{Chunk, Rolling};
 use super::summary::{PlanningSummary, Summary};
+use crate::agent::dqn::Period;
 use crate::agent::model::{Explore, Transition};
 use crate::agent::planning::{self, Plan};
 use crate::agent::{AgentKind, QTable, TdAgent};
@@ -516,9 +517,56 @@ impl Trainer {
             run_dir: self.run.path().to_path_buf(),
             seed: self.config.train.seed,
             lingers: self.linger && !self.config.agent.kind.is_planning(),
-            alpha_schedule: self.config.agent.alpha.describe(),
-            epsilon_schedule: self.config.agent.epsilon.describe(),
+            params: self.panel_params(),
+            heat_title: match self.config.agent.kind {
+                AgentKind::Dqn => "Q-network",
+                AgentKind::RbfQ => "Q on features",
+                AgentKind::Reinforce => "policy",
+                _ => "Q-table",
+            },
+            heat_value: match self.config.agent.kind {
+                AgentKind::Reinforce => "top probability",
+                _ => "max Q",
+            },
         }
+    }
+
+    /// The parameters this run's agent takes, as the panel lists them.
+    fn panel_params(&self) -> Vec<ParamSlot> {
+        let kind = self.config.agent.kind;
+        let slot = |param, label, note: String| ParamSlot { param, label, note };
+        let alpha = slot(
+            Param::Alpha,
+            if kind.is_model() { "lr" } else { "alpha" },
+            self.config.agent.alpha.describe(),
+        );
+        let gamma = slot(Param::Gamma, "gamma", String::new());
+        let epsilon = slot(
+            Param::Epsilon,
+            "epsilon",
+            self.config.agent.epsilon.describe(),
+        );
+        let mut params = match kind {
+            // The policy's own softmax explores: epsilon plays no part.
+            AgentKind::Reinforce => vec![alpha, gamma],
+            _ => vec![alpha, gamma, epsilon],
+        };
+        for (param, _) in self.learner.own_params() {
+            params.push(match param {
+                Param::Batch => slot(param, "batch", "transitions".into()),
+                Param::TargetEvery => slot(
+                    param,
+                    "target",
+                    match self.learner.target_unit() {
+                        Some(Period::Steps) => "steps".into(),
+                        _ => "episodes".into(),
+                    },
+                ),
+                Param::BaselineAlpha => slot(param, "base lr", "baseline".into()),
+                _ => slot(param, param.name(), String::new()),
+            });
+        }
+        params
     }
 
     fn run<E: Env>(&mut self, env: &mut E) -> Result<Summary> {
@@ -728,11 +776,8 @@ impl Trainer {
             if c.episode > self.episodes {
                 break;
             }
-            let param = match c.key.as_str() {
-                "alpha" => Param::Alpha,
-                "gamma" => Param::Gamma,
-                _ => Param::Epsilon,
-            };
+            // The config check allows only the names of parameters this agent has.
+            let param = Param::from_name(&c.key).unwrap_or(Param::Epsilon);
             self.next_change += 1;
             self.set_param(param, c.value)?;
         }
@@ -857,18 +902,29 @@ impl Trainer {
     fn set_param(&mut self, param: Param, value: f64) -> Result<()> {
         let (lo, hi) = param.range();
         let value = value.clamp(lo, hi);
-        let old = match param {
+        let (old, value) = match param {
             Param::Alpha => {
                 let old = self.alpha.value();
                 self.alpha.set_constant(value);
-                old
+                (old, value)
             }
             Param::Epsilon => {
                 let old = self.epsilon.value();
                 self.epsilon.set_constant(value);
-                old
+                (old, value)
             }
-            Param::Gamma => self.learner.set_gamma(value),
+            Param::Gamma => (self.learner.set_gamma(value), value),
+            _ => match self.learner.set_own(param, value) {
+                Some(applied) => applied,
+                None => {
+                    let _ = self.events.try_send(Event::Log(format!(
+                        "{} is not a parameter of {}",
+                        param.name(),
+                        self.config.agent.kind.title()
+                    )));
+                    return Ok(());
+                }
+            },
         };
         if matches!(param, Param::Alpha | Param::Epsilon) {
             self.dynamic = self.alpha.spec().per_step()
@@ -935,6 +991,7 @@ impl Trainer {
                 RunState::Running
             },
             budget: self.budget,
+            own: self.learner.own_params(),
         }
     }
 

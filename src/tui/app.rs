@@ -40,8 +40,16 @@ pub enum HeatMode {
     Greedy,
 }
 
-/// The parameters the panel lists, in order.
-pub const PARAMS: [&str; 4] = ["alpha", "gamma", "epsilon", "budget"];
+/// The panel's list before the run has said what its agent takes.
+const DEFAULT_PARAMS: [Param; 3] = [Param::Alpha, Param::Gamma, Param::Epsilon];
+
+/// One line of the parameter panel, ready to draw.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PanelRow {
+    pub label: String,
+    pub value: String,
+    pub note: String,
+}
 
 #[derive(Debug)]
 pub struct App {
@@ -128,43 +136,103 @@ impl App {
         self.quitting && (self.finished.is_some() || self.failed.is_some())
     }
 
+    /// The panel's lines: the run's parameters (`None` is the budget, always last).
+    fn slots(&self) -> Vec<Option<Param>> {
+        let mut slots: Vec<Option<Param>> = match &self.info {
+            Some(info) => info.params.iter().map(|s| Some(s.param)).collect(),
+            None => DEFAULT_PARAMS.iter().copied().map(Some).collect(),
+        };
+        slots.push(None);
+        slots
+    }
+
+    /// How many lines the parameter panel has.
+    pub fn panel_len(&self) -> usize {
+        self.slots().len()
+    }
+
+    fn slot(&self, i: usize) -> Option<Param> {
+        self.slots().get(i).copied().flatten()
+    }
+
+    fn label(&self, i: usize) -> String {
+        match self.slot(i) {
+            Some(p) => self
+                .info
+                .as_ref()
+                .and_then(|info| info.params.iter().find(|s| s.param == p))
+                .map_or(p.name(), |s| s.label)
+                .to_string(),
+            None => "budget".into(),
+        }
+    }
+
+    /// What the parameter panel shows, line by line.
+    pub fn panel_rows(&self) -> Vec<PanelRow> {
+        (0..self.panel_len())
+            .map(|i| {
+                let param = self.slot(i);
+                let value = match (param, self.progress.as_ref()) {
+                    (_, None) => String::new(),
+                    (None, Some(p)) => match p.budget {
+                        Budget::Episodes(n) => format!("{n} episodes"),
+                        Budget::Steps(n) => format!("{n} steps"),
+                        Budget::None => "-".into(),
+                    },
+                    (Some(param), Some(p)) => match p.value(param) {
+                        Some(v) if param.is_whole() => format!("{v:.0}"),
+                        Some(v) => format!("{v:.4}"),
+                        None => "-".into(),
+                    },
+                };
+                let note = param
+                    .and_then(|p| self.info.as_ref()?.params.iter().find(|s| s.param == p))
+                    .map(|s| s.note.clone())
+                    .unwrap_or_default();
+                PanelRow {
+                    label: self.label(i),
+                    value,
+                    note,
+                }
+            })
+            .collect()
+    }
+
     fn param_value(&self, i: usize) -> Option<f64> {
         let p = self.progress.as_ref()?;
-        Some(match i {
-            0 => p.alpha,
-            1 => p.gamma,
-            2 => p.epsilon,
-            _ => match p.budget {
+        match self.slot(i) {
+            Some(param) => p.value(param),
+            None => Some(match p.budget {
                 Budget::Episodes(n) | Budget::Steps(n) => n as f64,
                 Budget::None => 0.0,
-            },
-        })
+            }),
+        }
     }
 
     fn set(&mut self, i: usize, value: f64) -> Vec<Command> {
-        let param = match i {
-            0 => Param::Alpha,
-            1 => Param::Gamma,
-            2 => Param::Epsilon,
-            _ => {
-                let Some(current) = self.param_value(3) else {
-                    return vec![];
-                };
-                let more = (value - current).round();
-                if more <= 0.0 {
-                    self.status = "the budget can only grow".into();
-                    return vec![];
-                }
-                self.status = format!("budget +{more} from the next look at the commands");
-                return vec![Command::ExtendBudget(more as u64)];
+        let Some(param) = self.slot(i) else {
+            let Some(current) = self.param_value(i) else {
+                return vec![];
+            };
+            let more = (value - current).round();
+            if more <= 0.0 {
+                self.status = "the budget can only grow".into();
+                return vec![];
             }
+            self.status = format!("budget +{more} from the next look at the commands");
+            return vec![Command::ExtendBudget(more as u64)];
         };
+        let label = self.label(i);
         let (lo, hi) = param.range();
         if !value.is_finite() || value < lo || value > hi {
-            self.status = format!("{} must be in [{lo}, {hi}]", param.name());
+            self.status = format!("{label} must be in [{lo}, {hi}]");
             return vec![];
         }
-        self.status = format!("{} → {value} from the next episode", param.name());
+        if param.is_whole() && value.fract() != 0.0 {
+            self.status = format!("{label} must be a whole number");
+            return vec![];
+        }
+        self.status = format!("{label} → {value} from the next episode");
         vec![Command::Set(param, value)]
     }
 
@@ -187,21 +255,32 @@ impl App {
         let Some(v) = self.param_value(self.selected) else {
             return vec![];
         };
-        let next = match self.selected {
-            1 => (v + if up { 0.01 } else { -0.01 }).clamp(0.0, 1.0),
-            3 => {
+        let next = match self.slot(self.selected) {
+            Some(Param::Gamma) => (v + if up { 0.01 } else { -0.01 }).clamp(0.0, 1.0),
+            None => {
                 if !up {
                     self.status = "the budget can only grow".into();
                     return vec![];
                 }
                 v + (v / 10.0).max(1.0).round()
             }
-            _ => {
-                let (lo, hi) = if self.selected == 0 {
-                    Param::Alpha.range()
+            // Minibatches go by powers of two.
+            Some(Param::Batch) => {
+                if up {
+                    v * 2.0
                 } else {
-                    Param::Epsilon.range()
-                };
+                    (v / 2.0).floor().max(1.0)
+                }
+            }
+            Some(Param::TargetEvery) => {
+                if up {
+                    (v * 1.25).round().max(v + 1.0)
+                } else {
+                    (v / 1.25).round().min(v - 1.0).max(1.0)
+                }
+            }
+            Some(param) => {
+                let (lo, hi) = param.range();
                 let x = if up {
                     if v <= 0.0 { 0.01 } else { v * 1.25 }
                 } else {
@@ -219,6 +298,7 @@ impl App {
                 // The second dimension, or Taxi's destination G.
                 self.view_b = 1;
                 self.info = Some(*info);
+                self.selected = self.selected.min(self.panel_len() - 1);
                 return vec![Command::Snapshot, Command::Replay];
             }
             Event::History(windows) => {
@@ -368,11 +448,12 @@ impl App {
                 }
             }
             Action::SelectUp => {
-                self.selected = (self.selected + PARAMS.len() - 1) % PARAMS.len();
+                let n = self.panel_len();
+                self.selected = (self.selected.min(n - 1) + n - 1) % n;
                 vec![]
             }
             Action::SelectDown => {
-                self.selected = (self.selected + 1) % PARAMS.len();
+                self.selected = (self.selected + 1) % self.panel_len();
                 vec![]
             }
             Action::Increase => self.step_param(true),
@@ -381,7 +462,7 @@ impl App {
                 self.editing = Some(String::new());
                 self.status = format!(
                     "type a value for {}, enter to apply, esc to cancel",
-                    PARAMS[self.selected]
+                    self.label(self.selected)
                 );
                 vec![]
             }
@@ -518,6 +599,7 @@ mod tests {
             wall_s: 1.0,
             state,
             budget: Budget::Episodes(1000),
+            own: vec![],
         })
     }
 
@@ -679,8 +761,16 @@ mod tests {
             run_dir: "runs/x".into(),
             seed: 0,
             lingers: true,
-            alpha_schedule: "0.1".into(),
-            epsilon_schedule: "0.1".into(),
+            params: DEFAULT_PARAMS
+                .iter()
+                .map(|&param| crate::train::ParamSlot {
+                    param,
+                    label: param.name(),
+                    note: String::new(),
+                })
+                .collect(),
+            heat_title: "Q-table",
+            heat_value: "max Q",
         };
         let mut app = App::default();
         update(&mut app, Msg::Worker(Event::Started(Box::new(info))));
@@ -768,5 +858,102 @@ mod tests {
             update(&mut app, Msg::Tick);
         }
         assert_eq!(app.frame, 4, "played to the last frame");
+    }
+
+    #[test]
+    fn a_dqn_run_lists_its_own_parameters_and_changes_them_live() {
+        let spec = crate::env::make("CartPole-v1", &Default::default())
+            .unwrap()
+            .spec()
+            .clone();
+        let slot = |param, label: &'static str| crate::train::ParamSlot {
+            param,
+            label,
+            note: String::new(),
+        };
+        let info = RunInfo {
+            name: "cartpole_dqn".into(),
+            agent: "DQN".into(),
+            spec,
+            shape: vec![24, 24],
+            centres: vec![],
+            budget: Budget::Episodes(1000),
+            run_dir: "runs/x".into(),
+            seed: 0,
+            lingers: false,
+            params: vec![
+                slot(Param::Alpha, "lr"),
+                slot(Param::Gamma, "gamma"),
+                slot(Param::Epsilon, "epsilon"),
+                slot(Param::Batch, "batch"),
+                slot(Param::TargetEvery, "target"),
+            ],
+            heat_title: "Q-network",
+            heat_value: "max Q",
+        };
+        let mut app = App::default();
+        update(&mut app, Msg::Worker(Event::Started(Box::new(info))));
+        let Event::Progress(mut p) = progress(10, RunState::Running, 0.001) else {
+            unreachable!()
+        };
+        p.own = vec![(Param::Batch, 64.0), (Param::TargetEvery, 10.0)];
+        update(&mut app, Msg::Worker(Event::Progress(p)));
+        let rows = app.panel_rows();
+        let labels: Vec<&str> = rows.iter().map(|r| r.label.as_str()).collect();
+        assert_eq!(
+            labels,
+            ["lr", "gamma", "epsilon", "batch", "target", "budget"]
+        );
+        assert_eq!(rows[3].value, "64");
+        assert_eq!(rows[4].value, "10");
+        assert_eq!(rows[0].value, "0.0010");
+
+        // Down to the batch: → doubles it, ← halves it.
+        for _ in 0..3 {
+            update(&mut app, key(KeyCode::Down));
+        }
+        assert_eq!(
+            update(&mut app, key(KeyCode::Right)),
+            vec![Command::Set(Param::Batch, 128.0)]
+        );
+        assert_eq!(
+            update(&mut app, key(KeyCode::Left)),
+            vec![Command::Set(Param::Batch, 32.0)]
+        );
+        // The target period moves by a quarter, at least by one.
+        update(&mut app, key(KeyCode::Down));
+        assert_eq!(
+            update(&mut app, key(KeyCode::Right)),
+            vec![Command::Set(Param::TargetEvery, 13.0)]
+        );
+        assert_eq!(
+            update(&mut app, key(KeyCode::Left)),
+            vec![Command::Set(Param::TargetEvery, 8.0)]
+        );
+        // A typed batch must be whole.
+        update(&mut app, key(KeyCode::Up));
+        update(&mut app, key(KeyCode::Enter));
+        for c in "12.5".chars() {
+            update(&mut app, key(KeyCode::Char(c)));
+        }
+        assert!(update(&mut app, key(KeyCode::Enter)).is_empty());
+        assert!(
+            app.status.contains("batch must be a whole number"),
+            "{}",
+            app.status
+        );
+        update(&mut app, key(KeyCode::Enter));
+        for c in "256".chars() {
+            update(&mut app, key(KeyCode::Char(c)));
+        }
+        assert_eq!(
+            update(&mut app, key(KeyCode::Enter)),
+            vec![Command::Set(Param::Batch, 256.0)]
+        );
+        // Selection wraps over the six lines.
+        for _ in 0..3 {
+            update(&mut app, key(KeyCode::Down));
+        }
+        assert_eq!(app.selected, 0);
     }
 }

@@ -38,7 +38,10 @@ pub fn draw(f: &mut Frame, app: &App) {
         Layout::vertical([Constraint::Percentage(52), Constraint::Percentage(48)]).areas(body);
     let [chart, side] =
         Layout::horizontal([Constraint::Percentage(62), Constraint::Percentage(38)]).areas(upper);
-    let [sched, par] = Layout::vertical([Constraint::Min(4), Constraint::Length(6)]).areas(side);
+    // One line per parameter (a DQN has more than a table), borders included.
+    let par_height = app.panel_len() as u16 + 2;
+    let [sched, par] =
+        Layout::vertical([Constraint::Min(4), Constraint::Length(par_height)]).areas(side);
     if loss_chart::has_loss(app) {
         let [ret, loss] =
             Layout::horizontal([Constraint::Percentage(68), Constraint::Percentage(32)])

@@ -1,5 +1,6 @@
-//! The Q-table: max over actions of Q (or the greedy action) as a heatmap over two
-//! discretised dimensions (the others maximised out), or drawn on the map of a grid world.
+//! The Q-table (or a model evaluated on a grid): max over actions of Q, a policy's top
+//! probability, or the greedy action, as a heatmap over two discretised dimensions (the
+//! others maximised out), or drawn on the map of a grid world.
 
 use ratatui::Frame;
 use ratatui::layout::Rect;
@@ -59,8 +60,9 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
     };
     let names = &info.spec.action_names;
     let mode = match app.heat_mode {
-        HeatMode::Value => "max Q",
-        HeatMode::Greedy => "greedy action",
+        HeatMode::Value => info.heat_value,
+        HeatMode::Greedy if info.heat_value == "max Q" => "greedy action",
+        HeatMode::Greedy => "preferred action",
     };
     if info.shape.len() >= 2 {
         render_bins(f, area, app, q, mode);
@@ -68,7 +70,8 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
         render_grid(f, area, app, q, view, names, mode);
     } else {
         f.render_widget(
-            Paragraph::new("waiting for the map...").block(panel(format!(" Q-table · {mode} "))),
+            Paragraph::new("waiting for the map...")
+                .block(panel(format!(" {} · {mode} ", info.heat_title))),
             area,
         );
     }
@@ -107,7 +110,8 @@ fn render_bins(f: &mut Frame, area: Rect, app: &App, q: &QTable, mode: &str) {
     let xname = info.spec.obs_names.get(dx).copied().unwrap_or("x");
     let yname = info.spec.obs_names.get(dy).copied().unwrap_or("y");
     let title = format!(
-        " Q-table · {mode} over {xname} × {yname} · [{}, {}] ",
+        " {} · {mode} over {xname} × {yname} · [{}, {}] ",
+        info.heat_title,
         short(lo),
         short(hi)
     );
@@ -225,7 +229,8 @@ fn render_grid(
         _ => String::new(),
     };
     let block = panel(format!(
-        " Q-table · {mode}{held} · [{}, {}] ",
+        " {} · {mode}{held} · [{}, {}] ",
+        app.info.as_ref().map_or("Q-table", |i| i.heat_title),
         short(lo),
         short(hi)
     ));

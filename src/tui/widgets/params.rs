@@ -7,37 +7,18 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::Paragraph;
 
 use super::panel;
-use crate::train::Budget;
-use crate::tui::app::{App, PARAMS};
+use crate::tui::app::App;
 
 pub fn render(f: &mut Frame, area: Rect, app: &App) {
-    let p = app.progress.as_ref();
-    let info = app.info.as_ref();
-    let values = [
-        p.map(|p| format!("{:.4}", p.alpha)).unwrap_or_default(),
-        p.map(|p| format!("{:.4}", p.gamma)).unwrap_or_default(),
-        p.map(|p| format!("{:.4}", p.epsilon)).unwrap_or_default(),
-        p.map(|p| match p.budget {
-            Budget::Episodes(n) => format!("{n} episodes"),
-            Budget::Steps(n) => format!("{n} steps"),
-            Budget::None => "-".into(),
-        })
-        .unwrap_or_default(),
-    ];
-    let notes = [
-        info.map(|i| i.alpha_schedule.clone()).unwrap_or_default(),
-        String::new(),
-        info.map(|i| i.epsilon_schedule.clone()).unwrap_or_default(),
-        String::new(),
-    ];
-    let lines: Vec<Line> = PARAMS
-        .iter()
+    let lines: Vec<Line> = app
+        .panel_rows()
+        .into_iter()
         .enumerate()
-        .map(|(i, name)| {
+        .map(|(i, row)| {
             let selected = i == app.selected;
             let value = match (&app.editing, selected) {
                 (Some(buf), true) => format!("{buf}▏"),
-                _ => values[i].clone(),
+                _ => row.value,
             };
             let style = if selected {
                 Style::default()
@@ -49,18 +30,27 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
             };
             Line::from(vec![
                 Span::styled(
-                    format!("{} {name:<8} {value:<14}", if selected { "▶" } else { " " }),
+                    format!(
+                        "{} {:<8} {value:<14}",
+                        if selected { "▶" } else { " " },
+                        row.label
+                    ),
                     style,
                 ),
                 Span::styled(
-                    format!(" {}", notes[i]),
+                    format!(" {}", row.note),
                     Style::default().fg(Color::DarkGray),
                 ),
             ])
         })
         .collect();
+    // A short terminal shows the lines around the selected one.
+    let rows = area.height.saturating_sub(2) as usize;
+    let top = (app.selected + 1).saturating_sub(rows.max(1)) as u16;
     f.render_widget(
-        Paragraph::new(lines).block(panel(" parameters ".into())),
+        Paragraph::new(lines)
+            .block(panel(" parameters ".into()))
+            .scroll((top, 0)),
         area,
     );
 }
