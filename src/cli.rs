@@ -31,6 +31,82 @@ pub enum Command {
     Export(ExportArgs),
     /// Evaluate a saved Q-table with a preset's (or config's) evaluation block
     Eval(EvalArgs),
+    /// Train over a grid of varied keys times seeds, in parallel; `sweep merge` joins shards
+    Sweep(SweepArgs),
+    /// Draw the learning curves of run or sweep folders as an SVG or PNG image
+    Plot(PlotArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct PlotArgs {
+    /// Run folders, or one sweep folder
+    #[arg(required = true)]
+    pub dirs: Vec<std::path::PathBuf>,
+    /// The image to write: FILE.svg or FILE.png
+    #[arg(short = 'o', long = "out", value_name = "FILE")]
+    pub out: std::path::PathBuf,
+}
+
+#[derive(Debug, Args)]
+#[command(args_conflicts_with_subcommands = true)]
+pub struct SweepArgs {
+    #[command(subcommand)]
+    pub command: Option<SweepCommand>,
+    /// A sweep preset (such as cartpole_epsilon) or a run preset to vary
+    #[arg(long, value_name = "NAME", conflicts_with = "config")]
+    pub preset: Option<String>,
+    /// A TOML run configuration file to vary
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<std::path::PathBuf>,
+    /// Override a key in every run: --set train.episodes=500 (repeatable)
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+    /// A key and its values: --vary agent.epsilon=0.1,0.25,0.5 (repeatable: the grid is their product)
+    #[arg(long, value_name = "KEY=V1,V2,...")]
+    pub vary: Vec<String>,
+    /// Seeds per grid point (from the base's train.seed, or --seed, up)
+    #[arg(long)]
+    pub seeds: Option<u64>,
+    /// The first seed
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// The training budget of every run in episodes
+    #[arg(long)]
+    pub episodes: Option<u64>,
+    /// Runs at a time (default: every core)
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1024))]
+    pub jobs: Option<u64>,
+    /// Run only the K-th of N slices of the grid: --shard 2/3 (merge them with `sweep merge`)
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+    /// The sweep folder (default runs/<sweep>-<timestamp>)
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<std::path::PathBuf>,
+    /// Print the summary table to stdout as one JSON object
+    #[arg(long)]
+    pub json: bool,
+    /// Progress on stderr instead of the screen
+    #[arg(long)]
+    pub headless: bool,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum SweepCommand {
+    /// Join shard folders of one sweep into one sweep folder
+    Merge(MergeArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// The shard folders
+    #[arg(required = true)]
+    pub dirs: Vec<std::path::PathBuf>,
+    /// The merged sweep folder
+    #[arg(long, value_name = "DIR")]
+    pub out: std::path::PathBuf,
+    /// Print the summary table to stdout as one JSON object
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Which run a saved table belongs to: a preset or a config file, with overrides.

@@ -169,6 +169,10 @@ pub struct TrainConfig {
     pub stop_mean: Option<f64>,
     #[serde(default = "default_stop_window")]
     pub stop_window: u64,
+    /// Stop early once a periodic evaluation (`eval.every`) scores this mean return: the
+    /// "solved" rule of Stable-Baselines3's `StopTrainingOnRewardThreshold`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stop_eval: Option<f64>,
     /// Parameter changes to apply at given episodes: what a screen session recorded in
     /// `events.csv`, replayed, so the same seed and changes give the same run.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
@@ -205,6 +209,7 @@ impl Default for TrainConfig {
             seed: 0,
             stop_mean: None,
             stop_window: default_stop_window(),
+            stop_eval: None,
             changes: Vec::new(),
             checkpoint_every: 0,
         }
@@ -320,6 +325,13 @@ pub struct DqnConfig {
     /// Steps between updates.
     #[serde(default = "default_one")]
     pub train_every: i64,
+    /// Minibatch updates each time it trains (Stable-Baselines3's `gradient_steps`).
+    #[serde(default = "default_one")]
+    pub gradient_steps: i64,
+    /// Gradients are scaled down to this global norm when longer (PyTorch's
+    /// `clip_grad_norm_`); none by default.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_grad_norm: Option<f64>,
     /// The target network is copied from the online one every this many `target_unit`s.
     #[serde(default = "default_target_every")]
     pub target_every: i64,
@@ -362,6 +374,8 @@ impl Default for DqnConfig {
             replay: default_replay(),
             warmup: default_warmup(),
             train_every: default_one(),
+            gradient_steps: default_one(),
+            max_grad_norm: None,
             target_every: default_target_every(),
             target_unit: default_target_unit(),
             loss: default_loss(),
@@ -521,6 +535,8 @@ const SCHEMA: &[(&str, Ty)] = &[
     ("dqn.replay", Ty::Int),
     ("dqn.warmup", Ty::Int),
     ("dqn.train_every", Ty::Int),
+    ("dqn.gradient_steps", Ty::Int),
+    ("dqn.max_grad_norm", Ty::Float),
     ("dqn.target_every", Ty::Int),
     ("dqn.target_unit", Ty::Choice(&["episodes", "steps"])),
     ("dqn.loss", Ty::Choice(&["huber", "mse"])),
@@ -528,6 +544,7 @@ const SCHEMA: &[(&str, Ty)] = &[
     ("train.steps", Ty::Int),
     ("train.seed", Ty::Int),
     ("train.stop_mean", Ty::Float),
+    ("train.stop_eval", Ty::Float),
     ("train.stop_window", Ty::Int),
     ("train.changes", Ty::Changes),
     ("train.checkpoint_every", Ty::Int),
@@ -890,6 +907,11 @@ pub fn load(source: Source, overrides: &Overrides) -> Result<RunConfig, ConfigEr
     let (mut doc, preset) = match source {
         Source::Preset(name) => {
             let text = crate::presets::find(name).ok_or_else(|| {
+                if crate::presets::find_sweep(name).is_some() {
+                    return ConfigError(format!(
+                        "`{name}` is a sweep preset; run it with `rltui sweep --preset {name}`"
+                    ));
+                }
                 let names = crate::presets::names();
                 let hint = closest(name, &names)
                     .map(|c| format!(" (did you mean `{c}`?)"))
@@ -1289,6 +1311,14 @@ impl RunConfig {
         range("replay", d.replay, 1, 10_000_000)?;
         range("warmup", d.warmup, 0, i64::MAX)?;
         range("train_every", d.train_every, 1, 1_000_000)?;
+        range("gradient_steps", d.gradient_steps, 1, 10_000)?;
+        if let Some(n) = d.max_grad_norm
+            && !(n.is_finite() && n > 0.0)
+        {
+            return err(format!(
+                "`dqn.max_grad_norm` is {n}; give a positive number (or leave it out: no clipping)"
+            ));
+        }
         range("target_every", d.target_every, 1, i64::MAX)?;
         if d.replay < d.batch {
             return err(format!(
@@ -1301,6 +1331,11 @@ impl RunConfig {
 
     /// Range and compatibility checks, each with the key and the fix.
     pub fn validate(&self) -> Result<(), ConfigError> {
+        if self.train.stop_eval.is_some() && self.eval.every == 0 {
+            return err(
+                "`train.stop_eval` stops on a periodic evaluation, but there is none: set `eval.every` too",
+            );
+        }
         let a = &self.agent;
         check_schedule_range("agent.alpha", &a.alpha, |v| v > 0.0 && v <= 1.0, "(0, 1]")?;
         check_schedule_range(

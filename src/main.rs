@@ -8,10 +8,14 @@ use std::process::ExitCode;
 use anyhow::Result;
 use clap::{CommandFactory, Parser};
 
-use cli::{BenchArgs, Cli, Command, EvalArgs, ExportArgs, RunChoice, TrainArgs};
+use cli::{
+    BenchArgs, Cli, Command, EvalArgs, ExportArgs, MergeArgs, PlotArgs, RunChoice, SweepArgs,
+    SweepCommand, TrainArgs,
+};
 use rltui::bench::{self, BenchOptions};
 use rltui::config::{self, Overrides, Source};
 use rltui::io::RunDir;
+use rltui::sweep::{self, Base, Manifest, Shard, SweepSpec};
 use rltui::{env, headless, presets, saved, train, tui};
 
 fn main() -> ExitCode {
@@ -33,8 +37,13 @@ fn run(cli: Cli) -> Result<()> {
             for name in presets::names() {
                 println!("{name:<26} {}", presets::description(name));
             }
+            for name in presets::sweep_names() {
+                println!("{name:<26} {}", presets::description(name));
+            }
             Ok(())
         }
+        Some(Command::Sweep(args)) => run_sweep(args),
+        Some(Command::Plot(args)) => run_plot(args),
         Some(Command::Export(args)) => run_export(args),
         Some(Command::Eval(args)) => run_eval(args),
         Some(Command::Envs) => {
@@ -222,6 +231,122 @@ fn load_run(
         }
         _ => None,
     })
+}
+
+fn run_sweep(args: SweepArgs) -> Result<()> {
+    if let Some(SweepCommand::Merge(m)) = args.command {
+        return run_merge(m);
+    }
+    let mut spec = match (&args.preset, &args.config) {
+        (Some(name), None) => match sweep::from_preset(name) {
+            Some(spec) => spec?,
+            None => {
+                if presets::find(name).is_none() {
+                    // Let the config loader name the closest preset.
+                    config::load(Source::Preset(name), &Overrides::default())?;
+                }
+                SweepSpec {
+                    name: format!("{name}-sweep"),
+                    base: Base::Preset(name.clone()),
+                    sets: vec![],
+                    episodes: None,
+                    axes: vec![],
+                    seeds: 1,
+                    first_seed: 0,
+                }
+            }
+        },
+        (None, Some(path)) => SweepSpec {
+            name: format!(
+                "{}-sweep",
+                path.file_stem()
+                    .map_or("config".into(), |s| s.to_string_lossy())
+            ),
+            base: Base::Config(path.clone()),
+            sets: vec![],
+            episodes: None,
+            axes: vec![],
+            seeds: 1,
+            first_seed: 0,
+        },
+        _ => anyhow::bail!(
+            "say what to sweep: --preset NAME (a sweep preset such as cartpole_epsilon, or a run preset with --vary KEY=V1,V2) or --config FILE with --vary"
+        ),
+    };
+    spec.sets.extend(args.sets.iter().cloned());
+    for text in &args.vary {
+        let axis = sweep::parse_vary(text)?;
+        match spec.axes.iter_mut().find(|a| a.key == axis.key) {
+            Some(a) => *a = axis,
+            None => spec.axes.push(axis),
+        }
+    }
+    if let Some(n) = args.seeds {
+        spec.seeds = n;
+    }
+    if let Some(s) = args.seed {
+        spec.first_seed = s;
+    }
+    spec.episodes = args.episodes;
+    let shard = args.shard.as_deref().map(Shard::parse).transpose()?;
+    spec.check()?;
+    let dir = match &args.out {
+        Some(d) => d.clone(),
+        None => {
+            let name = match shard {
+                Some(s) => format!("{}-shard{}of{}", spec.name, s.k, s.n),
+                None => spec.name.clone(),
+            };
+            RunDir::default_path(&name)
+        }
+    };
+    let manifest = Manifest {
+        sweep: spec.clone(),
+        shard,
+    };
+    let jobs = args.jobs.map_or_else(
+        || std::thread::available_parallelism().map_or(1, |n| n.get()),
+        |j| j as usize,
+    );
+    let total = manifest.runs().len();
+    if total == 0 {
+        anyhow::bail!(
+            "shard {} has no runs: the grid has only {} (use fewer shards)",
+            args.shard.as_deref().unwrap_or_default(),
+            spec.run_count()
+        );
+    }
+    sweep::prepare(&manifest, &dir)?;
+    eprintln!(
+        "rltui: sweep {} · {total} runs on {jobs} threads → {}",
+        spec.name,
+        dir.display()
+    );
+    let progress = sweep::report::Progress::new(&spec, total);
+    let finished = sweep::run_sweep(&manifest, &dir, jobs, &|row, n| progress.done(row, n))?;
+    eprintln!("{}", sweep::report::describe(&finished));
+    if args.json {
+        println!("{}", sweep::report::json(&finished, &spec));
+    }
+    Ok(())
+}
+
+fn run_plot(args: PlotArgs) -> Result<()> {
+    let dirs: Vec<&std::path::Path> = args.dirs.iter().map(|d| d.as_path()).collect();
+    rltui::plot::plot(&dirs, &args.out)?;
+    eprintln!("plot: {}", args.out.display());
+    Ok(())
+}
+
+fn run_merge(args: MergeArgs) -> Result<()> {
+    let dirs: Vec<&std::path::Path> = args.dirs.iter().map(|d| d.as_path()).collect();
+    let finished = sweep::merge(&dirs, &args.out)?;
+    let spec = Manifest::read(&args.out)?.sweep;
+    eprintln!("{}", sweep::report::describe(&finished));
+    if args.json {
+        println!("{}", sweep::report::json(&finished, &spec));
+    }
+    Ok(())
 }
 
 fn run_export(args: ExportArgs) -> Result<()> {

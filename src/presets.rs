@@ -77,6 +77,42 @@ pub const PRESETS: &[(&str, &str)] = &[
     ("taxi_random", include_str!("../presets/taxi_random.toml")),
 ];
 
+/// Sweep presets (`rltui sweep --preset NAME`): a base preset, the keys varied and the
+/// seeds, in name order.
+pub const SWEEPS: &[(&str, &str)] = &[
+    (
+        "cartpole_alpha",
+        include_str!("../presets/cartpole_alpha.toml"),
+    ),
+    (
+        "cartpole_bins",
+        include_str!("../presets/cartpole_bins.toml"),
+    ),
+    (
+        "cartpole_epsilon",
+        include_str!("../presets/cartpole_epsilon.toml"),
+    ),
+    (
+        "cartpole_gamma",
+        include_str!("../presets/cartpole_gamma.toml"),
+    ),
+    ("maze_alpha", include_str!("../presets/maze_alpha.toml")),
+    ("maze_epsilon", include_str!("../presets/maze_epsilon.toml")),
+    (
+        "mountaincar_gamma_epsilon",
+        include_str!("../presets/mountaincar_gamma_epsilon.toml"),
+    ),
+];
+
+/// The TOML text of a sweep preset.
+pub fn find_sweep(name: &str) -> Option<&'static str> {
+    SWEEPS.iter().find(|(n, _)| *n == name).map(|(_, t)| *t)
+}
+
+pub fn sweep_names() -> Vec<&'static str> {
+    SWEEPS.iter().map(|(n, _)| *n).collect()
+}
+
 /// The TOML text of a preset.
 pub fn find(name: &str) -> Option<&'static str> {
     PRESETS.iter().find(|(n, _)| *n == name).map(|(_, t)| *t)
@@ -86,9 +122,10 @@ pub fn names() -> Vec<&'static str> {
     PRESETS.iter().map(|(n, _)| *n).collect()
 }
 
-/// A preset's one-line description (its `description` key).
+/// A preset's (or sweep preset's) one-line description (its `description` key).
 pub fn description(name: &str) -> String {
     find(name)
+        .or_else(|| find_sweep(name))
         .and_then(|t| t.parse::<toml::Table>().ok())
         .and_then(|t| {
             t.get("description")
@@ -113,7 +150,13 @@ mod tests {
             .map(|n| n.trim_end_matches(".toml").to_string())
             .collect();
         files.sort();
-        assert_eq!(files, names());
+        let mut all = names();
+        all.extend(sweep_names());
+        all.sort();
+        assert_eq!(files, all);
+        let mut sorted = sweep_names();
+        sorted.sort();
+        assert_eq!(sorted, sweep_names(), "SWEEPS in name order");
         for name in names() {
             let c = load(Source::Preset(name), &Overrides::default())
                 .unwrap_or_else(|e| panic!("preset {name}: {e}"));

@@ -34,10 +34,20 @@ pub struct DqnParams {
     pub warmup: u64,
     /// Steps between updates.
     pub train_every: u64,
+    /// Minibatch updates each time.
+    #[serde(default = "one")]
+    pub gradient_steps: u64,
+    /// Global gradient norm clipped to, if any.
+    #[serde(default)]
+    pub max_grad_norm: Option<f32>,
     pub target_every: u64,
     pub target_unit: Period,
     pub loss: Loss,
     pub gamma: f64,
+}
+
+fn one() -> u64 {
+    1
 }
 
 /// The last `capacity` transitions, overwritten oldest first.
@@ -250,7 +260,9 @@ impl Dqn {
             && self.replay.len() >= p.batch
         {
             self.adam.lr = explore.alpha as f32;
-            loss = Some(self.learn(rng));
+            let n = self.params.gradient_steps.max(1);
+            let total: f64 = (0..n).map(|_| self.learn(rng)).sum();
+            loss = Some(total / n as f64);
         }
         if self.params.target_unit == Period::Steps
             && self.steps.is_multiple_of(self.params.target_every.max(1))
@@ -313,6 +325,9 @@ impl Dqn {
             w.d_out[row * n_actions + a] = g / b as f32;
         }
         self.online.backward(&mut w.tape, &w.d_out, &mut w.grads);
+        if let Some(max) = self.params.max_grad_norm {
+            w.grads.clip_norm(max);
+        }
         self.adam.step(&mut self.online, &w.grads);
         self.updates += 1;
         loss / b as f64

@@ -30,6 +30,22 @@ pub struct Grads {
     b: Vec<Vec<f32>>,
 }
 
+impl Grads {
+    /// Scales the gradients down to global norm `max` when longer, as PyTorch's
+    /// `clip_grad_norm_` does (with its 1e-6 guard); gives the norm before clipping.
+    pub fn clip_norm(&mut self, max: f32) -> f32 {
+        let all = || self.w.iter().chain(&self.b).flatten();
+        let norm = all().map(|g| g * g).sum::<f32>().sqrt();
+        let coef = max / (norm + 1e-6);
+        if coef < 1.0 {
+            for g in self.w.iter_mut().chain(self.b.iter_mut()).flatten() {
+                *g *= coef;
+            }
+        }
+        norm
+    }
+}
+
 /// Activations kept from a forward pass for the backward one.
 #[derive(Clone, Debug, Default)]
 pub struct Tape {
@@ -341,6 +357,20 @@ mod tests {
                 "layer {li} weight {wi}: {numeric} vs {analytic}"
             );
         }
+    }
+
+    #[test]
+    fn clipping_scales_the_global_norm_down_and_leaves_short_gradients_alone() {
+        let mut g = Grads {
+            w: vec![vec![3.0, 0.0], vec![0.0]],
+            b: vec![vec![4.0], vec![0.0]],
+        };
+        assert_eq!(g.clip_norm(10.0), 5.0);
+        assert_eq!(g.w[0], [3.0, 0.0], "norm 5 is within 10");
+        assert_eq!(g.clip_norm(1.0), 5.0);
+        let after = g.clip_norm(100.0);
+        assert!((after - 1.0).abs() < 1e-5, "{after}");
+        assert!((g.w[0][0] - 0.6).abs() < 1e-6 && (g.b[0][0] - 0.8).abs() < 1e-6);
     }
 
     #[test]

@@ -8,5 +8,5 @@ pub mod table_file;
 mod timestamp;
 
 pub use atomic::write_atomic;
-pub use run_dir::{FileLengths, MetricsRow, RunDir};
+pub use run_dir::{FileLengths, MetricsRow, RunDir, read_metrics};
 pub use timestamp::utc_stamp;

@@ -160,33 +160,7 @@ impl RunDir {
     /// return mean, min, max, mean length, success, epsilon and alpha of each window.
     pub fn metrics_rows(&mut self) -> Result<Vec<MetricsRow>> {
         self.flush()?;
-        let p = self.path.join("metrics.csv");
-        let text =
-            fs::read_to_string(&p).with_context(|| format!("cannot read {}", p.display()))?;
-        let num = |f: Option<&str>| f.and_then(|v| v.parse::<f64>().ok());
-        Ok(text
-            .lines()
-            .skip(1)
-            .filter_map(|line| {
-                let mut f = line.split(',');
-                Some(MetricsRow {
-                    episode: f.next()?.parse().ok()?,
-                    steps: f.next()?.parse().ok()?,
-                    ret: num(f.next())?,
-                    ret_min: num(f.next())?,
-                    ret_max: num(f.next())?,
-                    length: num(f.next())?,
-                    success: num(f.next())?,
-                    epsilon: num(f.next())?,
-                    alpha: num(f.next())?,
-                    eval_return: num(f.next()),
-                    eval_success: num(f.next()),
-                    q_rmse: num(f.next()),
-                    loss: num(f.next()),
-                    wall_s: num(f.next()).unwrap_or(0.0),
-                })
-            })
-            .collect())
+        read_metrics(&self.path.join("metrics.csv"))
     }
 
     /// Flushes the streamed files and says how long they are.
@@ -309,6 +283,40 @@ impl RunDir {
     pub fn write_summary(&self, json: &str) -> Result<()> {
         write_atomic(&self.path.join("summary.json"), json.as_bytes())
     }
+}
+
+/// The complete rows of a `metrics.csv` (one another process may still be writing: a last
+/// line without its newline is left for the next read).
+pub fn read_metrics(path: &Path) -> Result<Vec<MetricsRow>> {
+    let text =
+        fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let complete = text.rfind('\n').map_or("", |end| &text[..end]);
+    Ok(complete
+        .lines()
+        .skip(1)
+        .filter_map(parse_metrics_line)
+        .collect())
+}
+
+fn parse_metrics_line(line: &str) -> Option<MetricsRow> {
+    let num = |f: Option<&str>| f.and_then(|v| v.parse::<f64>().ok());
+    let mut f = line.split(',');
+    Some(MetricsRow {
+        episode: f.next()?.parse().ok()?,
+        steps: f.next()?.parse().ok()?,
+        ret: num(f.next())?,
+        ret_min: num(f.next())?,
+        ret_max: num(f.next())?,
+        length: num(f.next())?,
+        success: num(f.next())?,
+        epsilon: num(f.next())?,
+        alpha: num(f.next())?,
+        eval_return: num(f.next()),
+        eval_success: num(f.next()),
+        q_rmse: num(f.next()),
+        loss: num(f.next()),
+        wall_s: num(f.next()).unwrap_or(0.0),
+    })
 }
 
 #[cfg(test)]

@@ -84,6 +84,8 @@ fn build_dqn(config: &RunConfig, spec: &crate::env::EnvSpec, rng: &mut Rng) -> R
         replay: d.replay as usize,
         warmup: d.warmup as u64,
         train_every: d.train_every as u64,
+        gradient_steps: d.gradient_steps as u64,
+        max_grad_norm: d.max_grad_norm.map(|n| n as f32),
         target_every: d.target_every as u64,
         target_unit: d.target_unit,
         loss: d.loss,

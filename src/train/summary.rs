@@ -18,7 +18,7 @@ pub struct Summary {
     pub wall_s: f64,
     pub steps_per_s: f64,
     pub train_mean_return_last100: Option<f64>,
-    /// Why training ended: `budget`, `stop_mean`, `quit` or `planned`.
+    /// Why training ended: `budget`, `stop_mean`, `stop_eval`, `quit` or `planned`.
     pub stopped: String,
     pub eval: Option<EvalResult>,
     /// Wall time of the final evaluation (with `eval.steps`, the figure a loop that times

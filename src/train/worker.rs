@@ -1100,6 +1100,12 @@ impl Trainer {
             self.started.elapsed().as_secs_f64(),
         )?;
         self.pending_eval = Some((result.mean_return, result.success_rate, q_rmse));
+        if let Some(target) = self.config.train.stop_eval
+            && self.stopped.is_none()
+            && result.mean_return >= target
+        {
+            self.stopped = Some("stop_eval");
+        }
         let _ = self.events.try_send(Event::Evaluated(EvalPoint {
             episode: self.episodes,
             steps: self.steps,

@@ -1,0 +1,151 @@
+//! Drawing a [`Figure`] with plotters, on any backend: SVG text or a PNG bitmap.
+
+use anyhow::{Result, anyhow};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use super::curves::{Curve, Figure};
+
+/// Tableau's ten colours: distinct, and readable printed in a report.
+const COLORS: [RGBColor; 10] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+];
+const EPSILON_COLOR: RGBColor = RGBColor(110, 110, 110);
+
+fn color(i: usize) -> RGBColor {
+    COLORS[i % COLORS.len()]
+}
+
+fn range(curves: &[&Curve]) -> (f64, f64, f64, f64) {
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for c in curves {
+        for &x in &c.x {
+            x0 = x0.min(x);
+            x1 = x1.max(x);
+        }
+        let band = c.band.iter().flat_map(|(lo, hi)| lo.iter().chain(hi));
+        for &y in c.y.iter().chain(band).filter(|y| y.is_finite()) {
+            y0 = y0.min(y);
+            y1 = y1.max(y);
+        }
+    }
+    if x1 <= x0 {
+        x1 = x0 + 1.0;
+    }
+    if y1 <= y0 {
+        (y0, y1) = (y0 - 1.0, y0 + 1.0);
+    }
+    let pad = (y1 - y0) * 0.04;
+    (x0, x1, y0 - pad, y1 + pad)
+}
+
+fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
+    anyhow!("cannot draw the plot: {e:?}")
+}
+
+/// Draws the figure filling `root`.
+pub fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(err)?;
+    let mut all: Vec<&Curve> = fig.curves.iter().collect();
+    all.extend(fig.raw.iter());
+    let (x0, x1, y0, y1) = range(&all);
+    let mut builder = ChartBuilder::on(root);
+    builder
+        .caption(&fig.title, ("sans-serif", 26))
+        .margin(16)
+        .x_label_area_size(48)
+        .y_label_area_size(72);
+    if fig.epsilon.is_some() {
+        builder.right_y_label_area_size(64);
+    }
+    let mut chart = builder
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(err)?
+        .set_secondary_coord(x0..x1, 0.0..1.05);
+    let y_decimals = if y1 - y0 >= 20.0 { 0 } else { 2 };
+    chart
+        .configure_mesh()
+        .x_label_formatter(&|x| format!("{x:.0}"))
+        .y_label_formatter(&|y| format!("{y:.*}", y_decimals))
+        .x_desc("episode")
+        .y_desc("return")
+        .label_style(("sans-serif", 16))
+        .axis_desc_style(("sans-serif", 20))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(err)?;
+    for (i, c) in fig.curves.iter().enumerate() {
+        if let Some((lo, hi)) = &c.band {
+            let mut outline: Vec<(f64, f64)> =
+                c.x.iter().copied().zip(lo.iter().copied()).collect();
+            outline.extend(c.x.iter().copied().zip(hi.iter().copied()).rev());
+            chart
+                .draw_series(std::iter::once(Polygon::new(
+                    outline,
+                    color(i).mix(0.18).filled(),
+                )))
+                .map_err(err)?;
+        }
+    }
+    if let Some(raw) = &fig.raw {
+        chart
+            .draw_series(LineSeries::new(
+                raw.x.iter().copied().zip(raw.y.iter().copied()),
+                color(0).mix(0.3).stroke_width(1),
+            ))
+            .map_err(err)?
+            .label(&raw.label)
+            .legend(|(x, y)| PathElement::new([(x, y), (x + 24, y)], color(0).mix(0.3)));
+    }
+    for (i, c) in fig.curves.iter().enumerate() {
+        let style = color(i).stroke_width(3);
+        chart
+            .draw_series(LineSeries::new(
+                c.x.iter().copied().zip(c.y.iter().copied()),
+                style,
+            ))
+            .map_err(err)?
+            .label(&c.label)
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 24, y)], style));
+    }
+    if let Some(eps) = &fig.epsilon {
+        chart
+            .configure_secondary_axes()
+            .y_desc("epsilon")
+            .label_style(("sans-serif", 16))
+            .axis_desc_style(("sans-serif", 20))
+            .draw()
+            .map_err(err)?;
+        let style = EPSILON_COLOR.stroke_width(2);
+        chart
+            .draw_secondary_series(LineSeries::new(
+                eps.x.iter().copied().zip(eps.y.iter().copied()),
+                style,
+            ))
+            .map_err(err)?
+            .label("epsilon (right axis)")
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 24, y)], style));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerRight)
+        .label_font(("sans-serif", 16))
+        .background_style(WHITE.mix(0.85))
+        .border_style(RGBColor(180, 180, 180))
+        .draw()
+        .map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}

@@ -1,0 +1,108 @@
+//! `rltui plot`: learning curves of run and sweep folders as SVG or PNG images for reports.
+
+mod curves;
+mod draw;
+
+use std::path::Path;
+use std::sync::Once;
+
+use anyhow::{Context, Result, bail};
+use plotters::prelude::*;
+
+pub use curves::{Curve, Figure, run_figure, runs_figure, smooth, sweep_figure};
+
+use crate::io::write_atomic;
+
+/// Report size: readable on a page at full width.
+const SIZE: (u32, u32) = (1200, 750);
+/// Text is laid out (and in a PNG drawn) with this font (DejaVu Sans, its licence beside it), so an
+/// image never depends on the fonts a machine has.
+const FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
+
+fn register_font() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        // The bytes are a valid TrueType font checked in a test; a failure here would only
+        // leave text undrawn.
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    });
+}
+
+/// The figure for the folders given: one run (its band and epsilon), one sweep (a curve per
+/// grid point), or several runs (a curve each).
+pub fn figure(dirs: &[&Path]) -> Result<Figure> {
+    match dirs {
+        [] => bail!("give a run or sweep folder to plot: rltui plot DIR -o FILE.svg"),
+        [one] if crate::sweep::is_sweep_dir(one) => sweep_figure(one),
+        [one] => run_figure(one),
+        many => {
+            if let Some(s) = many.iter().find(|d| crate::sweep::is_sweep_dir(d)) {
+                bail!(
+                    "{} is a sweep folder; plot one sweep at a time (or several run folders together)",
+                    s.display()
+                );
+            }
+            runs_figure(many)
+        }
+    }
+}
+
+/// Writes the figure of `dirs` to `out`, as SVG or PNG by its extension, replacing the file
+/// only once the image is complete.
+pub fn plot(dirs: &[&Path], out: &Path) -> Result<()> {
+    let ext = out
+        .extension()
+        .map(|e| e.to_string_lossy().to_lowercase())
+        .unwrap_or_default();
+    if ext != "svg" && ext != "png" {
+        bail!(
+            "cannot tell the image format of {}; end the file name in .svg or .png",
+            out.display()
+        );
+    }
+    let fig = figure(dirs)?;
+    // Both backends lay text out with the font's metrics.
+    register_font();
+    if ext == "svg" {
+        let mut text = String::new();
+        {
+            let root = SVGBackend::with_string(&mut text, SIZE).into_drawing_area();
+            draw::draw(&root, &fig)?;
+        }
+        return write_atomic(out, text.as_bytes());
+    }
+    let mut rgb = vec![0u8; (SIZE.0 * SIZE.1 * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, SIZE).into_drawing_area();
+        draw::draw(&root, &fig)?;
+    }
+    let png = encode_png(&rgb, SIZE.0, SIZE.1)?;
+    write_atomic(out, &png).with_context(|| format!("cannot write {}", out.display()))
+}
+
+/// 8-bit RGB PNG in memory (plotters' own encoder writes only to a path, and the image must
+/// reach the disk whole or not at all).
+fn encode_png(rgb: &[u8], w: u32, h: u32) -> Result<Vec<u8>> {
+    let mut out = Vec::new();
+    let mut enc = png::Encoder::new(&mut out, w, h);
+    enc.set_color(png::ColorType::Rgb);
+    enc.set_depth(png::BitDepth::Eight);
+    let mut writer = enc.write_header().context("cannot encode the PNG")?;
+    writer
+        .write_image_data(rgb)
+        .context("cannot encode the PNG")?;
+    writer.finish().context("cannot encode the PNG")?;
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_vendored_font_is_a_font_and_a_png_starts_as_one() {
+        assert!(plotters::style::register_font("test-font", FontStyle::Normal, FONT).is_ok());
+        let png = encode_png(&[255; 2 * 2 * 3], 2, 2).unwrap();
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    }
+}

@@ -1,0 +1,292 @@
+//! `rltui sweep`, `sweep merge` and `plot`, run as a user runs them.
+
+mod common;
+
+use std::path::Path;
+
+use common::{rltui, stderr, stdout, temp_dir};
+
+/// A small grid: two epsilons times two seeds of a short cartpole_q.
+const GRID: &[&str] = &[
+    "sweep",
+    "--preset",
+    "cartpole_q",
+    "--vary",
+    "agent.epsilon=0.1,0.5",
+    "--vary",
+    "agent.gamma=0.9,0.99",
+    "--seeds",
+    "2",
+    "--episodes",
+    "60",
+    "--set",
+    "eval.episodes=5",
+];
+
+fn sweep(extra: &[&str], out: &Path) -> serde_json::Value {
+    let mut args: Vec<&str> = GRID.to_vec();
+    args.extend_from_slice(extra);
+    args.extend_from_slice(&["--out", out.to_str().unwrap(), "--json"]);
+    let o = rltui(&args);
+    assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+    serde_json::from_str(stdout(&o).trim()).expect("sweep JSON on stdout")
+}
+
+fn read(p: &Path) -> String {
+    std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+#[test]
+fn a_sweep_runs_its_grid_and_its_tables_do_not_depend_on_the_jobs() {
+    let dir = temp_dir("sweep-jobs");
+    let (one, two) = (dir.join("j1"), dir.join("j2"));
+    let s = sweep(&["--jobs", "1"], &one);
+    sweep(&["--jobs", "2"], &two);
+    assert_eq!(s["runs"], 8);
+    let points = s["points"].as_array().unwrap();
+    assert_eq!(points.len(), 4);
+    assert_eq!(points[0]["label"], "agent.epsilon=0.1, agent.gamma=0.9");
+    assert_eq!(points[0]["seeds"], 2);
+    assert!(points[0]["mean_eval_mean_return"].as_f64().unwrap() > 0.0);
+    for f in ["sweep.csv", "sweep_summary.csv"] {
+        assert_eq!(
+            read(&one.join(f)),
+            read(&two.join(f)),
+            "{f} differs with --jobs"
+        );
+    }
+    let table = read(&one.join("sweep.csv"));
+    let lines: Vec<&str> = table.lines().collect();
+    assert_eq!(lines.len(), 9, "{table}");
+    assert!(
+        lines[0].starts_with("index,agent.epsilon,agent.gamma,seed,"),
+        "{}",
+        lines[0]
+    );
+    // Every row names its run folder, relative to the sweep folder, and that run is whole.
+    for line in &lines[1..] {
+        let run = line.rsplit(',').next().unwrap();
+        assert!(run.starts_with("runs/"), "{line}");
+        let summary: serde_json::Value =
+            serde_json::from_str(&read(&one.join(run).join("summary.json"))).unwrap();
+        assert_eq!(summary["episodes"], 60);
+        let config = read(&one.join(run).join("config.toml"));
+        assert!(config.contains("epsilon = 0."), "{config}");
+    }
+    assert!(
+        lines[2].contains(",0.1,0.9,1,"),
+        "seed 1 of the first point: {}",
+        lines[2]
+    );
+    let summary = read(&one.join("sweep_summary.csv"));
+    assert_eq!(summary.lines().count(), 5);
+    assert!(
+        summary.starts_with(
+            "point,agent.epsilon,agent.gamma,seeds,mean_train_mean_return_last100,std_"
+        )
+    );
+}
+
+#[test]
+fn three_shards_merged_give_the_unsharded_sweep() {
+    let dir = temp_dir("sweep-shards");
+    let whole = dir.join("whole");
+    sweep(&[], &whole);
+    let shards: Vec<_> = (1..=3).map(|k| dir.join(format!("shard{k}"))).collect();
+    for (k, d) in shards.iter().enumerate() {
+        let s = sweep(&["--shard", &format!("{}/3", k + 1)], d);
+        assert!(s["runs"].as_u64().unwrap() >= 2, "{s}");
+    }
+    let merged = dir.join("merged");
+    let mut args = vec!["sweep", "merge"];
+    for d in &shards {
+        args.push(d.to_str().unwrap());
+    }
+    args.extend(["--out", merged.to_str().unwrap()]);
+    let o = rltui(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for f in ["sweep.csv", "sweep_summary.csv"] {
+        assert_eq!(read(&whole.join(f)), read(&merged.join(f)), "{f}");
+    }
+    for line in read(&merged.join("sweep.csv")).lines().skip(1) {
+        let run = line.rsplit(',').next().unwrap();
+        assert!(
+            merged.join(run).join("metrics.csv").is_file(),
+            "{run} copied"
+        );
+    }
+    // Two of three shards: the missing runs and the shard to run are named.
+    let o = rltui(&[
+        "sweep",
+        "merge",
+        shards[0].to_str().unwrap(),
+        shards[2].to_str().unwrap(),
+        "--out",
+        dir.join("partial").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(e.contains("are missing (shards 2/3)"), "{e}");
+    assert_eq!(e.trim().lines().count(), 1, "{e}");
+    assert!(
+        !dir.join("partial").exists(),
+        "nothing written for a refused merge"
+    );
+}
+
+#[test]
+fn a_sweep_preset_runs_by_name_and_plots_one_curve_per_value() {
+    let dir = temp_dir("sweep-plot");
+    let out = dir.join("eps");
+    let o = rltui(&[
+        "sweep",
+        "--preset",
+        "cartpole_epsilon",
+        "--seeds",
+        "2",
+        "--episodes",
+        "80",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("agent.epsilon=0.75"), "{e}");
+    let svg = dir.join("eps.svg");
+    let o = rltui(&["plot", out.to_str().unwrap(), "-o", svg.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = read(&svg);
+    assert!(text.starts_with("<svg"), "an SVG");
+    for v in ["0.1", "0.25", "0.5", "0.75"] {
+        assert!(
+            text.contains(&format!("agent.epsilon={v} (2 seeds)")),
+            "legend for {v}"
+        );
+    }
+    for label in ["episode", "return", "mean over seeds"] {
+        assert!(text.contains(label), "{label}");
+    }
+    // A single run: its curve and epsilon on the second axis, as a PNG.
+    let png = dir.join("run.png");
+    let run = out.join("runs/0000-epsilon=0.1-s0");
+    let o = rltui(&["plot", run.to_str().unwrap(), "-o", png.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    assert!(bytes.len() > 10_000, "a drawn image, {} bytes", bytes.len());
+}
+
+#[test]
+fn bad_sweeps_and_plots_fail_before_anything_runs_with_one_line() {
+    let dir = temp_dir("sweep-bad");
+    let never = dir.join("never");
+    let n = never.to_str().unwrap();
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &[
+                "sweep",
+                "--preset",
+                "cartpole_q",
+                "--vary",
+                "agent.alhpa=0.1,0.2",
+                "--out",
+                n,
+            ],
+            "did you mean `agent.alpha`?",
+        ),
+        (
+            &[
+                "sweep",
+                "--preset",
+                "cartpole_q",
+                "--vary",
+                "agent.alpha=0.1,2.0",
+                "--out",
+                n,
+            ],
+            "sweep point agent.alpha=2.0",
+        ),
+        (
+            &[
+                "sweep",
+                "--preset",
+                "cartpole_q",
+                "--vary",
+                "agent.alpha",
+                "--out",
+                n,
+            ],
+            "needs the form KEY=V1,V2",
+        ),
+        (
+            &["sweep", "--preset", "cartpole_q", "--out", n],
+            "nothing to vary",
+        ),
+        (
+            &[
+                "sweep",
+                "--preset",
+                "cartpole_q",
+                "--vary",
+                "agent.alpha=0.1",
+                "--seeds",
+                "0",
+                "--out",
+                n,
+            ],
+            "--seeds is 0",
+        ),
+        (
+            &[
+                "sweep",
+                "--preset",
+                "cartpole_q",
+                "--vary",
+                "agent.alpha=0.1",
+                "--shard",
+                "4/3",
+                "--out",
+                n,
+            ],
+            "--shard `4/3` is not K/N",
+        ),
+        (
+            &[
+                "sweep",
+                "--preset",
+                "cartpol_q",
+                "--vary",
+                "agent.alpha=0.1",
+                "--out",
+                n,
+            ],
+            "did you mean `cartpole_q`?",
+        ),
+        (
+            &["sweep", "--vary", "agent.alpha=0.1", "--out", n],
+            "say what to sweep",
+        ),
+        (&["sweep", "merge", n, "--out", n], "is not a sweep folder"),
+        (
+            &["--preset", "cartpole_epsilon", "--headless", "--out", n],
+            "is a sweep preset",
+        ),
+        (
+            &["plot", n, "-o", "x.svg"],
+            "neither a run folder nor a sweep folder",
+        ),
+        (
+            &["plot", n, "-o", "x.jpg"],
+            "end the file name in .svg or .png",
+        ),
+    ];
+    for (args, want) in cases {
+        let o = rltui(args);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {e}");
+        assert!(e.contains(want), "{args:?}: {e}");
+        assert_eq!(e.trim().lines().count(), 1, "{args:?}: {e}");
+        assert!(!e.contains("panicked"), "{args:?}: {e}");
+        assert!(!never.exists(), "{args:?} made a folder");
+    }
+}
