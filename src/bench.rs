@@ -383,3 +383,65 @@ pub fn bench_tui(preset: &str, episodes: u64, repeats: usize) -> anyhow::Result<
         frame_ms_200x60: times[times.len() / 2],
     })
 }
+
+/// A sweep timed on one thread and on `jobs`.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct SweepBench {
+    pub sweep: String,
+    pub runs: usize,
+    pub jobs: usize,
+    pub repeats: usize,
+    pub one_job_s: f64,
+    pub many_jobs_s: f64,
+    pub speedup: f64,
+}
+
+/// Runs a sweep preset `repeats` times with 1 job and with `jobs`, alternating, into
+/// temporary folders (removed after); medians of the wall times.
+pub fn bench_sweep(name: &str, jobs: usize, repeats: usize) -> anyhow::Result<SweepBench> {
+    let spec = match crate::sweep::from_preset(name) {
+        Some(spec) => spec?,
+        None => anyhow::bail!(
+            "unknown sweep preset `{name}`; sweep presets: {}",
+            crate::presets::sweep_names().join(", ")
+        ),
+    };
+    spec.check()?;
+    let manifest = crate::sweep::Manifest {
+        sweep: spec.clone(),
+        shard: None,
+    };
+    let base = std::env::temp_dir().join(format!("rltui-bench-sweep-{}", std::process::id()));
+    let mut times: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
+    let mut runs = 0;
+    let result = (|| -> anyhow::Result<()> {
+        for r in 0..repeats {
+            for (slot, j) in [1, jobs].into_iter().enumerate() {
+                let dir = base.join(format!("{r}-{j}"));
+                crate::sweep::prepare(&manifest, &dir)?;
+                let started = Instant::now();
+                let f = crate::sweep::run_sweep(&manifest, &dir, j, &|_, _| {})?;
+                times[slot].push(started.elapsed().as_secs_f64());
+                runs = f.rows.len();
+                let _ = std::fs::remove_dir_all(&dir);
+            }
+        }
+        Ok(())
+    })();
+    let _ = std::fs::remove_dir_all(&base);
+    result?;
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let (one, many) = (median(&mut times[0]), median(&mut times[1]));
+    Ok(SweepBench {
+        sweep: name.to_string(),
+        runs,
+        jobs,
+        repeats,
+        one_job_s: one,
+        many_jobs_s: many,
+        speedup: one / many,
+    })
+}

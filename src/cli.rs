@@ -197,6 +197,9 @@ pub struct BenchArgs {
     /// Measure training with the screen attached (on a test backend) against headless
     #[arg(long, conflicts_with = "train")]
     pub tui: bool,
+    /// Time a sweep preset on 1 thread and on every core (repeated, medians)
+    #[arg(long, value_name = "SWEEP", conflicts_with_all = ["train", "tui"])]
+    pub sweep: Option<String>,
     /// Presets to train with --train or --tui (repeatable)
     #[arg(long = "preset", value_name = "NAME")]
     pub presets: Vec<String>,

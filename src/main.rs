@@ -394,6 +394,19 @@ fn run_eval(args: EvalArgs) -> Result<()> {
 }
 
 fn run_bench(args: BenchArgs) -> Result<()> {
+    if let Some(name) = &args.sweep {
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let r = bench::bench_sweep(name, cores.max(2), (args.repeats as usize).clamp(1, 5))?;
+        if args.json {
+            println!("{}", serde_json::to_string(&r)?);
+        } else {
+            println!(
+                "sweep {}: {} runs · 1 job {:.2} s · {} jobs {:.2} s · speed-up {:.2}x (medians of {})",
+                r.sweep, r.runs, r.one_job_s, r.jobs, r.many_jobs_s, r.speedup, r.repeats
+            );
+        }
+        return Ok(());
+    }
     if args.train {
         return run_train_bench(args);
     }
