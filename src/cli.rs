@@ -35,6 +35,15 @@ pub enum Command {
     Sweep(SweepArgs),
     /// Draw the learning curves of run or sweep folders as an SVG or PNG image
     Plot(PlotArgs),
+    /// Watch run or sweep folders other processes write, following them as they grow
+    Watch(WatchArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct WatchArgs {
+    /// Run folders or sweep folders
+    #[arg(required = true)]
+    pub dirs: Vec<std::path::PathBuf>,
 }
 
 #[derive(Debug, Args)]

@@ -17,3 +17,4 @@ pub mod schedule;
 pub mod sweep;
 pub mod train;
 pub mod tui;
+pub mod watch;

@@ -10,7 +10,7 @@ use clap::{CommandFactory, Parser};
 
 use cli::{
     BenchArgs, Cli, Command, EvalArgs, ExportArgs, MergeArgs, PlotArgs, RunChoice, SweepArgs,
-    SweepCommand, TrainArgs,
+    SweepCommand, TrainArgs, WatchArgs,
 };
 use rltui::bench::{self, BenchOptions};
 use rltui::config::{self, Overrides, Source};
@@ -44,6 +44,7 @@ fn run(cli: Cli) -> Result<()> {
         }
         Some(Command::Sweep(args)) => run_sweep(args),
         Some(Command::Plot(args)) => run_plot(args),
+        Some(Command::Watch(args)) => run_watch(args),
         Some(Command::Export(args)) => run_export(args),
         Some(Command::Eval(args)) => run_eval(args),
         Some(Command::Envs) => {
@@ -322,8 +323,12 @@ fn run_sweep(args: SweepArgs) -> Result<()> {
         spec.name,
         dir.display()
     );
-    let progress = sweep::report::Progress::new(&spec, total);
-    let finished = sweep::run_sweep(&manifest, &dir, jobs, &|row, n| progress.done(row, n))?;
+    let finished = if args.headless || !std::io::stdout().is_terminal() {
+        let progress = sweep::report::Progress::new(&spec, total);
+        sweep::run_sweep(&manifest, &dir, jobs, &|row, n| progress.done(row, n))?
+    } else {
+        sweep_on_screen(&manifest, &dir, jobs)?
+    };
     eprintln!("{}", sweep::report::describe(&finished));
     if args.json {
         println!("{}", sweep::report::json(&finished, &spec));
@@ -331,11 +336,56 @@ fn run_sweep(args: SweepArgs) -> Result<()> {
     Ok(())
 }
 
+fn run_watch(args: WatchArgs) -> Result<()> {
+    rltui::watch::run(rltui::watch::screen_for(&args.dirs)?, None)
+}
+
 fn run_plot(args: PlotArgs) -> Result<()> {
     let dirs: Vec<&std::path::Path> = args.dirs.iter().map(|d| d.as_path()).collect();
     rltui::plot::plot(&dirs, &args.out)?;
     eprintln!("plot: {}", args.out.display());
     Ok(())
+}
+
+/// Runs the sweep on its own threads while the screen follows its folder; leaving the screen
+/// early lets the sweep finish with progress lines on stderr.
+fn sweep_on_screen(
+    manifest: &Manifest,
+    dir: &std::path::Path,
+    jobs: usize,
+) -> Result<sweep::Finished> {
+    let (tx, rx) = crossbeam_channel::unbounded();
+    let (m, d) = (manifest.clone(), dir.to_path_buf());
+    let total = manifest.runs().len();
+    let left = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let left_in_thread = left.clone();
+    let sweeper = std::thread::spawn(move || {
+        let progress = sweep::report::Progress::new(&m.sweep, total);
+        let result = sweep::run_sweep(&m, &d, jobs, &|row, n| {
+            if left_in_thread.load(std::sync::atomic::Ordering::Relaxed) {
+                progress.done(row, n);
+            }
+        });
+        let _ = tx.send(match &result {
+            Ok(f) => format!(
+                "finished: {} runs in {:.1} s · q leaves",
+                f.rows.len(),
+                f.wall_s
+            ),
+            Err(e) => format!("failed: {e:#}"),
+        });
+        result
+    });
+    let shown = rltui::watch::run(Box::new(rltui::watch::SweepWatch::of_sweep(dir)?), Some(rx));
+    left.store(true, std::sync::atomic::Ordering::Relaxed);
+    if !sweeper.is_finished() {
+        eprintln!("rltui: the sweep goes on without the screen (ctrl-c stops it)");
+    }
+    let finished = sweeper
+        .join()
+        .map_err(|_| anyhow::anyhow!("the sweep stopped on a panic"))??;
+    shown?;
+    Ok(finished)
 }
 
 fn run_merge(args: MergeArgs) -> Result<()> {

@@ -174,3 +174,93 @@ fn a_person_pauses_changes_alpha_saves_and_quits() {
     assert!(events.contains(&format!("{quit_at},")), "{events}");
     assert!(events.contains(",resume,episode,"), "{events}");
 }
+
+/// `rltui watch` follows a run another process is still writing: its curve grows on screen,
+/// keys that would steer it say why they do nothing, and q leaves the trainer running.
+#[test]
+fn watch_follows_a_run_a_headless_process_is_writing() {
+    if Command::new("tmux").arg("-V").output().is_err() {
+        println!("skipped: tmux is not installed (the CI script installs it)");
+        return;
+    }
+    let dir = common::temp_dir("tmux_watch").join("run");
+    let mut trainer = Command::new(env!("CARGO_BIN_EXE_rltui"))
+        .args([
+            "--preset",
+            "mountaincar_q",
+            "--episodes",
+            "5000000",
+            "--headless",
+            "--out",
+            dir.to_str().unwrap(),
+        ])
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("start the headless trainer");
+    let s = start(
+        format!("rltui-watch-{}", std::process::id()),
+        &format!("watch {}", dir.display()),
+    );
+    // The header names the run once its config.toml is there (it may not be at first).
+    let first = wait_for(&s, "mountaincar_q · Q-learning", 30);
+    assert!(first.contains("RUNNING"), "{first}");
+    let count = |text: &str| -> u64 {
+        episode_counter(text)
+            .split('/')
+            .next()
+            .unwrap_or_default()
+            .parse()
+            .unwrap_or(0)
+    };
+    let a = count(&first);
+    std::thread::sleep(Duration::from_millis(2500));
+    let later = screen(&s);
+    let b = count(&later);
+    assert!(
+        b > a,
+        "the watched curve grows: episode {a} then {b}\n{later}"
+    );
+    tmux(&["send-keys", "-t", &s.0, "Space"]);
+    wait_for(&s, "keys that steer it do nothing here", 10);
+    tmux(&["send-keys", "-t", &s.0, "q"]);
+    wait_for(&s, "EXIT=0", 10);
+    assert!(
+        trainer.try_wait().unwrap().is_none(),
+        "leaving the watch leaves the trainer running"
+    );
+    let _ = trainer.kill();
+    let _ = trainer.wait();
+}
+
+/// `rltui sweep` on a terminal shows the table of runs live; enter opens one, esc returns.
+#[test]
+fn a_sweep_on_the_screen_lists_its_runs_and_opens_one() {
+    if Command::new("tmux").arg("-V").output().is_err() {
+        println!("skipped: tmux is not installed (the CI script installs it)");
+        return;
+    }
+    let dir = common::temp_dir("tmux_sweep").join("sweep");
+    let s = start(
+        format!("rltui-sweep-{}", std::process::id()),
+        &format!(
+            "sweep --preset cartpole_epsilon --seeds 1 --episodes 300 --out {}",
+            dir.display()
+        ),
+    );
+    wait_for(&s, "finished: 4 runs", 60);
+    // The folders are read a few times a second: every run shows as done soon after.
+    let table = wait_for(&s, "3    agent.epsilon 0    done", 10);
+    assert!(
+        table.contains("0    agent.epsilon 0    done     300"),
+        "{table}"
+    );
+    tmux(&["send-keys", "-t", &s.0, "Down", "Enter"]);
+    let run = wait_for(&s, "DONE", 10);
+    assert!(run.contains("cartpole_q"), "{run}");
+    tmux(&["send-keys", "-t", &s.0, "Escape"]);
+    wait_for(&s, "runs ", 10);
+    tmux(&["send-keys", "-t", &s.0, "q"]);
+    let end = wait_for(&s, "EXIT=", 10);
+    assert!(end.contains("EXIT=0"), "{end}");
+    assert!(dir.join("sweep.csv").is_file());
+}

@@ -8,5 +8,7 @@ pub mod table_file;
 mod timestamp;
 
 pub use atomic::write_atomic;
-pub use run_dir::{FileLengths, MetricsRow, RunDir, read_metrics};
+pub use run_dir::{
+    FileLengths, METRICS_HEADER, MetricsRow, RunDir, parse_metrics_line, read_metrics,
+};
 pub use timestamp::utc_stamp;

@@ -298,7 +298,8 @@ pub fn read_metrics(path: &Path) -> Result<Vec<MetricsRow>> {
         .collect())
 }
 
-fn parse_metrics_line(line: &str) -> Option<MetricsRow> {
+/// One `metrics.csv` line, or `None` for anything else (a header, a torn line).
+pub fn parse_metrics_line(line: &str) -> Option<MetricsRow> {
     let num = |f: Option<&str>| f.and_then(|v| v.parse::<f64>().ok());
     let mut f = line.split(',');
     Some(MetricsRow {

@@ -143,6 +143,27 @@ pub struct PastWindow {
     pub loss: Option<f64>,
 }
 
+impl PastWindow {
+    /// A `metrics.csv` row as a window, the row before it ending at episode `before`.
+    pub fn from_row(r: &crate::io::MetricsRow, before: u64) -> PastWindow {
+        let n = r.episode.saturating_sub(before).max(1);
+        PastWindow {
+            episode: r.episode,
+            chunk: Chunk {
+                episodes: n,
+                ret_sum: r.ret * n as f64,
+                ret_min: r.ret_min,
+                ret_max: r.ret_max,
+                len_sum: r.length * n as f64,
+                successes: (r.success * n as f64).round() as u64,
+            },
+            epsilon: r.epsilon,
+            alpha: r.alpha,
+            loss: r.loss,
+        }
+    }
+}
+
 #[derive(Clone, Debug)]
 pub enum Event {
     Started(Box<RunInfo>),

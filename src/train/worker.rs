@@ -36,6 +36,8 @@ use crate::schedule::Schedule;
 const CHECK_EVERY_EPISODES: u64 = 64;
 /// Steps after which an episode is interrupted for the same look (long episodes).
 const CHECK_EVERY_STEPS: u64 = 1 << 18;
+/// The run folder's streamed files reach the disk at least this often.
+const FLUSH_PERIOD: Duration = Duration::from_secs(1);
 /// Progress events at most this often.
 const PROGRESS_PERIOD: Duration = Duration::from_millis(40);
 /// A replayed episode keeps at most this many frames (fewer without a time limit, where an
@@ -232,6 +234,7 @@ struct Trainer {
     train_time: Duration,
     segment: Instant,
     last_progress: Instant,
+    last_flush: Instant,
     since_check: (u64, u64),
     paused: bool,
     step_once: bool,
@@ -337,6 +340,7 @@ impl Trainer {
             train_time: Duration::ZERO,
             segment: now,
             last_progress: now,
+            last_flush: now,
             since_check: (0, 0),
             paused: false,
             step_once: false,
@@ -412,22 +416,9 @@ impl Trainer {
             .metrics_rows()?
             .into_iter()
             .map(|r| {
-                let n = r.episode.saturating_sub(last).max(1);
+                let w = super::PastWindow::from_row(&r, last);
                 last = r.episode;
-                super::PastWindow {
-                    episode: r.episode,
-                    chunk: Chunk {
-                        episodes: n,
-                        ret_sum: r.ret * n as f64,
-                        ret_min: r.ret_min,
-                        ret_max: r.ret_max,
-                        len_sum: r.length * n as f64,
-                        successes: (r.success * n as f64).round() as u64,
-                    },
-                    epsilon: r.epsilon,
-                    alpha: r.alpha,
-                    loss: r.loss,
-                }
+                w
             })
             .collect())
     }
@@ -808,6 +799,12 @@ impl Trainer {
             || self.check_every < CHECK_EVERY_EPISODES
         {
             self.send_progress(false);
+        }
+        // Whoever follows the folder from outside (`rltui watch`, another machine) sees the
+        // rows within a second, not when a buffer happens to fill.
+        if now.duration_since(self.last_flush) >= FLUSH_PERIOD {
+            self.run.flush()?;
+            self.last_flush = now;
         }
         loop {
             let waiting = self.paused && !self.step_once && !mid_episode && self.stopped.is_none();

@@ -80,6 +80,8 @@ pub struct App {
     replay_pending: bool,
     idle_since: u64,
     export_next: usize,
+    /// Following a run another process trains (`rltui watch`): nothing here steers it.
+    pub watching: bool,
 }
 
 impl Default for App {
@@ -110,11 +112,21 @@ impl Default for App {
             replay_pending: false,
             idle_since: 0,
             export_next: 0,
+            watching: false,
         }
     }
 }
 
 impl App {
+    /// An app over a run another process trains: it draws, it does not steer.
+    pub fn watching(status: String) -> App {
+        App {
+            watching: true,
+            status,
+            ..App::default()
+        }
+    }
+
     pub fn state(&self) -> RunState {
         if self.finished.is_some() || self.failed.is_some() {
             RunState::Done
@@ -133,7 +145,7 @@ impl App {
 
     /// Whether the loop can end: the worker has finished after a quit (or on its own).
     pub fn should_exit(&self) -> bool {
-        self.quitting && (self.finished.is_some() || self.failed.is_some())
+        self.quitting && (self.watching || self.finished.is_some() || self.failed.is_some())
     }
 
     /// The panel's lines: the run's parameters (`None` is the budget, always last).
@@ -423,6 +435,23 @@ impl App {
         let Some(act) = act else {
             return vec![];
         };
+        let steers = matches!(
+            act,
+            Action::TogglePause
+                | Action::StepEpisode
+                | Action::Increase
+                | Action::Decrease
+                | Action::Edit
+                | Action::Save
+                | Action::Export
+                | Action::Replay
+        );
+        if self.watching && steers {
+            self.status =
+                "watching: another process trains this run, so keys that steer it do nothing here"
+                    .into();
+            return vec![];
+        }
         match act {
             Action::TogglePause => match self.state() {
                 RunState::Paused => {

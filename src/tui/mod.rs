@@ -54,7 +54,7 @@ pub fn watch(start: impl FnOnce() -> Result<train::Handle>) -> Result<Summary> {
 }
 
 /// Reads terminal events on their own thread, so the loop can `select!` over them.
-fn spawn_input(stop: Arc<AtomicBool>) -> Receiver<TermEvent> {
+pub(crate) fn spawn_input(stop: Arc<AtomicBool>) -> Receiver<TermEvent> {
     let (tx, rx) = unbounded();
     std::thread::spawn(move || {
         while !stop.load(Ordering::Relaxed) {

@@ -1,0 +1,329 @@
+//! Following a run folder another process writes: its `config.toml`, the rows `metrics.csv`
+//! gains, and `summary.json` and the Q-table once it ends, turned into the same events a
+//! worker sends, so the screen draws a watched run as it draws its own.
+
+use std::io::{Read, Seek, SeekFrom};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use anyhow::{Context, Result};
+
+use crate::agent::QTable;
+use crate::config::{self, Overrides, RunConfig, Source};
+use crate::io::{MetricsRow, parse_metrics_line};
+use crate::param::Param;
+use crate::train::stats::Chunk;
+use crate::train::{
+    Budget, Event, ParamSlot, PastWindow, Progress, RunInfo, RunState, StateMap, Summary,
+};
+
+/// Where a followed run stands.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Status {
+    /// No `config.toml` yet.
+    Waiting,
+    Running,
+    Done,
+}
+
+/// Reads a run folder incrementally: each poll takes only what was appended since the last.
+#[derive(Debug)]
+pub struct Follower {
+    dir: PathBuf,
+    config: Option<RunConfig>,
+    /// Bytes of `metrics.csv` consumed (whole lines only).
+    offset: u64,
+    rows: Vec<MetricsRow>,
+    summary: Option<Summary>,
+    status: Status,
+}
+
+impl Follower {
+    pub fn new(dir: &Path) -> Follower {
+        Follower {
+            dir: dir.to_path_buf(),
+            config: None,
+            offset: 0,
+            rows: Vec::new(),
+            summary: None,
+            status: Status::Waiting,
+        }
+    }
+
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    pub fn status(&self) -> Status {
+        self.status
+    }
+
+    /// Every row read so far.
+    pub fn rows(&self) -> &[MetricsRow] {
+        &self.rows
+    }
+
+    pub fn summary(&self) -> Option<&Summary> {
+        self.summary.as_ref()
+    }
+
+    pub fn config(&self) -> Option<&RunConfig> {
+        self.config.as_ref()
+    }
+
+    /// The mean return of the last 100 episodes read (windows weighted by their episodes).
+    pub fn mean_last100(&self) -> Option<f64> {
+        let (mut sum, mut n, mut prev) = (0.0, 0u64, None::<u64>);
+        for (i, r) in self.rows.iter().enumerate().rev() {
+            let before = self.rows.get(i.wrapping_sub(1)).map_or(0, |p| p.episode);
+            let eps = r.episode.saturating_sub(before).max(1);
+            let take = eps.min(100 - n);
+            sum += r.ret * take as f64;
+            n += take;
+            prev = Some(r.episode);
+            if n >= 100 {
+                break;
+            }
+        }
+        prev.map(|_| sum / n as f64)
+    }
+
+    /// What changed since the last poll, as worker events.
+    pub fn poll(&mut self) -> Result<Vec<Event>> {
+        let mut out = Vec::new();
+        if self.status == Status::Done {
+            return Ok(out);
+        }
+        if self.config.is_none() {
+            let path = self.dir.join("config.toml");
+            if !path.is_file() {
+                return Ok(out);
+            }
+            let config = config::load(Source::File(&path), &Overrides::default())
+                .with_context(|| format!("cannot read the run in {}", self.dir.display()))?;
+            let (info, frame) = run_info(&config, &self.dir)?;
+            out.push(Event::Started(Box::new(info)));
+            if let Some(view) = frame {
+                out.push(Event::Frames(vec![view]));
+            }
+            self.config = Some(config);
+            self.status = Status::Running;
+        }
+        let (before, fresh) = self.read_rows()?;
+        if !fresh.is_empty() {
+            let mut last = before;
+            out.push(Event::History(
+                fresh
+                    .iter()
+                    .map(|r| {
+                        let w = PastWindow::from_row(r, last);
+                        last = r.episode;
+                        w
+                    })
+                    .collect(),
+            ));
+        }
+        if self.summary.is_none()
+            && let Some(summary) = read_summary(&self.dir)
+        {
+            self.status = Status::Done;
+            if let Some(q) = self.read_table() {
+                out.push(Event::Snapshot(Arc::new(q)));
+            }
+            out.push(Event::Progress(self.progress(RunState::Done)));
+            out.push(Event::Finished(Box::new(summary.clone())));
+            self.summary = Some(summary);
+            return Ok(out);
+        }
+        if !fresh.is_empty() {
+            out.push(Event::Progress(self.progress(RunState::Running)));
+        }
+        Ok(out)
+    }
+
+    /// The whole lines appended to `metrics.csv` since the last read, with the episode the
+    /// rows before them ended at.
+    fn read_rows(&mut self) -> Result<(u64, Vec<MetricsRow>)> {
+        let path = self.dir.join("metrics.csv");
+        let Ok(mut file) = std::fs::File::open(&path) else {
+            return Ok((0, Vec::new()));
+        };
+        let len = file.metadata().map(|m| m.len()).unwrap_or(0);
+        if len < self.offset {
+            // Cut back (a resumed run rewinds to its checkpoint): read it again.
+            self.offset = 0;
+            self.rows.clear();
+        }
+        file.seek(SeekFrom::Start(self.offset))
+            .with_context(|| format!("cannot read {}", path.display()))?;
+        let mut text = String::new();
+        file.take(len - self.offset)
+            .read_to_string(&mut text)
+            .with_context(|| format!("cannot read {}", path.display()))?;
+        let before = self.rows.last().map_or(0, |r| r.episode);
+        let Some(end) = text.rfind('\n') else {
+            return Ok((before, Vec::new()));
+        };
+        let first_read = self.offset == 0;
+        self.offset += end as u64 + 1;
+        let fresh: Vec<MetricsRow> = text[..end]
+            .lines()
+            .skip(first_read as usize)
+            .filter_map(parse_metrics_line)
+            .collect();
+        self.rows.extend(fresh.iter().cloned());
+        Ok((before, fresh))
+    }
+
+    fn read_table(&self) -> Option<QTable> {
+        let loaded = crate::io::table_file::read(&self.dir.join("qtable.npy")).ok()?;
+        let n_actions = *loaded.shape.last()?;
+        let n_states = loaded.values.len().checked_div(n_actions)?;
+        QTable::from_values(n_states, n_actions, loaded.values)
+    }
+
+    fn progress(&self, state: RunState) -> Progress {
+        let last = self.rows.last();
+        let config = self.config.as_ref();
+        let budget = config.map_or(Budget::None, |c| match (c.train.episodes, c.train.steps) {
+            (Some(n), _) => Budget::Episodes(n),
+            (None, Some(n)) => Budget::Steps(n),
+            _ => Budget::None,
+        });
+        let wall = last.map_or(0.0, |r| r.wall_s);
+        let steps = last.map_or(0, |r| r.steps);
+        Progress {
+            episodes: last.map_or(0, |r| r.episode),
+            steps,
+            chunk: Chunk::default(),
+            epsilon: last.map_or(0.0, |r| r.epsilon),
+            alpha: last.map_or(0.0, |r| r.alpha),
+            gamma: config.map_or(0.0, |c| c.agent.gamma),
+            mean_last100: self.mean_last100(),
+            steps_per_s: if wall > 0.0 { steps as f64 / wall } else { 0.0 },
+            loss: last.and_then(|r| r.loss),
+            wall_s: wall,
+            state,
+            budget,
+            own: Vec::new(),
+        }
+    }
+}
+
+fn read_summary(dir: &Path) -> Option<Summary> {
+    let text = std::fs::read_to_string(dir.join("summary.json")).ok()?;
+    serde_json::from_str(&text).ok()
+}
+
+/// What the screen needs to know of a run from its configuration, and the environment's first
+/// frame (the grid worlds' heatmap is drawn on their map).
+fn run_info(config: &RunConfig, dir: &Path) -> Result<(RunInfo, Option<crate::env::View>)> {
+    let mut env = config.make_eval_env()?;
+    let spec = env.spec().clone();
+    env.reset(Some(config.train.seed));
+    let view = env.view();
+    let kind = config.agent.kind;
+    let (shape, centres) = if kind.is_model() {
+        (Vec::new(), Vec::new())
+    } else {
+        let map = StateMap::for_run(config, &spec)?;
+        let centres = map
+            .discretizer()
+            .map(|d| (0..d.dims()).map(|i| d.centres(i)).collect())
+            .unwrap_or_default();
+        (map.shape(), centres)
+    };
+    let slot = |param, label, note: String| ParamSlot { param, label, note };
+    let info = RunInfo {
+        name: config.name(),
+        agent: kind.title().to_string(),
+        spec,
+        shape,
+        centres,
+        budget: match (config.train.episodes, config.train.steps) {
+            (Some(n), _) => Budget::Episodes(n),
+            (None, Some(n)) => Budget::Steps(n),
+            _ => Budget::None,
+        },
+        run_dir: dir.to_path_buf(),
+        seed: config.train.seed,
+        lingers: false,
+        params: vec![
+            slot(Param::Alpha, "alpha", config.agent.alpha.describe()),
+            slot(Param::Gamma, "gamma", String::new()),
+            slot(Param::Epsilon, "epsilon", config.agent.epsilon.describe()),
+        ],
+        heat_title: "Q-table",
+        heat_value: "max Q",
+    };
+    Ok((info, Some(view)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Write;
+
+    fn kinds(events: &[Event]) -> Vec<&'static str> {
+        events
+            .iter()
+            .map(|e| match e {
+                Event::Started(_) => "started",
+                Event::Frames(_) => "frames",
+                Event::History(_) => "history",
+                Event::Progress(_) => "progress",
+                Event::Snapshot(_) => "snapshot",
+                Event::Finished(_) => "finished",
+                _ => "other",
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_growing_folder_is_read_line_by_line_and_a_torn_line_waits() {
+        let dir = std::env::temp_dir().join(format!("rltui-follow-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut f = Follower::new(&dir);
+        assert!(f.poll().unwrap().is_empty(), "nothing to follow yet");
+        assert_eq!(f.status(), Status::Waiting);
+        let config = config::load(Source::Preset("taxi_q"), &Overrides::default()).unwrap();
+        std::fs::write(dir.join("config.toml"), config.to_toml()).unwrap();
+        let mut metrics = std::fs::File::create(dir.join("metrics.csv")).unwrap();
+        write!(
+            metrics,
+            "{}\n1,200,-200.0,-200.0,-200.0,200.0,0.0,0.1,0.1,,,,,0.01\n2,220,-2.0,-2.0,-2.0,20.0,1.0,0.1,0.1,,,,,0.02\n3,23",
+            crate::io::METRICS_HEADER
+        )
+        .unwrap();
+        metrics.flush().unwrap();
+        let first = f.poll().unwrap();
+        assert_eq!(kinds(&first), ["started", "frames", "history", "progress"]);
+        assert_eq!(f.rows().len(), 2, "the torn third line waits");
+        let Event::Progress(p) = &first[3] else {
+            unreachable!()
+        };
+        assert_eq!((p.episodes, p.steps, p.state), (2, 220, RunState::Running));
+        assert_eq!(f.mean_last100(), Some(-101.0));
+        assert!(f.poll().unwrap().is_empty(), "nothing new");
+        writeln!(metrics, "5,-1.0,-1.0,-1.0,15.0,1.0,0.1,0.1,,,,,0.03").unwrap();
+        metrics.flush().unwrap();
+        let next = f.poll().unwrap();
+        assert_eq!(kinds(&next), ["history", "progress"]);
+        let Event::History(w) = &next[0] else {
+            unreachable!()
+        };
+        assert_eq!((w[0].episode, w[0].chunk.episodes), (3, 1));
+        assert_eq!(f.rows()[2].steps, 235);
+        std::fs::write(
+            dir.join("summary.json"),
+            r#"{"preset":"taxi_q","env":"Taxi-v3","agent":"q_learning","seed":0,"episodes":3,"steps":235,"wall_s":0.03,"steps_per_s":7833.0,"train_mean_return_last100":-67.67,"stopped":"budget","eval":null,"run_dir":"x"}"#,
+        )
+        .unwrap();
+        let end = f.poll().unwrap();
+        assert_eq!(kinds(&end), ["progress", "finished"]);
+        assert_eq!(f.status(), Status::Done);
+        assert!(f.poll().unwrap().is_empty());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
