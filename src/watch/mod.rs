@@ -105,8 +105,9 @@ impl Screen for SweepWatch {
 
 /// The screen for the folders given: one run's panels, or the table of many runs.
 pub fn screen_for(dirs: &[PathBuf]) -> Result<Box<dyn Screen>> {
+    // A folder that does not exist yet is waited for: a watch may start before its run.
     for d in dirs {
-        if !d.is_dir() {
+        if d.exists() && !d.is_dir() {
             bail!(
                 "{} is not a folder; give run or sweep folders (runs/<name>-<time>)",
                 d.display()
