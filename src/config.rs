@@ -291,6 +291,9 @@ pub struct ReinforceConfig {
     /// Learning rate of the state-value baseline.
     #[serde(default = "default_baseline_alpha")]
     pub baseline_alpha: f64,
+    /// Scale each episode's advantages to zero mean and unit deviation.
+    #[serde(default)]
+    pub normalize: bool,
 }
 
 fn default_baseline_alpha() -> f64 {
@@ -302,6 +305,7 @@ impl Default for ReinforceConfig {
         ReinforceConfig {
             hold: 1,
             baseline_alpha: default_baseline_alpha(),
+            normalize: false,
         }
     }
 }
@@ -477,6 +481,7 @@ fn err<T>(msg: impl Into<String>) -> Result<T, ConfigError> {
 enum Ty {
     Float,
     Int,
+    Bool,
     Str,
     FloatList,
     /// One integer or a list of them.
@@ -530,6 +535,7 @@ const SCHEMA: &[(&str, Ty)] = &[
     ("features.fit", Ty::Choice(&["space", "episodes"])),
     ("reinforce.hold", Ty::Int),
     ("reinforce.baseline_alpha", Ty::Float),
+    ("reinforce.normalize", Ty::Bool),
     ("dqn.hidden", Ty::Counts),
     ("dqn.batch", Ty::Int),
     ("dqn.replay", Ty::Int),
@@ -664,6 +670,11 @@ fn check_leaf(path: &str, ty: Ty, v: &mut Value) -> Result<(), ConfigError> {
             Value::Float(_) => {}
             other => return wrong("a number", other),
         },
+        Ty::Bool => {
+            if !v.is_bool() {
+                return wrong("true or false", v);
+            }
+        }
         Ty::Int => match v {
             Value::Integer(i) if *i >= 0 => {}
             Value::Integer(i) => {

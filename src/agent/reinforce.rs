@@ -24,6 +24,11 @@ pub struct Reinforce {
     pub gamma: f64,
     pub hold: u32,
     pub baseline_alpha: f64,
+    /// Scale each episode's advantages to zero mean and unit deviation before the policy
+    /// step (as PyTorch's REINFORCE example does with its returns): the step then no longer
+    /// grows with the episode's length and the size of its returns.
+    #[serde(default)]
+    pub normalize: bool,
     /// This episode's decisions: features, action, rewards collected until the next one.
     episode: Vec<Decision>,
     /// The action being held and for how many more steps.
@@ -56,6 +61,7 @@ impl Reinforce {
             gamma,
             hold: hold.max(1),
             baseline_alpha,
+            normalize: false,
             episode: Vec::new(),
             held: None,
             scratch: Vec::new(),
@@ -199,17 +205,31 @@ impl Reinforce {
         let width = self.width();
         let mut p = vec![0.0; self.n_actions];
         let mut loss = 0.0;
-        for (d, g) in episode.iter().zip(&returns) {
+        // With normalising, every advantage is taken against the baseline as it stood at the
+        // episode's end, then scaled; otherwise each follows the baseline's own steps.
+        let scaled: Option<Vec<f64>> = self.normalize.then(|| {
+            let deltas: Vec<f64> = episode
+                .iter()
+                .zip(&returns)
+                .map(|(d, g)| g - dot(&self.w, &d.phi))
+                .collect();
+            let n = deltas.len() as f64;
+            let mean = deltas.iter().sum::<f64>() / n;
+            let std = (deltas.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n).sqrt();
+            deltas.iter().map(|x| (x - mean) / (std + 1e-8)).collect()
+        });
+        for (i, (d, g)) in episode.iter().zip(&returns).enumerate() {
             let v = dot(&self.w, &d.phi);
             let delta = g - v;
             for (w, f) in self.w.iter_mut().zip(&d.phi) {
                 *w += self.baseline_alpha * delta * f;
             }
+            let advantage = scaled.as_ref().map_or(delta, |s| s[i]);
             self.probs(&d.phi, &mut p);
-            loss -= delta * p[d.action].max(1e-300).ln();
+            loss -= advantage * p[d.action].max(1e-300).ln();
             for (b, pb) in p.iter().enumerate() {
                 let grad = if b == d.action { 1.0 - pb } else { -pb };
-                let step = explore.alpha * delta * grad;
+                let step = explore.alpha * advantage * grad;
                 for (t, f) in self.theta[b * width..(b + 1) * width]
                     .iter_mut()
                     .zip(&d.phi)
@@ -263,6 +283,56 @@ mod tests {
         assert!(p[1] > 0.9, "{p:?}");
         assert_eq!(agent.greedy(&s), 1);
         assert!(agent.is_consistent());
+    }
+
+    /// Normalised, an episode's policy step is the same whatever the scale of its rewards:
+    /// a long episode of -1s no longer throws the softmax into a corner.
+    #[test]
+    fn normalised_advantages_do_not_scale_with_the_rewards() {
+        let samples: Vec<Vec<f64>> = (0..50).map(|i| vec![i as f64 / 50.0]).collect();
+        let f = RbfFeatures::fit(&samples, &[(20, 1.0)], &mut Rng::seed_from_u64(1)).unwrap();
+        let explore = Explore {
+            epsilon: 0.0,
+            alpha: 0.01,
+        };
+        let run = |scale: f64, normalize: bool| {
+            let mut agent = Reinforce::new(f.clone(), 3, 1.0, 1, 0.0);
+            agent.normalize = normalize;
+            let mut rng = Rng::seed_from_u64(3);
+            let mut a = agent.start(&samples[0], &mut rng);
+            for k in 0..40 {
+                let (obs, next) = (&samples[k], &samples[k + 1]);
+                a = agent.step(
+                    &Transition {
+                        obs,
+                        action: a,
+                        reward: -scale * (1 + k % 3) as f64,
+                        next,
+                        terminated: k == 39,
+                    },
+                    &explore,
+                    &mut rng,
+                );
+            }
+            agent.end_episode(&explore);
+            let mut p = [0.0; 3];
+            agent.values(&samples[10], &mut p);
+            p
+        };
+        let (small, large) = (run(1.0, true), run(100.0, true));
+        for (x, y) in small.iter().zip(&large) {
+            assert!((x - y).abs() < 1e-9, "{small:?} vs {large:?}");
+        }
+        let top = |p: [f64; 3]| p.iter().copied().fold(0.0, f64::max);
+        assert!(
+            top(small) < 0.9,
+            "one normalised step keeps the policy soft: {small:?}"
+        );
+        let raw = run(100.0, false);
+        assert!(
+            top(raw) > 0.999,
+            "unnormalised, one long episode saturates it: {raw:?}"
+        );
     }
 
     #[test]

@@ -53,13 +53,15 @@ pub fn build(config: &RunConfig, env: &mut dyn Env) -> Result<ModelRun> {
     };
     let agent = if config.agent.kind == AgentKind::Reinforce {
         let r = config.reinforce.clone().unwrap_or_default();
-        ModelAgent::Reinforce(Box::new(Reinforce::new(
+        let mut agent = Reinforce::new(
             features,
             spec.n_actions(),
             config.agent.gamma,
             r.hold as u32,
             r.baseline_alpha,
-        )))
+        );
+        agent.normalize = r.normalize;
+        ModelAgent::Reinforce(Box::new(agent))
     } else {
         ModelAgent::LinearQ(Box::new(LinearQ::new(
             features,
