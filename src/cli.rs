@@ -61,22 +61,17 @@ pub struct PlotArgs {
 pub struct SweepArgs {
     #[command(subcommand)]
     pub command: Option<SweepCommand>,
-    /// A sweep preset (such as cartpole_epsilon) or a run preset to vary
-    #[arg(long, value_name = "NAME", conflicts_with = "config")]
-    pub preset: Option<String>,
-    /// A TOML run configuration file to vary
-    #[arg(long, value_name = "FILE")]
-    pub config: Option<std::path::PathBuf>,
-    /// Override a key in every run: --set train.episodes=500 (repeatable)
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub sets: Vec<String>,
+    /// The base of every run: a run preset (or a sweep preset such as cartpole_epsilon) or a
+    /// config file, with `--set` overrides
+    #[command(flatten)]
+    pub run: RunChoice,
     /// A key and its values: --vary agent.epsilon=0.1,0.25,0.5 (repeatable: the grid is their product)
     #[arg(long, value_name = "KEY=V1,V2,...")]
     pub vary: Vec<String>,
-    /// Seeds per grid point (from the base's train.seed, or --seed, up)
+    /// Seeds per grid point: --seed, --seed + 1, ... (default: the sweep preset's, or 1)
     #[arg(long)]
     pub seeds: Option<u64>,
-    /// The first seed
+    /// The first seed (default 0)
     #[arg(long)]
     pub seed: Option<u64>,
     /// The training budget of every run in episodes

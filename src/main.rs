@@ -238,7 +238,7 @@ fn run_sweep(args: SweepArgs) -> Result<()> {
     if let Some(SweepCommand::Merge(m)) = args.command {
         return run_merge(m);
     }
-    let mut spec = match (&args.preset, &args.config) {
+    let mut spec = match (&args.run.preset, &args.run.config) {
         (Some(name), None) => match sweep::from_preset(name) {
             Some(spec) => spec?,
             None => {
@@ -274,7 +274,7 @@ fn run_sweep(args: SweepArgs) -> Result<()> {
             "say what to sweep: --preset NAME (a sweep preset such as cartpole_epsilon, or a run preset with --vary KEY=V1,V2) or --config FILE with --vary"
         ),
     };
-    spec.sets.extend(args.sets.iter().cloned());
+    spec.sets.extend(args.run.sets.iter().cloned());
     for text in &args.vary {
         let axis = sweep::parse_vary(text)?;
         match spec.axes.iter_mut().find(|a| a.key == axis.key) {
