@@ -4,7 +4,6 @@ use std::borrow::Cow;
 
 use serde::{Deserialize, Serialize};
 
-use crate::agent::dqn::Period;
 use crate::agent::model::ModelAgent;
 use crate::agent::{QTable, TdAgent};
 use crate::param::Param;
@@ -49,17 +48,6 @@ impl Learner {
                 ModelAgent::LinearQ(_) => vec![],
             },
             Learner::Table(_) => vec![],
-        }
-    }
-
-    /// What the target period counts, for a DQN.
-    pub fn target_unit(&self) -> Option<Period> {
-        match self {
-            Learner::Model(m) => match m.as_ref() {
-                ModelAgent::Dqn(d) => Some(d.params.target_unit),
-                _ => None,
-            },
-            Learner::Table(_) => None,
         }
     }
 

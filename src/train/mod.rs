@@ -6,6 +6,7 @@ pub mod checkpoint;
 pub mod eval;
 mod learner;
 pub mod model_run;
+pub mod panel;
 pub mod protocol;
 mod state_map;
 pub mod stats;

@@ -56,6 +56,18 @@ pub enum Budget {
     None,
 }
 
+impl Budget {
+    /// A run's budget as its configuration sets it (planners have none).
+    pub fn of(config: &crate::config::RunConfig) -> Budget {
+        match (config.train.episodes, config.train.steps) {
+            _ if config.agent.kind.is_planning() => Budget::None,
+            (Some(e), _) => Budget::Episodes(e),
+            (None, Some(s)) => Budget::Steps(s),
+            (None, None) => Budget::None,
+        }
+    }
+}
+
 /// What the run is, sent once at the start.
 #[derive(Clone, Debug)]
 pub struct RunInfo {

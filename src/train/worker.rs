@@ -19,11 +19,10 @@ use super::checkpoint::{Checkpoint, EpisodeState};
 use super::eval::{EvalResult, Policy, evaluate, rmse};
 use super::model_run::{self, Grid};
 use super::protocol::{
-    Budget, Change, Command, EvalPoint, Event, Param, ParamSlot, Progress, RunInfo, RunState,
+    Budget, Change, Command, EvalPoint, Event, Param, Progress, RunInfo, RunState,
 };
 use super::stats::{Chunk, Rolling};
 use super::summary::{PlanningSummary, Summary};
-use crate::agent::dqn::Period;
 use crate::agent::model::{Explore, Transition};
 use crate::agent::planning::{self, Plan};
 use crate::agent::{AgentKind, QTable, TdAgent};
@@ -289,16 +288,7 @@ impl Trainer {
             );
             (Learner::Table(agent), None)
         };
-        let budget = match (
-            config.agent.kind.is_planning(),
-            config.train.episodes,
-            config.train.steps,
-        ) {
-            (true, _, _) => Budget::None,
-            (_, Some(e), _) => Budget::Episodes(e),
-            (_, None, Some(s)) => Budget::Steps(s),
-            _ => Budget::None,
-        };
+        let budget = Budget::of(&config);
         let metrics_every = match (config.output.metrics_every, budget) {
             (0, Budget::Episodes(e)) if e > 10_000 => e.div_ceil(10_000),
             (0, _) => 1,
@@ -488,6 +478,7 @@ impl Trainer {
     }
 
     fn info(&self) -> RunInfo {
+        let (heat_title, heat_value) = super::panel::heat_labels(self.config.agent.kind);
         RunInfo {
             name: self.config.name(),
             agent: self.config.agent.kind.title().to_string(),
@@ -508,56 +499,10 @@ impl Trainer {
             run_dir: self.run.path().to_path_buf(),
             seed: self.config.train.seed,
             lingers: self.linger && !self.config.agent.kind.is_planning(),
-            params: self.panel_params(),
-            heat_title: match self.config.agent.kind {
-                AgentKind::Dqn => "Q-network",
-                AgentKind::RbfQ => "Q on features",
-                AgentKind::Reinforce => "policy",
-                _ => "Q-table",
-            },
-            heat_value: match self.config.agent.kind {
-                AgentKind::Reinforce => "top probability",
-                _ => "max Q",
-            },
+            params: super::panel::panel_params(&self.config),
+            heat_title,
+            heat_value,
         }
-    }
-
-    /// The parameters this run's agent takes, as the panel lists them.
-    fn panel_params(&self) -> Vec<ParamSlot> {
-        let kind = self.config.agent.kind;
-        let slot = |param, label, note: String| ParamSlot { param, label, note };
-        let alpha = slot(
-            Param::Alpha,
-            if kind.is_model() { "lr" } else { "alpha" },
-            self.config.agent.alpha.describe(),
-        );
-        let gamma = slot(Param::Gamma, "gamma", String::new());
-        let epsilon = slot(
-            Param::Epsilon,
-            "epsilon",
-            self.config.agent.epsilon.describe(),
-        );
-        let mut params = match kind {
-            // The policy's own softmax explores: epsilon plays no part.
-            AgentKind::Reinforce => vec![alpha, gamma],
-            _ => vec![alpha, gamma, epsilon],
-        };
-        for (param, _) in self.learner.own_params() {
-            params.push(match param {
-                Param::Batch => slot(param, "batch", "transitions".into()),
-                Param::TargetEvery => slot(
-                    param,
-                    "target",
-                    match self.learner.target_unit() {
-                        Some(Period::Steps) => "steps".into(),
-                        _ => "episodes".into(),
-                    },
-                ),
-                Param::BaselineAlpha => slot(param, "base lr", "baseline".into()),
-                _ => slot(param, param.name(), String::new()),
-            });
-        }
-        params
     }
 
     fn run<E: Env>(&mut self, env: &mut E) -> Result<Summary> {

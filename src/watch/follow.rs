@@ -11,11 +11,8 @@ use anyhow::{Context, Result};
 use crate::agent::QTable;
 use crate::config::{self, Overrides, RunConfig, Source};
 use crate::io::{MetricsRow, parse_metrics_line};
-use crate::param::Param;
 use crate::train::stats::Chunk;
-use crate::train::{
-    Budget, Event, ParamSlot, PastWindow, Progress, RunInfo, RunState, StateMap, Summary,
-};
+use crate::train::{Budget, Event, PastWindow, Progress, RunInfo, RunState, StateMap, Summary};
 
 /// Where a followed run stands.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -73,19 +70,17 @@ impl Follower {
 
     /// The mean return of the last 100 episodes read (windows weighted by their episodes).
     pub fn mean_last100(&self) -> Option<f64> {
-        let (mut sum, mut n, mut prev) = (0.0, 0u64, None::<u64>);
+        let (mut sum, mut n) = (0.0, 0u64);
         for (i, r) in self.rows.iter().enumerate().rev() {
-            let before = self.rows.get(i.wrapping_sub(1)).map_or(0, |p| p.episode);
-            let eps = r.episode.saturating_sub(before).max(1);
-            let take = eps.min(100 - n);
+            let before = i.checked_sub(1).map_or(0, |j| self.rows[j].episode);
+            let take = r.episode.saturating_sub(before).max(1).min(100 - n);
             sum += r.ret * take as f64;
             n += take;
-            prev = Some(r.episode);
             if n >= 100 {
                 break;
             }
         }
-        prev.map(|_| sum / n as f64)
+        (n > 0).then(|| sum / n as f64)
     }
 
     /// What changed since the last poll, as worker events.
@@ -185,11 +180,7 @@ impl Follower {
     fn progress(&self, state: RunState) -> Progress {
         let last = self.rows.last();
         let config = self.config.as_ref();
-        let budget = config.map_or(Budget::None, |c| match (c.train.episodes, c.train.steps) {
-            (Some(n), _) => Budget::Episodes(n),
-            (None, Some(n)) => Budget::Steps(n),
-            _ => Budget::None,
-        });
+        let budget = config.map_or(Budget::None, Budget::of);
         let wall = last.map_or(0.0, |r| r.wall_s);
         let steps = last.map_or(0, |r| r.steps);
         Progress {
@@ -233,28 +224,20 @@ fn run_info(config: &RunConfig, dir: &Path) -> Result<(RunInfo, Option<crate::en
             .unwrap_or_default();
         (map.shape(), centres)
     };
-    let slot = |param, label, note: String| ParamSlot { param, label, note };
+    let (heat_title, heat_value) = crate::train::panel::heat_labels(kind);
     let info = RunInfo {
         name: config.name(),
         agent: kind.title().to_string(),
         spec,
         shape,
         centres,
-        budget: match (config.train.episodes, config.train.steps) {
-            (Some(n), _) => Budget::Episodes(n),
-            (None, Some(n)) => Budget::Steps(n),
-            _ => Budget::None,
-        },
+        budget: Budget::of(config),
         run_dir: dir.to_path_buf(),
         seed: config.train.seed,
         lingers: false,
-        params: vec![
-            slot(Param::Alpha, "alpha", config.agent.alpha.describe()),
-            slot(Param::Gamma, "gamma", String::new()),
-            slot(Param::Epsilon, "epsilon", config.agent.epsilon.describe()),
-        ],
-        heat_title: "Q-table",
-        heat_value: "max Q",
+        params: crate::train::panel::panel_params(config),
+        heat_title,
+        heat_value,
     };
     Ok((info, Some(view)))
 }

@@ -38,6 +38,8 @@ pub struct Entry {
     pub group: usize,
     pub seed: Option<u64>,
     pub follower: Follower,
+    /// The smoothed, thinned curve, redone only when rows arrive (not on every frame).
+    pub curve: Vec<(f64, f64)>,
 }
 
 #[derive(Debug)]
@@ -66,6 +68,7 @@ impl SweepWatch {
                 group: r.point,
                 seed: Some(r.seed),
                 follower: Follower::new(&dir.join(&r.dir)),
+                curve: Vec::new(),
             })
             .collect();
         Ok(SweepWatch::new(
@@ -91,6 +94,7 @@ impl SweepWatch {
                     group,
                     seed: None,
                     follower: Follower::new(d),
+                    curve: Vec::new(),
                 });
             }
         }
@@ -112,8 +116,12 @@ impl SweepWatch {
     /// Reads what every run has written since the last poll.
     pub fn poll(&mut self) {
         for e in &mut self.entries {
+            let before = e.follower.rows().len();
             if let Err(err) = e.follower.poll() {
                 self.status = format!("{}: {err:#}", e.follower.dir().display());
+            }
+            if e.follower.rows().len() != before {
+                e.curve = curve(e.follower.rows());
             }
         }
         if let Some((f, app)) = &mut self.open {
@@ -201,9 +209,8 @@ fn status_text(e: &Entry) -> &'static str {
     }
 }
 
-/// Each run's smoothed return curve, thinned for the screen.
-fn curve(e: &Entry) -> Vec<(f64, f64)> {
-    let rows = e.follower.rows();
+/// A run's smoothed return curve, thinned for the screen.
+fn curve(rows: &[crate::io::MetricsRow]) -> Vec<(f64, f64)> {
     if rows.is_empty() {
         return Vec::new();
     }
@@ -288,11 +295,9 @@ pub fn draw(f: &mut Frame, w: &SweepWatch) {
     .block(panel(" runs ".into()));
     f.render_widget(table, table_area);
 
-    let curves: Vec<(usize, Vec<(f64, f64)>)> =
-        w.entries.iter().map(|e| (e.group, curve(e))).collect();
     let (mut x1, mut y0, mut y1) = (1.0f64, f64::INFINITY, f64::NEG_INFINITY);
-    for (_, c) in &curves {
-        for &(x, y) in c {
+    for e in &w.entries {
+        for &(x, y) in &e.curve {
             x1 = x1.max(x);
             y0 = y0.min(y);
             y1 = y1.max(y);
@@ -304,16 +309,16 @@ pub fn draw(f: &mut Frame, w: &SweepWatch) {
         (y0, y1) = (y0 - 1.0, y1 + 1.0);
     }
     let mut named = std::collections::HashSet::new();
-    let datasets: Vec<Dataset> = curves
+    let datasets: Vec<Dataset> = w
+        .entries
         .iter()
-        .zip(&w.entries)
-        .map(|((group, c), e)| {
+        .map(|e| {
             let mut d = Dataset::default()
                 .marker(Marker::Braille)
                 .graph_type(GraphType::Line)
-                .style(Style::default().fg(COLORS[group % COLORS.len()]))
-                .data(c);
-            if named.insert(*group) {
+                .style(Style::default().fg(COLORS[e.group % COLORS.len()]))
+                .data(&e.curve);
+            if named.insert(e.group) {
                 d = d.name(e.label.clone());
             }
             d
