@@ -319,7 +319,7 @@ fn run_once(
         (s, Some(app))
     } else {
         let mut summary = None;
-        for e in handle.events.iter() {
+        for e in crate::train::polled(&handle.events) {
             match e {
                 crate::train::Event::Finished(s) => {
                     summary = Some(*s);

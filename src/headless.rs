@@ -44,7 +44,7 @@ pub fn follow(handle: Handle) -> Result<Summary> {
     let mut last_line = Instant::now();
     let mut summary = None;
     let mut failure = None;
-    for event in handle.events.iter() {
+    for event in crate::train::polled(&handle.events) {
         match event {
             Event::Started(info) => {
                 let _ = writeln!(

@@ -2,6 +2,7 @@
 //! through (temporary file, flush, rename), so a crash leaves the old file or the new one.
 
 mod atomic;
+mod float_cells;
 pub mod npy;
 mod run_dir;
 pub mod table_file;

@@ -40,6 +40,11 @@ pub const EVENTS_HEADER: &str = "episode,steps,event,key,old,new,wall_s";
 pub const EVAL_HEADER: &str =
     "episode,steps,episodes,mean_return,std_return,mean_length,success_rate,q_rmse,wall_s";
 
+/// Bytes a streamed file gathers before it goes to the kernel. A row per episode at a million
+/// episodes a second would otherwise be a write call every hundred episodes; the worker flushes
+/// every second anyway, so readers (`rltui watch`) see no less.
+const STREAM_BUFFER: usize = 1 << 18;
+
 /// Bytes in each streamed file at a moment (a checkpoint's): what a resume cuts them back to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct FileLengths {
@@ -52,6 +57,7 @@ pub struct RunDir {
     path: PathBuf,
     /// A metrics line being built, kept to reuse its allocation.
     line: String,
+    cells: super::float_cells::FloatCells,
     metrics: BufWriter<File>,
     events: BufWriter<File>,
     eval: BufWriter<File>,
@@ -95,7 +101,8 @@ impl RunDir {
             .with_context(|| format!("cannot create the run folder {}", path.display()))?;
         let open = |name: &str, header: &str| -> Result<BufWriter<File>> {
             let p = path.join(name);
-            let mut w = BufWriter::new(
+            let mut w = BufWriter::with_capacity(
+                STREAM_BUFFER,
                 File::create(&p).with_context(|| format!("cannot create {}", p.display()))?,
             );
             writeln!(w, "{header}").with_context(|| format!("cannot write {}", p.display()))?;
@@ -107,6 +114,7 @@ impl RunDir {
             eval: open("eval.csv", EVAL_HEADER)?,
             path: path.to_path_buf(),
             line: String::new(),
+            cells: Default::default(),
         })
     }
 
@@ -145,7 +153,7 @@ impl RunDir {
             let mut f = f;
             std::io::Seek::seek(&mut f, std::io::SeekFrom::End(0))
                 .with_context(|| format!("cannot append to {}", p.display()))?;
-            Ok(BufWriter::new(f))
+            Ok(BufWriter::with_capacity(STREAM_BUFFER, f))
         };
         Ok(RunDir {
             metrics: open("metrics.csv", lengths.metrics)?,
@@ -153,6 +161,7 @@ impl RunDir {
             eval: open("eval.csv", lengths.eval)?,
             path: path.to_path_buf(),
             line: String::new(),
+            cells: Default::default(),
         })
     }
 
@@ -190,12 +199,11 @@ impl RunDir {
     pub fn metrics_row(&mut self, r: &MetricsRow) -> Result<()> {
         let mut line = std::mem::take(&mut self.line);
         line.clear();
-        let mut floats = zmij::Buffer::new();
         let mut ints = itoa::Buffer::new();
         line.push_str(ints.format(r.episode));
         line.push(',');
         line.push_str(ints.format(r.steps));
-        for v in [
+        for (col, v) in [
             Some(r.ret),
             Some(r.ret_min),
             Some(r.ret_max),
@@ -207,10 +215,13 @@ impl RunDir {
             r.eval_success,
             r.q_rmse,
             r.loss,
-        ] {
+        ]
+        .into_iter()
+        .enumerate()
+        {
             line.push(',');
             if let Some(v) = v {
-                line.push_str(floats.format(v));
+                self.cells.push(&mut line, col, v);
             }
         }
         // Microseconds as integers: `{:.6}` on a float costs more than the rest of the row.

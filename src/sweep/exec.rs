@@ -18,7 +18,7 @@ pub fn run_one(spec: &SweepSpec, run: &RunSpec, sweep_dir: &Path) -> Result<RunR
     let handle = train::spawn(config, folder)?;
     let mut summary = None;
     let mut failure = None;
-    for event in handle.events.iter() {
+    for event in train::polled(&handle.events) {
         match event {
             Event::Finished(s) => summary = Some(*s),
             Event::Failed(msg) => failure = Some(msg),

@@ -7,6 +7,7 @@ pub mod eval;
 mod learner;
 pub mod model_run;
 pub mod panel;
+mod poll;
 pub mod protocol;
 mod state_map;
 pub mod stats;
@@ -15,6 +16,7 @@ mod worker;
 
 pub use eval::{EvalResult, Policy, evaluate};
 pub use learner::Learner;
+pub use poll::{Polled, polled};
 pub use protocol::{
     Budget, Change, Command, Event, Param, ParamSlot, PastWindow, Progress, RunInfo, RunState,
 };
