@@ -14,8 +14,9 @@ use super::Event;
 
 /// The first pause after an empty poll: a run that ends at once is seen at once.
 const FIRST_PAUSE: Duration = Duration::from_micros(200);
-/// The longest pause: a progress line or bar a few dozen times a second.
-const LONGEST_PAUSE: Duration = Duration::from_millis(20);
+/// The longest pause: the end of a run is seen within it, and 200 wake-ups a second cost
+/// nothing.
+const LONGEST_PAUSE: Duration = Duration::from_millis(5);
 
 /// The events of `rx` in order until the worker drops its end, like `rx.iter()`.
 pub fn polled(rx: &Receiver<Event>) -> Polled<'_> {
