@@ -174,7 +174,16 @@ fn run_resume(args: &TrainArgs, dir: &std::path::Path) -> Result<()> {
     if args.json {
         println!("{}", serde_json::to_string(&summary)?);
     }
-    Ok(())
+    stopped_on_numbers(&summary)
+}
+
+/// A run that stopped because its values stopped being numbers is a failure, whatever its
+/// files say: the exit code tells scripts so.
+fn stopped_on_numbers(summary: &train::Summary) -> Result<()> {
+    match (&summary.fault, summary.stopped.as_str()) {
+        (Some(fault), "non_finite") => anyhow::bail!("training stopped: {fault}"),
+        _ => Ok(()),
+    }
 }
 
 fn run_train(args: TrainArgs) -> Result<()> {
@@ -209,7 +218,7 @@ fn run_train(args: TrainArgs) -> Result<()> {
     if args.json {
         println!("{}", serde_json::to_string(&summary)?);
     }
-    Ok(())
+    stopped_on_numbers(&summary)
 }
 
 /// Loads the run a preset or config names (`None` when neither is given), with its label.

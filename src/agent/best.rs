@@ -45,6 +45,10 @@ impl BestActions {
         let lead = q.get(s, g);
         let old = q.get(s, a);
         let new = old + alpha * (target - old);
+        if !new.is_finite() {
+            q.refuse(s, a, target, new);
+            return g;
+        }
         *q.get_mut(s, a) = new;
         let best = if a == g {
             if new >= old { g } else { argmax(q.row(s)) }

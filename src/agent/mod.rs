@@ -17,7 +17,7 @@ mod td;
 
 use serde::{Deserialize, Serialize};
 
-pub use qtable::QTable;
+pub use qtable::{Fault, QTable};
 pub use td::TdAgent;
 pub use td::rule as td_rule;
 

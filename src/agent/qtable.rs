@@ -7,6 +7,24 @@ pub struct QTable {
     n_states: usize,
     n_actions: usize,
     values: Vec<f64>,
+    /// The first update refused since the worker last looked (see [`Fault`]).
+    #[serde(skip)]
+    fault: Option<Box<Fault>>,
+}
+
+/// An update that would have made a value infinite or NaN, refused so the table stays the
+/// last good one. Why refuse rather than detect afterwards: once one value is NaN every
+/// bootstrap from it spreads it, and the table the user saves is lost; a refused update costs
+/// one predictable branch and leaves every value finite.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Fault {
+    pub state: usize,
+    pub action: usize,
+    /// The value kept.
+    pub value: f64,
+    pub target: f64,
+    /// What the update would have written.
+    pub would_be: f64,
 }
 
 impl QTable {
@@ -15,6 +33,7 @@ impl QTable {
             n_states,
             n_actions,
             values: vec![init; n_states * n_actions],
+            fault: None,
         }
     }
 
@@ -24,6 +43,7 @@ impl QTable {
             n_states,
             n_actions,
             values,
+            fault: None,
         })
     }
 
@@ -58,8 +78,33 @@ impl QTable {
     /// Moves `Q[s,a]` a step `alpha` toward `target`: every TD rule's last line.
     #[inline(always)]
     pub fn nudge(&mut self, s: usize, a: usize, target: f64, alpha: f64) {
-        let v = self.get_mut(s, a);
-        *v += alpha * (target - *v);
+        let old = self.get(s, a);
+        let new = old + alpha * (target - old);
+        if new.is_finite() {
+            *self.get_mut(s, a) = new;
+        } else {
+            self.refuse(s, a, target, new);
+        }
+    }
+
+    /// Records a refused update (the first one until [`Self::take_fault`]).
+    #[cold]
+    #[inline(never)]
+    pub fn refuse(&mut self, s: usize, a: usize, target: f64, would_be: f64) {
+        if self.fault.is_none() {
+            self.fault = Some(Box::new(Fault {
+                state: s,
+                action: a,
+                value: self.get(s, a),
+                target,
+                would_be,
+            }));
+        }
+    }
+
+    /// The first update refused since the last call, if any.
+    pub fn take_fault(&mut self) -> Option<Fault> {
+        self.fault.take().map(|f| *f)
     }
 
     /// The best action, the first one on ties (numpy's `argmax`, which the reports use).

@@ -279,6 +279,13 @@ impl TdAgent {
         }
     }
 
+    /// The first update either table refused as non-finite since the last call.
+    pub fn take_fault(&mut self) -> Option<super::qtable::Fault> {
+        let first = self.q.take_fault();
+        let second = self.q2.as_mut().and_then(QTable::take_fault);
+        first.or(second)
+    }
+
     /// The table to show, save and evaluate (Double Q: the mean of its two tables).
     pub fn q_table(&self) -> Cow<'_, QTable> {
         match &self.q2 {

@@ -18,8 +18,13 @@ pub struct Summary {
     pub wall_s: f64,
     pub steps_per_s: f64,
     pub train_mean_return_last100: Option<f64>,
-    /// Why training ended: `budget`, `stop_mean`, `stop_eval`, `quit` or `planned`.
+    /// Why training ended: `budget`, `stop_mean`, `stop_eval`, `quit`, `planned` or
+    /// `non_finite`.
     pub stopped: String,
+    /// With `stopped = "non_finite"` (or a screen that paused on it): what turned
+    /// non-finite and which parameter to change.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fault: Option<String>,
     pub eval: Option<EvalResult>,
     /// Wall time of the final evaluation (with `eval.steps`, the figure a loop that times
     /// training and testing together is compared with).

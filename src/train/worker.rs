@@ -238,6 +238,10 @@ struct Trainer {
     paused: bool,
     step_once: bool,
     stopped: Option<&'static str>,
+    /// What went wrong with the numbers, said once (the summary's `fault`).
+    fault: Option<String>,
+    /// The model's weights are no longer finite: saves keep the file already on disk.
+    poisoned: bool,
     last_success: bool,
     /// The next of `config.train.changes` to apply.
     next_change: usize,
@@ -335,6 +339,8 @@ impl Trainer {
             paused: false,
             step_once: false,
             stopped: None,
+            fault: None,
+            poisoned: false,
             last_success: false,
             next_change: 0,
             linger: false,
@@ -588,6 +594,7 @@ impl Trainer {
                 rule::SARSA => advance::<E, { rule::SARSA }>(env, self, &mut ep, seed, cap),
                 _ => advance::<E, { rule::ANY }>(env, self, &mut ep, seed, cap),
             };
+            self.check_numbers(ended)?;
             if ended {
                 self.current_ep = ep;
                 self.end_episode(&ep)?;
@@ -622,6 +629,54 @@ impl Trainer {
                 }
             }
         }
+        Ok(())
+    }
+
+    /// Catches values that stopped being numbers, within the stretch that made them: a
+    /// table's refused update (looked at after every stretch, at most one episode), a
+    /// model's non-finite weights (after every episode). A run with a screen pauses, so the
+    /// user can lower the parameter and go on; one without stops.
+    fn check_numbers(&mut self, ended: bool) -> Result<()> {
+        let alpha = self.alpha.value();
+        let gamma = self.learner.gamma();
+        let (what, message) = match &mut self.learner {
+            Learner::Table(agent) => {
+                let Some(f) = agent.take_fault() else {
+                    return Ok(());
+                };
+                (
+                    format!("Q[{}, {}]", f.state, f.action),
+                    describe_fault(&f, alpha, gamma, self.episodes, self.steps),
+                )
+            }
+            Learner::Model(m) => {
+                if !ended || self.poisoned || m.is_consistent() {
+                    return Ok(());
+                }
+                self.poisoned = true;
+                (
+                    "weights".to_string(),
+                    format!(
+                        "the model's weights became infinite or NaN in episode {} (step {}):                          lower agent.alpha, the learning rate (now {alpha}), or agent.gamma                          (now {gamma}), or make the rewards smaller; the model saved before                          stays on disk",
+                        self.episodes + 1,
+                        self.steps
+                    ),
+                )
+            }
+        };
+        self.record("fault", &what, "", "non-finite")?;
+        if self.linger {
+            let _ = self
+                .events
+                .try_send(Event::Log(format!("paused: {message}")));
+            if !self.paused {
+                self.paused = true;
+                self.send_progress(true);
+            }
+        } else {
+            self.stopped = Some("non_finite");
+        }
+        self.fault.get_or_insert(message);
         Ok(())
     }
 
@@ -1111,6 +1166,11 @@ impl Trainer {
     fn save_table(&self) -> Result<std::path::PathBuf> {
         match &self.learner {
             Learner::Table(_) => self.export_table("npy"),
+            Learner::Model(_) if self.poisoned => {
+                anyhow::bail!(
+                    "the model's weights are not finite; the model saved before stays on disk"
+                )
+            }
             Learner::Model(m) => {
                 let path = self.run.path().join(MODEL_FILE);
                 let mut text = serde_json::to_string(m).context("cannot encode the model")?;
@@ -1198,6 +1258,7 @@ impl Trainer {
             },
             train_mean_return_last100: self.last100.mean(),
             stopped: self.stopped.unwrap_or("budget").to_string(),
+            fault: self.fault.clone(),
             eval,
             eval_wall_s,
             planning,
@@ -1299,6 +1360,38 @@ fn close_stretch(t: &mut Trainer, ep: &mut Episode, n: u64, ended: bool) -> bool
         ep.active = false;
     }
     ended
+}
+
+/// One line on a refused update: where, what it would have written, and which parameter to
+/// change (the discount or the rewards when the target itself is not a number, else the step
+/// size).
+fn describe_fault(
+    f: &crate::agent::Fault,
+    alpha: f64,
+    gamma: f64,
+    episodes: u64,
+    steps: u64,
+) -> String {
+    let advice = if f.target.is_finite() {
+        format!(
+            "lower agent.alpha (now {alpha}) or make the rewards smaller (agent.gamma is {gamma})"
+        )
+    } else {
+        format!(
+            "make the rewards smaller or lower agent.gamma (now {gamma}; agent.alpha is {alpha})"
+        )
+    };
+    format!(
+        "Q[{}, {}] would have become {} in episode {} (step {}; value {:e}, target {:e}): the \
+         update was refused and the table kept finite; {advice}",
+        f.state,
+        f.action,
+        f.would_be,
+        episodes + 1,
+        steps,
+        f.value,
+        f.target
+    )
 }
 
 /// A schedule's value for a state with `visits` visits at total step `steps`.
