@@ -14,6 +14,7 @@ pub mod plot;
 pub mod presets;
 pub mod saved;
 pub mod schedule;
+pub mod signals;
 pub mod sweep;
 pub mod train;
 pub mod tui;

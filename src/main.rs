@@ -18,13 +18,26 @@ use rltui::io::RunDir;
 use rltui::sweep::{self, Base, Manifest, Shard, SweepSpec};
 use rltui::{env, headless, presets, saved, train, tui};
 
+/// `eprintln!` that never panics: after a hang-up stderr is a dead terminal, and a panic here
+/// would end the process before the run has closed.
+macro_rules! say {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($t)*);
+    }};
+}
+
 fn main() -> ExitCode {
+    rltui::train::panics::install();
     let cli = Cli::parse();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("rltui: {e:#}");
-            ExitCode::from(2)
+            say!("rltui: {e:#}");
+            match e.downcast_ref::<rltui::signals::Interrupted>() {
+                Some(i) => ExitCode::from(i.code),
+                None => ExitCode::from(2),
+            }
         }
     }
 }
@@ -166,15 +179,24 @@ fn run_resume(args: &TrainArgs, dir: &std::path::Path) -> Result<()> {
     }
     let run = RunDir::resume(dir, &ckp.files)?;
     let summary = if args.headless {
-        headless::follow(train::spawn_resumed(ckp, run, budget, false)?)?
+        headless::follow(armed(train::spawn_resumed(ckp, run, budget, false)?)?)?
     } else {
         tui::watch(|| train::spawn_resumed(ckp, run, budget, true))?
     };
-    eprintln!("{}", headless::describe(&summary));
+    say!("{}", headless::describe(&summary));
     if args.json {
         println!("{}", serde_json::to_string(&summary)?);
     }
+    if let Some(sig) = rltui::signals::received() {
+        return Err(rltui::signals::interrupted(sig, &summary.run_dir).into());
+    }
     stopped_on_numbers(&summary)
+}
+
+/// The worker, with SIGTERM, SIGHUP and SIGINT turned into a clean stop of its run.
+fn armed(handle: train::Handle) -> Result<train::Handle> {
+    rltui::signals::arm(handle.commands.clone())?;
+    Ok(handle)
 }
 
 /// A run that stopped because its values stopped being numbers is a failure, whatever its
@@ -210,13 +232,16 @@ fn run_train(args: TrainArgs) -> Result<()> {
     };
     let run = RunDir::create(&dir)?;
     let summary = if args.headless {
-        headless::follow(train::spawn(config, run)?)?
+        headless::follow(armed(train::spawn(config, run)?)?)?
     } else {
         tui::run(config, run)?
     };
-    eprintln!("{}", headless::describe(&summary));
+    say!("{}", headless::describe(&summary));
     if args.json {
         println!("{}", serde_json::to_string(&summary)?);
+    }
+    if let Some(sig) = rltui::signals::received() {
+        return Err(rltui::signals::interrupted(sig, &summary.run_dir).into());
     }
     stopped_on_numbers(&summary)
 }
@@ -327,7 +352,7 @@ fn run_sweep(args: SweepArgs) -> Result<()> {
         );
     }
     sweep::prepare(&manifest, &dir)?;
-    eprintln!(
+    say!(
         "rltui: sweep {} · {total} runs on {jobs} threads → {}",
         spec.name,
         dir.display()
@@ -338,7 +363,7 @@ fn run_sweep(args: SweepArgs) -> Result<()> {
     } else {
         sweep_on_screen(&manifest, &dir, jobs)?
     };
-    eprintln!("{}", sweep::report::describe(&finished));
+    say!("{}", sweep::report::describe(&finished));
     if args.json {
         println!("{}", sweep::report::json(&finished, &spec));
     }
@@ -352,7 +377,7 @@ fn run_watch(args: WatchArgs) -> Result<()> {
 fn run_plot(args: PlotArgs) -> Result<()> {
     let dirs: Vec<&std::path::Path> = args.dirs.iter().map(|d| d.as_path()).collect();
     rltui::plot::plot(&dirs, &args.out)?;
-    eprintln!("plot: {}", args.out.display());
+    say!("plot: {}", args.out.display());
     Ok(())
 }
 
@@ -388,7 +413,7 @@ fn sweep_on_screen(
     let shown = rltui::watch::run(Box::new(rltui::watch::SweepWatch::of_sweep(dir)?), Some(rx));
     left.store(true, std::sync::atomic::Ordering::Relaxed);
     if !sweeper.is_finished() {
-        eprintln!("rltui: the sweep goes on without the screen (ctrl-c stops it)");
+        say!("rltui: the sweep goes on without the screen (ctrl-c stops it)");
     }
     let finished = sweeper
         .join()
@@ -401,7 +426,7 @@ fn run_merge(args: MergeArgs) -> Result<()> {
     let dirs: Vec<&std::path::Path> = args.dirs.iter().map(|d| d.as_path()).collect();
     let finished = sweep::merge(&dirs, &args.out)?;
     let spec = Manifest::read(&args.out)?.sweep;
-    eprintln!("{}", sweep::report::describe(&finished));
+    say!("{}", sweep::report::describe(&finished));
     if args.json {
         println!("{}", sweep::report::json(&finished, &spec));
     }
@@ -417,7 +442,7 @@ fn run_export(args: ExportArgs) -> Result<()> {
         args.out.as_deref(),
         run.as_ref().map(|(c, l)| (c, l.as_str())),
     )?;
-    eprintln!("rltui: wrote {}", out.display());
+    say!("rltui: wrote {}", out.display());
     Ok(())
 }
 
@@ -432,7 +457,7 @@ fn run_eval(args: EvalArgs) -> Result<()> {
         );
     };
     let result = saved::eval(&config, &label, &args.load, args.episodes)?;
-    eprintln!(
+    say!(
         "eval of {} on {}: {} episodes, mean return {:.3} ± {:.3}, mean length {:.1}, success {:.3}{}",
         args.load.display(),
         label,

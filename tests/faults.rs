@@ -127,3 +127,211 @@ fn overflowing_values_pause_a_run_with_a_screen_until_the_user_acts() {
     assert!(s.fault.unwrap().contains("refused"));
     finite_table(&dir.join("qtable.npy"));
 }
+
+/// Sends `signal` to the rltui process writing `run`, as `kill` would (not to the shell
+/// that started it, whose command line names the folder too).
+fn kill(signal: &str, run: &Path) {
+    let pattern = format!("^{} .*--out {}", env!("CARGO_BIN_EXE_rltui"), run.display());
+    let out = std::process::Command::new("pkill")
+        .args([signal, "-f", &pattern])
+        .output()
+        .expect("pkill runs");
+    assert!(out.status.success(), "no process for {}", run.display());
+}
+
+/// The screen on a long run, then `signal`: the terminal comes back, the run is closed as
+/// `q` closes it (checkpoint, table, summary) and the exit code is the shell's for it.
+fn signal_in_the_screen(signal: &str, code: u8, name: &str) {
+    use common::tmux::{alternate_on, screen, start, wait_for};
+    if !common::tmux::available() {
+        println!("skipped: tmux is not installed (the CI script installs it)");
+        return;
+    }
+    let run = temp_dir(&format!("fault-{name}")).join("run");
+    let s = start(
+        format!("rltui-{name}-{}", std::process::id()),
+        &format!(
+            "--preset mountaincar_q --episodes 200000000 --out {}",
+            run.display()
+        ),
+    );
+    wait_for(&s, "RUNNING", 20);
+    assert!(alternate_on(&s));
+    kill(signal, &run);
+    let text = wait_for(&s, "EXIT=", 30);
+    assert!(text.contains(&format!("EXIT={code}")), "{text}");
+    assert!(
+        text.contains(&format!("stopped by {name}; the run is saved in")),
+        "{text}"
+    );
+    assert!(!text.contains("panicked"), "{text}");
+    assert!(
+        !alternate_on(&s),
+        "the terminal was not given back:\n{}",
+        screen(&s)
+    );
+    // The drawing is gone with the alternate screen: the shell's own lines are left.
+    assert!(!text.contains("Q-table"), "{text}");
+    for file in [
+        "checkpoint.json",
+        "qtable.npy",
+        "summary.json",
+        "metrics.csv",
+    ] {
+        assert!(run.join(file).exists(), "{file} missing");
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["stopped"], "quit");
+    // And it goes on from there.
+    let out = rltui(&[
+        "--resume",
+        run.to_str().unwrap(),
+        "--headless",
+        "--episodes",
+        &(summary["episodes"].as_u64().unwrap() + 5).to_string(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+}
+
+#[test]
+fn sigterm_in_the_screen_gives_the_terminal_back_and_closes_the_run() {
+    signal_in_the_screen("-TERM", 143, "SIGTERM");
+}
+
+#[test]
+fn sighup_in_the_screen_gives_the_terminal_back_and_closes_the_run() {
+    signal_in_the_screen("-HUP", 129, "SIGHUP");
+}
+
+#[test]
+fn sigterm_to_a_headless_run_closes_it() {
+    let run = temp_dir("fault-sigterm-headless").join("run");
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_rltui"))
+        .args([
+            "--preset",
+            "cartpole_q",
+            "--episodes",
+            "100000000",
+            "--headless",
+        ])
+        .args(["--out", run.to_str().unwrap()])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Whatever fails below, the endless run does not outlive the test.
+    struct Reap(u32);
+    impl Drop for Reap {
+        fn drop(&mut self) {
+            let _ = std::process::Command::new("kill")
+                .args(["-KILL", &self.0.to_string()])
+                .output();
+        }
+    }
+    let _reap = Reap(child.id());
+    let started = std::time::Instant::now();
+    while !run.join("metrics.csv").exists() && started.elapsed() < Duration::from_secs(20) {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    std::thread::sleep(Duration::from_millis(300));
+    kill("-TERM", &run);
+    let out = child.wait_with_output().unwrap();
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(143), "{err}");
+    assert!(err.contains("stopped by SIGTERM"), "{err}");
+    assert!(run.join("checkpoint.json").exists() && run.join("qtable.npy").exists());
+}
+
+#[test]
+fn a_panic_in_the_worker_is_shown_the_terminal_given_back_and_a_checkpoint_left() {
+    use common::tmux::{alternate_on, start_env, tmux, wait_for};
+    if !common::tmux::available() {
+        println!("skipped: tmux is not installed (the CI script installs it)");
+        return;
+    }
+    let run = temp_dir("fault-panic-screen").join("run");
+    let s = start_env(
+        format!("rltui-panic-{}", std::process::id()),
+        "RLTUI_TEST_PANIC_AT_EPISODE=300",
+        &format!("--preset mountaincar_q --out {}", run.display()),
+    );
+    // On the screen, in its own words, not as a backtrace over the drawing.
+    let shown = wait_for(&s, "the training thread failed: panicked at", 30);
+    assert!(shown.contains("a panic injected in"), "{shown}");
+    assert!(alternate_on(&s), "the screen stays up to show it:\n{shown}");
+    assert!(!shown.contains("RUST_BACKTRACE"), "{shown}");
+    tmux(&["send-keys", "-t", &s.0, "q"]);
+    let text = wait_for(&s, "EXIT=", 20);
+    assert!(text.contains("EXIT=2"), "{text}");
+    assert!(
+        text.contains("the training thread failed: panicked at"),
+        "{text}"
+    );
+    assert!(text.contains("a checkpoint of episode 299"), "{text}");
+    assert!(!alternate_on(&s));
+    let out = rltui(&[
+        "--resume",
+        run.to_str().unwrap(),
+        "--headless",
+        "--episodes",
+        "320",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+}
+
+#[test]
+fn a_panic_in_a_headless_worker_is_one_line_and_a_checkpoint() {
+    let run = temp_dir("fault-panic-headless").join("run");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_rltui"))
+        .args([
+            "--preset",
+            "cartpole_q",
+            "--headless",
+            "--out",
+            run.to_str().unwrap(),
+        ])
+        .env("RLTUI_TEST_PANIC_AT_EPISODE", "50")
+        .output()
+        .unwrap();
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    let last = err.lines().last().unwrap();
+    assert!(
+        last.starts_with("rltui: the training thread failed: panicked at")
+            && last.contains("a checkpoint of episode 49"),
+        "{err}"
+    );
+    assert_eq!(err.matches("panicked").count(), 1, "said once: {err}");
+    assert!(run.join("checkpoint.json").exists());
+}
+
+#[test]
+fn a_terminal_that_hangs_up_leaves_a_closed_run() {
+    use common::tmux::{start, tmux, wait_for};
+    if !common::tmux::available() {
+        println!("skipped: tmux is not installed (the CI script installs it)");
+        return;
+    }
+    let run = temp_dir("fault-hangup").join("run");
+    let s = start(
+        format!("rltui-hangup-{}", std::process::id()),
+        &format!(
+            "--preset mountaincar_q --episodes 200000000 --out {}",
+            run.display()
+        ),
+    );
+    wait_for(&s, "RUNNING", 20);
+    // The terminal itself goes: tmux closes the pane's pty and sends SIGHUP.
+    tmux(&["kill-session", "-t", &s.0]);
+    let started = std::time::Instant::now();
+    while !run.join("summary.json").exists() {
+        assert!(
+            started.elapsed() < Duration::from_secs(30),
+            "no summary after the hang-up"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    for file in ["checkpoint.json", "qtable.npy"] {
+        assert!(run.join(file).exists(), "{file} missing");
+    }
+}

@@ -5,62 +5,9 @@ mod common;
 
 use std::path::Path;
 use std::process::Command;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
-struct Session(String);
-
-impl Drop for Session {
-    fn drop(&mut self) {
-        let _ = Command::new("tmux")
-            .args(["kill-session", "-t", &self.0])
-            .output();
-    }
-}
-
-fn tmux(args: &[&str]) -> String {
-    let out = Command::new("tmux").args(args).output().expect("tmux runs");
-    String::from_utf8_lossy(&out.stdout).to_string()
-}
-
-/// Starts `cmd` (rltui's arguments) in a detached 110x32 session, the program's exit code
-/// echoed after it; the session ends when the returned guard drops.
-fn start(name: String, args: &str) -> Session {
-    let cmd = format!(
-        "{} {args}; echo EXIT=$?; sleep 30",
-        env!("CARGO_BIN_EXE_rltui")
-    );
-    tmux(&[
-        "new-session",
-        "-d",
-        "-s",
-        &name,
-        "-x",
-        "110",
-        "-y",
-        "32",
-        &cmd,
-    ]);
-    Session(name)
-}
-
-fn screen(s: &Session) -> String {
-    tmux(&["capture-pane", "-p", "-t", &s.0])
-}
-
-fn wait_for(s: &Session, what: &str, secs: u64) -> String {
-    let start = Instant::now();
-    loop {
-        let text = screen(s);
-        if text.contains(what) {
-            return text;
-        }
-        assert!(
-            start.elapsed() < Duration::from_secs(secs),
-            "no `{what}` on screen:\n{text}"
-        );
-        std::thread::sleep(Duration::from_millis(100));
-    }
-}
+use common::tmux::{screen, start, tmux, wait_for};
 
 fn episode_counter(text: &str) -> String {
     let line = text.lines().next().unwrap_or_default();
@@ -73,7 +20,7 @@ fn episode_counter(text: &str) -> String {
 
 #[test]
 fn a_person_pauses_changes_alpha_saves_and_quits() {
-    if Command::new("tmux").arg("-V").output().is_err() {
+    if !common::tmux::available() {
         println!("skipped: tmux is not installed (the CI script installs it)");
         return;
     }
@@ -179,7 +126,7 @@ fn a_person_pauses_changes_alpha_saves_and_quits() {
 /// keys that would steer it say why they do nothing, and q leaves the trainer running.
 #[test]
 fn watch_follows_a_run_a_headless_process_is_writing() {
-    if Command::new("tmux").arg("-V").output().is_err() {
+    if !common::tmux::available() {
         println!("skipped: tmux is not installed (the CI script installs it)");
         return;
     }
@@ -235,7 +182,7 @@ fn watch_follows_a_run_a_headless_process_is_writing() {
 /// `rltui sweep` on a terminal shows the table of runs live; enter opens one, esc returns.
 #[test]
 fn a_sweep_on_the_screen_lists_its_runs_and_opens_one() {
-    if Command::new("tmux").arg("-V").output().is_err() {
+    if !common::tmux::available() {
         println!("skipped: tmux is not installed (the CI script installs it)");
         return;
     }

@@ -7,6 +7,7 @@ pub mod eval;
 mod learner;
 pub mod model_run;
 pub mod panel;
+pub mod panics;
 mod poll;
 pub mod protocol;
 mod state_map;

@@ -36,6 +36,8 @@ const CHECK_EVERY_EPISODES: u64 = 64;
 /// Steps after which an episode is interrupted for the same look (long episodes).
 const CHECK_EVERY_STEPS: u64 = 1 << 18;
 /// The run folder's streamed files reach the disk at least this often.
+/// The variable that makes the worker panic on purpose (see `Trainer::panic_at`).
+pub const PANIC_AT_VAR: &str = "RLTUI_TEST_PANIC_AT_EPISODE";
 const FLUSH_PERIOD: Duration = Duration::from_secs(1);
 /// Progress events at most this often.
 const PROGRESS_PERIOD: Duration = Duration::from_millis(40);
@@ -120,7 +122,7 @@ fn spawn_inner(
         resume,
     };
     let thread = std::thread::Builder::new()
-        .name("rltui-worker".into())
+        .name(super::panics::WORKER_THREAD.into())
         .spawn(move || {
             let result = run_worker(start);
             if let Err(e) = &result {
@@ -164,7 +166,10 @@ impl EnvVisitor for Start {
         if let Some(ckp) = self.resume {
             t.restore(*ckp, &mut env)?;
         }
-        t.run(&mut env)
+        match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| t.run(&mut env))) {
+            Ok(result) => result,
+            Err(payload) => Err(t.after_panic(&env, &super::panics::message(&*payload))),
+        }
     }
 }
 
@@ -242,6 +247,9 @@ struct Trainer {
     fault: Option<String>,
     /// The model's weights are no longer finite: saves keep the file already on disk.
     poisoned: bool,
+    /// `RLTUI_TEST_PANIC_AT_EPISODE`: the episode after which the loop panics, for the tests
+    /// that show what a bug in the worker leaves behind.
+    panic_at: Option<u64>,
     last_success: bool,
     /// The next of `config.train.changes` to apply.
     next_change: usize,
@@ -341,6 +349,9 @@ impl Trainer {
             stopped: None,
             fault: None,
             poisoned: false,
+            panic_at: std::env::var(PANIC_AT_VAR)
+                .ok()
+                .and_then(|v| v.trim().parse().ok()),
             last_success: false,
             next_change: 0,
             linger: false,
@@ -363,6 +374,29 @@ impl Trainer {
         let written = self.write_checkpoint(env);
         self.segment = Instant::now();
         written
+    }
+
+    /// After a panic in the loop: the episode in progress is dropped (its steps were half
+    /// counted), and if what is left still fits together it is checkpointed, so the run can
+    /// be resumed from its last finished episode.
+    fn after_panic<E: Env>(&mut self, env: &E, message: &str) -> anyhow::Error {
+        self.current_ep.active = false;
+        self.resumed_ep = None;
+        let saved = if self.learner.is_consistent() && self.learner.all_finite() {
+            match self.checkpoint(env) {
+                Ok(path) => format!(
+                    "; a checkpoint of episode {} is in {} (resume with `rltui --resume {}`)",
+                    self.episodes,
+                    path.display(),
+                    self.run.path().display()
+                ),
+                Err(e) => format!("; no checkpoint could be written: {e:#}"),
+            }
+        } else {
+            "; the agent's values did not fit together, so no checkpoint was written".into()
+        };
+        let _ = self.run.flush();
+        anyhow::anyhow!("the training thread failed: {message}{saved}")
     }
 
     fn write_checkpoint<E: Env>(&mut self, env: &E) -> Result<std::path::PathBuf> {
@@ -703,6 +737,12 @@ impl Trainer {
     }
 
     fn end_episode(&mut self, ep: &Episode) -> Result<()> {
+        if self.panic_at == Some(self.episodes + 1) {
+            panic!(
+                "a panic injected in episode {} ({PANIC_AT_VAR})",
+                self.episodes + 1
+            );
+        }
         self.episodes += 1;
         let success = self.last_success;
         self.progress_chunk.push(ep.ret, ep.len, success);

@@ -37,14 +37,22 @@ pub fn watch(start: impl FnOnce() -> Result<train::Handle>) -> Result<Summary> {
         );
     }
     let handle = start()?;
+    crate::signals::arm(handle.commands.clone())?;
     let mut terminal = ratatui::try_init().context("cannot set up the terminal")?;
+    crate::signals::screen_active(true);
+    // In front of ratatui's hook: a worker's panic is reported by the worker, on screen.
+    train::panics::chain();
     let stop = Arc::new(AtomicBool::new(false));
     let keys = spawn_input(stop.clone());
     let result = drive(&mut terminal, &handle, &keys, false);
     stop.store(true, Ordering::Relaxed);
-    ratatui::restore();
+    // Not `restore`: on a terminal that hung up it reports with `eprintln!`, which panics.
+    let _ = ratatui::try_restore();
+    crate::signals::screen_active(false);
     let (summary, failure) = match result {
         Ok(app) => (app.finished, app.failed),
+        // After a hang-up the terminal is gone and drawing fails; the run closed all the same.
+        Err(_) if crate::signals::received().is_some() => (None, None),
         Err(e) => {
             let _ = handle.commands.send(train::Command::Quit);
             (None, Some(format!("{e:#}")))
@@ -124,6 +132,12 @@ where
             recv(ticker) -> _ => {
                 send(update(&mut app, Msg::Tick));
                 terminal.draw(|f| ui::draw(f, &app))?;
+                // A signal asked the run to stop: leave once it has closed.
+                if crate::signals::received().is_some()
+                    && (app.finished.is_some() || app.failed.is_some())
+                {
+                    break;
+                }
             }
         }
         if app.should_exit() || (exit_when_done && app.finished.is_some()) {

@@ -132,7 +132,8 @@ pub fn run(mut screen: Box<dyn Screen>, notes: Option<Receiver<String>>) -> Resu
     let keys = crate::tui::spawn_input(stop.clone());
     let result = drive(&mut terminal, screen.as_mut(), &keys, notes);
     stop.store(true, Ordering::Relaxed);
-    ratatui::restore();
+    // Not `restore`: on a terminal that hung up it reports with `eprintln!`, which panics.
+    let _ = ratatui::try_restore();
     result
 }
 

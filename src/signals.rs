@@ -1,0 +1,87 @@
+//! SIGTERM, SIGHUP and SIGINT during a run: stop it the way `q` does, so the checkpoint, the
+//! summary and the table are written and the terminal is given back, then exit with the
+//! shell's code for the signal (128 + its number).
+//!
+//! Why a thread that sends `Quit`: the worker already knows how to end a run cleanly at its
+//! next look at the commands (within a fraction of a second), and the screen and the
+//! headless reader already wait for that ending. A second signal means "now": the terminal is
+//! restored and the process leaves without waiting.
+
+use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
+
+use anyhow::{Context, Result};
+use crossbeam_channel::Sender;
+use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+
+use crate::train::Command;
+
+static RECEIVED: AtomicI32 = AtomicI32::new(0);
+static SCREEN: AtomicBool = AtomicBool::new(false);
+
+/// Starts listening for the run whose worker takes `commands`.
+pub fn arm(commands: Sender<Command>) -> Result<()> {
+    let mut signals = signal_hook::iterator::Signals::new([SIGTERM, SIGHUP, SIGINT])
+        .context("cannot listen for signals")?;
+    std::thread::Builder::new()
+        .name("rltui-signals".into())
+        .spawn(move || {
+            for sig in signals.forever() {
+                if RECEIVED.swap(sig, Ordering::SeqCst) != 0 {
+                    if SCREEN.load(Ordering::SeqCst) {
+                        let _ = ratatui::try_restore();
+                    }
+                    use std::io::Write as _;
+                    let _ = writeln!(
+                        std::io::stderr(),
+                        "rltui: {} again: leaving without waiting for the run to close",
+                        name(sig)
+                    );
+                    std::process::exit(128 + sig);
+                }
+                let _ = commands.send(Command::Quit);
+            }
+        })
+        .context("cannot start the signal thread")?;
+    Ok(())
+}
+
+/// Tells a second signal that the terminal must be restored before leaving.
+pub fn screen_active(active: bool) {
+    SCREEN.store(active, Ordering::SeqCst);
+}
+
+/// The signal that stopped the run, if one did.
+pub fn received() -> Option<i32> {
+    match RECEIVED.load(Ordering::SeqCst) {
+        0 => None,
+        s => Some(s),
+    }
+}
+
+pub fn name(sig: i32) -> &'static str {
+    match sig {
+        SIGTERM => "SIGTERM",
+        SIGHUP => "SIGHUP",
+        SIGINT => "SIGINT",
+        _ => "a signal",
+    }
+}
+
+/// A run ended by a signal, after it closed cleanly: `main` exits with `code`.
+#[derive(Debug, thiserror::Error)]
+#[error("{message}")]
+pub struct Interrupted {
+    pub code: u8,
+    pub message: String,
+}
+
+/// The error for a run that `sig` stopped, naming where it can be resumed from.
+pub fn interrupted(sig: i32, run_dir: &str) -> Interrupted {
+    Interrupted {
+        code: (128 + sig).clamp(0, 255) as u8,
+        message: format!(
+            "stopped by {}; the run is saved in {run_dir} (resume with `rltui --resume {run_dir}`)",
+            name(sig)
+        ),
+    }
+}

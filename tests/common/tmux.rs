@@ -1,0 +1,75 @@
+//! Driving the real program in a tmux session: keys in, the screen's text out.
+
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+/// Whether tmux can be run here (tests that need it say they skip when not).
+pub fn available() -> bool {
+    Command::new("tmux").arg("-V").output().is_ok()
+}
+
+pub struct Session(pub String);
+
+impl Drop for Session {
+    fn drop(&mut self) {
+        let _ = Command::new("tmux")
+            .args(["kill-session", "-t", &self.0])
+            .output();
+    }
+}
+
+pub fn tmux(args: &[&str]) -> String {
+    let out = Command::new("tmux").args(args).output().expect("tmux runs");
+    String::from_utf8_lossy(&out.stdout).to_string()
+}
+
+/// Starts `cmd` (rltui's arguments) in a detached 110x32 session, the program's exit code
+/// echoed after it; the session ends when the returned guard drops.
+pub fn start(name: String, args: &str) -> Session {
+    start_env(name, "", args)
+}
+
+/// [`start`] with `env` (`NAME=value ...`) set for the program.
+pub fn start_env(name: String, env: &str, args: &str) -> Session {
+    let cmd = format!(
+        "{env} {} {args}; echo EXIT=$?; sleep 30",
+        env!("CARGO_BIN_EXE_rltui")
+    );
+    tmux(&[
+        "new-session",
+        "-d",
+        "-s",
+        &name,
+        "-x",
+        "110",
+        "-y",
+        "32",
+        &cmd,
+    ]);
+    Session(name)
+}
+
+pub fn screen(s: &Session) -> String {
+    tmux(&["capture-pane", "-p", "-t", &s.0])
+}
+
+pub fn wait_for(s: &Session, what: &str, secs: u64) -> String {
+    let start = Instant::now();
+    loop {
+        let text = screen(s);
+        if text.contains(what) {
+            return text;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(secs),
+            "no `{what}` on screen:\n{text}"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}
+
+/// Whether the pane shows the alternate screen (a full-screen program that has not given the
+/// terminal back).
+pub fn alternate_on(s: &Session) -> bool {
+    tmux(&["display-message", "-p", "-t", &s.0, "#{alternate_on}"]).trim() == "1"
+}
