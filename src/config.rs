@@ -842,6 +842,11 @@ fn check_table(prefix: &str, t: &mut toml::Table) -> Result<(), ConfigError> {
 pub enum Source<'a> {
     Preset(&'a str),
     File(&'a Path),
+    /// TOML text already in memory, named `origin` in errors (what the fuzzer feeds).
+    Text {
+        text: &'a str,
+        origin: &'a str,
+    },
 }
 
 /// Parses TOML text, turning a syntax error into one line with line and column.
@@ -946,6 +951,7 @@ pub fn load(source: Source, overrides: &Overrides) -> Result<RunConfig, ConfigEr
             })?;
             (parse_toml(&text, &path.display().to_string())?, None)
         }
+        Source::Text { text, origin } => (parse_toml(text, origin)?, None),
     };
     check_table("", &mut doc)?;
     // A budget given on the command line replaces the file's, whichever kind each is: a

@@ -29,6 +29,7 @@ macro_rules! say {
 
 fn main() -> ExitCode {
     rltui::train::panics::install();
+    rltui::signals::survive_file_size_limit();
     let cli = Cli::parse();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,

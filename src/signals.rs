@@ -85,3 +85,12 @@ pub fn interrupted(sig: i32, run_dir: &str) -> Interrupted {
         ),
     }
 }
+
+/// Makes a file-size limit (`ulimit -f`) an error on the write that passes it, as a full disk
+/// is, instead of SIGXFSZ killing the process with the files half written.
+pub fn survive_file_size_limit() {
+    let _ = signal_hook::flag::register(
+        signal_hook::consts::SIGXFSZ,
+        std::sync::Arc::new(AtomicBool::new(false)),
+    );
+}

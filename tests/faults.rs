@@ -335,3 +335,210 @@ fn a_terminal_that_hangs_up_leaves_a_closed_run() {
         assert!(run.join(file).exists(), "{file} missing");
     }
 }
+
+/// A small tmpfs: a disk that really fills. Unmounted when dropped; `None` where mounting is
+/// not allowed (the tests using it say they skip).
+struct SmallDisk(std::path::PathBuf);
+
+impl SmallDisk {
+    fn mount(name: &str, kib: u32) -> Option<SmallDisk> {
+        let dir = temp_dir(name).join("disk");
+        std::fs::create_dir_all(&dir).unwrap();
+        let ok = std::process::Command::new("mount")
+            .args(["-t", "tmpfs", "-o", &format!("size={kib}k"), "tmpfs"])
+            .arg(&dir)
+            .output()
+            .is_ok_and(|o| o.status.success());
+        if !ok {
+            println!("skipped: cannot mount a tmpfs here (needs root)");
+            return None;
+        }
+        Some(SmallDisk(dir))
+    }
+
+    /// Fills what is left with one file (removed to make room again).
+    fn fill(&self) -> std::path::PathBuf {
+        use std::io::Write;
+        let path = self.0.join("filler");
+        let mut f = std::fs::File::create(&path).unwrap();
+        let block = vec![0u8; 4096];
+        while f.write_all(&block).is_ok() {}
+        let _ = f.flush();
+        path
+    }
+}
+
+impl Drop for SmallDisk {
+    fn drop(&mut self) {
+        let _ = std::process::Command::new("umount").arg(&self.0).output();
+    }
+}
+
+/// No temporary file of an atomic write is left, and every streamed file ends on a whole
+/// line with as many fields as its header.
+fn assert_whole(run: &Path) {
+    for e in std::fs::read_dir(run).unwrap() {
+        let name = e.unwrap().file_name().to_string_lossy().to_string();
+        assert!(!name.contains(".tmp-"), "a temporary file is left: {name}");
+    }
+    for file in ["metrics.csv", "events.csv", "eval.csv"] {
+        let Ok(text) = std::fs::read_to_string(run.join(file)) else {
+            continue;
+        };
+        assert!(
+            text.is_empty() || text.ends_with('\n'),
+            "{file} ends mid-line"
+        );
+        let mut lines = text.lines();
+        if let Some(header) = lines.next() {
+            let fields = header.split(',').count();
+            for l in lines.filter(|l| !l.contains('"')) {
+                assert_eq!(l.split(',').count(), fields, "{file}: torn row {l:?}");
+            }
+        }
+    }
+    if let Ok(text) = std::fs::read_to_string(run.join("checkpoint.json")) {
+        serde_json::from_str::<serde_json::Value>(&text).expect("a whole checkpoint");
+    }
+}
+
+#[test]
+fn a_full_disk_at_the_start_is_one_line_and_nothing_half_written() {
+    let Some(disk) = SmallDisk::mount("fault-disk-start", 64) else {
+        return;
+    };
+    disk.fill();
+    let run = disk.0.join("run");
+    let out = rltui(&[
+        "--preset",
+        "taxi_q",
+        "--headless",
+        "--out",
+        run.to_str().unwrap(),
+    ]);
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("No space left on device"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    if run.exists() {
+        assert_whole(&run);
+    }
+}
+
+#[test]
+fn a_disk_that_fills_during_training_stops_the_run_with_whole_files() {
+    let Some(disk) = SmallDisk::mount("fault-disk-during", 160) else {
+        return;
+    };
+    let run = disk.0.join("run");
+    // A row every episode, 20 episodes to a checkpoint: the 160 KiB go within seconds.
+    let out = rltui(&[
+        "--preset",
+        "taxi_q",
+        "--headless",
+        "--out",
+        run.to_str().unwrap(),
+        "--set",
+        "output.metrics_every=1",
+        "--set",
+        "train.checkpoint_every=20",
+    ]);
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    let last = err.lines().last().unwrap();
+    assert!(
+        last.contains("No space left on device")
+            && last.contains("the disk under")
+            && last.contains("rltui --resume"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+    assert_whole(&run);
+    // Room again: the run goes on from its last checkpoint.
+    let moved = temp_dir("fault-disk-during-moved").join("run");
+    let copied = std::process::Command::new("cp")
+        .arg("-r")
+        .arg(&run)
+        .arg(&moved)
+        .status()
+        .unwrap();
+    assert!(copied.success());
+    let out = rltui(&[
+        "--resume",
+        moved.to_str().unwrap(),
+        "--headless",
+        "--episodes",
+        "2000",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+}
+
+#[test]
+fn a_save_on_a_full_disk_fails_without_harm_and_training_goes_on() {
+    use rltui::config::{Overrides, Source, load};
+    use rltui::train::{Command, Event, RunState};
+    let Some(disk) = SmallDisk::mount("fault-disk-save", 512) else {
+        return;
+    };
+    let run = disk.0.join("run");
+    let overrides = Overrides {
+        episodes: Some(100_000_000),
+        ..Default::default()
+    };
+    let config = load(Source::Preset("cartpole_q"), &overrides).unwrap();
+    let h =
+        rltui::train::spawn_with(config, rltui::io::RunDir::create(&run).unwrap(), true).unwrap();
+    let next = |pred: &dyn Fn(&Event) -> bool| loop {
+        let e = h
+            .events
+            .recv_timeout(Duration::from_secs(30))
+            .expect("events");
+        if pred(&e) {
+            return e;
+        }
+    };
+    h.commands.send(Command::Pause).unwrap();
+    next(&|e| matches!(e, Event::Progress(p) if p.state == RunState::Paused));
+    let filler = disk.fill();
+    h.commands.send(Command::Save).unwrap();
+    let Event::Log(line) = next(&|e| matches!(e, Event::Log(_))) else {
+        unreachable!()
+    };
+    assert!(
+        line.starts_with("save failed, the files saved before are kept"),
+        "{line}"
+    );
+    assert!(line.contains("No space left on device"), "{line}");
+    assert!(!run.join("qtable.npy").exists(), "no half table");
+    assert_whole(&run);
+    // Training goes on, and once there is room the same key saves.
+    h.commands.send(Command::StepEpisode).unwrap();
+    next(&|e| matches!(e, Event::Progress(p) if p.state == RunState::Paused));
+    std::fs::remove_file(filler).unwrap();
+    h.commands.send(Command::Save).unwrap();
+    next(&|e| matches!(e, Event::Saved(_)));
+    assert!(run.join("qtable.npy").exists() && run.join("checkpoint.json").exists());
+    h.commands.send(Command::Quit).unwrap();
+    for _ in rltui::train::polled(&h.events) {}
+    h.conclude(None, None).unwrap();
+    assert_whole(&run);
+}
+
+#[test]
+fn a_folder_that_cannot_be_made_is_one_line() {
+    let file = temp_dir("fault-unwritable").join("a-file");
+    std::fs::write(&file, "not a folder").unwrap();
+    let run = file.join("run");
+    let out = rltui(&[
+        "--preset",
+        "taxi_q",
+        "--headless",
+        "--out",
+        run.to_str().unwrap(),
+    ]);
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("cannot create the run folder"), "{err}");
+}

@@ -75,11 +75,13 @@ pub fn from_bytes(bytes: &[u8]) -> Result<(Vec<usize>, Vec<f64>)> {
     if field("fortran_order")?.starts_with("True") {
         bail!(".npy array is in Fortran order; save it with numpy.ascontiguousarray first");
     }
-    let shape_text = field("shape")?;
+    let shape_text = field("shape")?
+        .strip_prefix('(')
+        .ok_or_else(|| anyhow::anyhow!(".npy shape is malformed"))?;
     let close = shape_text
         .find(')')
         .ok_or_else(|| anyhow::anyhow!(".npy shape is malformed"))?;
-    let shape = shape_text[1..close]
+    let shape = shape_text[..close]
         .split(',')
         .map(str::trim)
         .filter(|s| !s.is_empty())

@@ -291,9 +291,48 @@ impl RunDir {
         self.eval.flush().context("cannot write eval.csv")
     }
 
+    /// After a failed write (a full disk): drops what the streamed files still buffer and cuts
+    /// each back to its last whole line, so a reader (or a resume) never meets half a row.
+    /// Why drop the buffers: flushed later, on a disk still full, they would tear the file
+    /// again.
+    pub fn cut_torn_tails(&mut self) {
+        for w in [&mut self.metrics, &mut self.events, &mut self.eval] {
+            let Ok(clone) = w.get_ref().try_clone() else {
+                continue;
+            };
+            let old = std::mem::replace(w, BufWriter::with_capacity(STREAM_BUFFER, clone));
+            let (file, _unwritten) = old.into_parts();
+            let _ = cut_to_last_line(&file);
+        }
+    }
+
     pub fn write_summary(&self, json: &str) -> Result<()> {
         write_atomic(&self.path.join("summary.json"), json.as_bytes())
     }
+}
+
+/// Truncates `file` after its last newline and leaves its offset at the new end.
+fn cut_to_last_line(mut file: &File) -> std::io::Result<()> {
+    use std::io::{Read, Seek, SeekFrom};
+    let len = file.metadata()?.len();
+    let mut end = len;
+    let mut buf = vec![0u8; 64 * 1024];
+    while end > 0 {
+        let start = end.saturating_sub(buf.len() as u64);
+        let chunk = &mut buf[..(end - start) as usize];
+        file.seek(SeekFrom::Start(start))?;
+        file.read_exact(chunk)?;
+        if let Some(i) = chunk.iter().rposition(|&b| b == b'\n') {
+            end = start + i as u64 + 1;
+            break;
+        }
+        end = start;
+    }
+    if end < len {
+        file.set_len(end)?;
+    }
+    file.seek(SeekFrom::End(0))?;
+    Ok(())
 }
 
 /// The complete rows of a `metrics.csv` (one another process may still be writing: a last

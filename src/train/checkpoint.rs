@@ -102,7 +102,13 @@ impl Checkpoint {
                 dir.display()
             )
         })?;
-        let value: serde_json::Value = serde_json::from_slice(&bytes).map_err(|e| {
+        Checkpoint::decode(&bytes, &path)
+    }
+
+    /// A checkpoint from the bytes of `path`, refused unless every part fits the others and
+    /// the run it says it is (nothing a resume does with it can then fail halfway).
+    pub fn decode(bytes: &[u8], path: &Path) -> Result<Checkpoint> {
+        let value: serde_json::Value = serde_json::from_slice(bytes).map_err(|e| {
             anyhow::anyhow!(
                 "{} is damaged or cut short ({e}); it cannot be resumed",
                 path.display()
@@ -131,7 +137,45 @@ impl Checkpoint {
                 }
             );
         }
+        ckp.fits_its_run()
+            .map_err(|e| anyhow::anyhow!("{} is not a valid checkpoint: {e}", path.display()))?;
         Ok(ckp)
+    }
+
+    /// The checks a resume relies on beyond the parts' own shapes: times it can turn into
+    /// durations, windows it can push to, and an episode in progress that its environment can
+    /// take up (a state it accepts, a table row and an action that exist).
+    fn fits_its_run(&self) -> Result<()> {
+        for (name, secs) in [("train_s", self.train_s), ("wall_s", self.wall_s)] {
+            if !(0.0..1e15).contains(&secs) {
+                bail!("its `{name}` is {secs}, not a duration");
+            }
+        }
+        if !self.last100.fits() || !self.stop_window.fits() {
+            bail!("its rolling windows hold more than they can");
+        }
+        let Some(e) = &self.episode else {
+            return Ok(());
+        };
+        let kwargs = self.config.env_kwargs()?;
+        let mut env = crate::env::make(&self.config.env.id, &kwargs)?;
+        env.set_state(&e.env_state)
+            .map_err(|err| anyhow::anyhow!("its episode in progress: {err}"))?;
+        if e.a >= env.spec().n_actions() {
+            bail!(
+                "its episode in progress takes action {}, which does not exist",
+                e.a
+            );
+        }
+        if let Some(q) = self.agent.q_table()
+            && e.s >= q.n_states()
+        {
+            bail!(
+                "its episode in progress is in state {}, past the table",
+                e.s
+            );
+        }
+        Ok(())
     }
 }
 

@@ -90,6 +90,11 @@ impl Rolling {
         self.sum += v;
     }
 
+    /// Whether this holds what `new` and `push` can make (one read from a file might not).
+    pub fn fits(&self) -> bool {
+        self.cap >= 1 && self.values.len() <= self.cap
+    }
+
     pub fn is_full(&self) -> bool {
         self.values.len() == self.cap
     }

@@ -167,6 +167,7 @@ impl EnvVisitor for Start {
             t.restore(*ckp, &mut env)?;
         }
         match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| t.run(&mut env))) {
+            Ok(Err(e)) => Err(t.after_error(e)),
             Ok(result) => result,
             Err(payload) => Err(t.after_panic(&env, &super::panics::message(&*payload))),
         }
@@ -374,6 +375,39 @@ impl Trainer {
         let written = self.write_checkpoint(env);
         self.segment = Instant::now();
         written
+    }
+
+    /// After an error that ended the run (most often a write the disk refused): the
+    /// streamed files are cut back to whole lines, and a full disk is said as such, with the
+    /// way back.
+    fn after_error(&mut self, e: anyhow::Error) -> anyhow::Error {
+        self.run.cut_torn_tails();
+        let full = e.chain().any(|c| {
+            c.downcast_ref::<std::io::Error>().is_some_and(|io| {
+                matches!(
+                    io.kind(),
+                    std::io::ErrorKind::StorageFull
+                        | std::io::ErrorKind::FileTooLarge
+                        | std::io::ErrorKind::QuotaExceeded
+                )
+            })
+        });
+        if !full {
+            return e;
+        }
+        let dir = self.run.path().display().to_string();
+        let back = if self.run.path().join(super::checkpoint::FILE).exists() {
+            format!(
+                "free some space, then go on with `rltui --resume {dir}` (its last checkpoint is whole)"
+            )
+        } else {
+            "free some space and start the run again".to_string()
+        };
+        anyhow::anyhow!(
+            "{e:#}: the disk under {dir} is full; training stopped after episode {} and every \
+             file there is whole; {back}",
+            self.episodes
+        )
     }
 
     /// After a panic in the loop: the episode in progress is dropped (its steps were half
@@ -899,26 +933,37 @@ impl Trainer {
                 self.send_progress(true);
             }
             Command::Save => {
-                let path = self.save_table()?;
-                let what = if self.grid.is_some() {
-                    "model"
-                } else {
-                    "qtable"
-                };
-                self.record("save", what, "", &path.display().to_string())?;
-                let ckp = self.checkpoint(env)?;
-                self.record("save", "checkpoint", "", &ckp.display().to_string())?;
-                let _ = self.events.try_send(Event::Saved(path));
+                // A save that fails (a full disk) leaves the files saved before as they were,
+                // says why, and training goes on.
+                let saved = self
+                    .save_table()
+                    .and_then(|path| Ok((path, self.checkpoint(env)?)));
+                match saved {
+                    Ok((path, ckp)) => {
+                        let what = if self.grid.is_some() {
+                            "model"
+                        } else {
+                            "qtable"
+                        };
+                        self.record("save", what, "", &path.display().to_string())?;
+                        self.record("save", "checkpoint", "", &ckp.display().to_string())?;
+                        let _ = self.events.try_send(Event::Saved(path));
+                    }
+                    Err(e) => {
+                        let _ = self.events.try_send(Event::Log(format!(
+                            "save failed, the files saved before are kept: {e:#}"
+                        )));
+                    }
+                }
             }
             Command::Export(format) => match self.export_table(&format) {
                 Ok(path) => {
                     self.record("export", "qtable", "", &path.display().to_string())?;
                     let _ = self.events.try_send(Event::Saved(path));
                 }
-                Err(e) if self.learner.q_table().is_none() => {
+                Err(e) => {
                     let _ = self.events.try_send(Event::Log(format!("{e:#}")));
                 }
-                Err(e) => return Err(e),
             },
             Command::Snapshot => {
                 let q = Arc::new(self.shown_table());
