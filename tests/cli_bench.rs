@@ -48,25 +48,3 @@ fn bench_table_lists_every_env() {
         );
     }
 }
-
-#[test]
-fn unknown_env_is_one_line_and_exit_2() {
-    let out = rltui(&["bench", "--env", "CartPole-v9"]);
-    assert_eq!(out.status.code(), Some(2));
-    let err = String::from_utf8(out.stderr).unwrap();
-    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
-    assert!(
-        err.contains("unknown environment id `CartPole-v9`"),
-        "{err}"
-    );
-    assert!(err.contains("did you mean `CartPole-v1`?"), "{err}");
-    assert!(!err.contains("panicked"));
-}
-
-#[test]
-fn bad_seconds_is_refused_by_the_parser() {
-    let out = rltui(&["bench", "--seconds", "0"]);
-    assert_eq!(out.status.code(), Some(2));
-    let err = String::from_utf8(out.stderr).unwrap();
-    assert!(err.contains("not a number of seconds"), "{err}");
-}

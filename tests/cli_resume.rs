@@ -113,59 +113,6 @@ fn a_run_killed_and_stopped_then_resumed_matches_the_uninterrupted_one() {
          qtable.npy and {} metrics rows identical",
         a.len() - 1
     );
-
-    // A finished run says how to go on; a folder without a checkpoint says what is missing.
-    let out = resume(&parts, &[]);
-    assert_eq!(out.status.code(), Some(2));
-    assert!(
-        stderr(&out).contains("give --episodes above"),
-        "{}",
-        stderr(&out)
-    );
-    // A damaged checkpoint is refused before anything in the folder changes.
-    let metrics_before = std::fs::read(parts.join("metrics.csv")).unwrap();
-    let good = std::fs::read(parts.join("checkpoint.json")).unwrap();
-    for (bad, needle) in [
-        (good[..good.len() / 3].to_vec(), "damaged or cut short"),
-        (b"\x89PNG\r\n\x1a\n".to_vec(), "damaged or cut short"),
-        (br#"{"format": 7}"#.to_vec(), "format 7"),
-        (
-            String::from_utf8(good.clone())
-                .unwrap()
-                .replacen("\"steps\":", "\"stepz\":", 1)
-                .into_bytes(),
-            "not a valid checkpoint",
-        ),
-        (
-            String::from_utf8(good.clone())
-                .unwrap()
-                .replacen("\"n_states\":16,", "\"n_states\":1000000000000,", 1)
-                .into_bytes(),
-            "do not fill their shapes",
-        ),
-        (
-            String::from_utf8(good.clone())
-                .unwrap()
-                .replacen("\"n_states\":16,", "\"n_states\":15,", 1)
-                .into_bytes(),
-            "do not fill their shapes",
-        ),
-    ] {
-        std::fs::write(parts.join("checkpoint.json"), &bad).unwrap();
-        let out = resume(&parts, &["--episodes", "300000"]);
-        assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
-        assert!(stderr(&out).contains(needle), "{needle}: {}", stderr(&out));
-        assert!(!stderr(&out).contains("panicked"));
-        assert_eq!(
-            std::fs::read(parts.join("metrics.csv")).unwrap(),
-            metrics_before
-        );
-    }
-    let empty = dir.join("empty");
-    std::fs::create_dir_all(&empty).unwrap();
-    let out = resume(&empty, &[]);
-    assert_eq!(out.status.code(), Some(2));
-    assert!(stderr(&out).contains("no checkpoint"), "{}", stderr(&out));
 }
 
 fn modified(path: &Path) -> Option<std::time::SystemTime> {

@@ -257,16 +257,4 @@ fn a_budget_on_the_command_line_replaces_the_presets_whatever_its_kind() {
         &["--set", "train.episodes=15"],
     );
     assert_eq!(s["episodes"], 15);
-    // Both on the command line is still a contradiction.
-    let out = rltui(&[
-        "--preset",
-        "cartpole_q",
-        "--headless",
-        "--set",
-        "train.steps=5",
-        "--episodes",
-        "5",
-    ]);
-    assert_eq!(out.status.code(), Some(2));
-    assert!(stderr(&out).contains("not both"), "{}", stderr(&out));
 }

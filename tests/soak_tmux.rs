@@ -77,7 +77,10 @@ fn the_screen_survives_a_long_stream_of_random_input() {
     wait_for(&s, "RUNNING", 30);
     let pid = String::from_utf8(
         std::process::Command::new("pgrep")
-            .args(["-f", &format!("^{} .*--out {}", env!("CARGO_BIN_EXE_rltui"), run.display())])
+            .args([
+                "-f",
+                &format!("^{} .*--out {}", env!("CARGO_BIN_EXE_rltui"), run.display()),
+            ])
             .output()
             .unwrap()
             .stdout,
@@ -85,7 +88,10 @@ fn the_screen_survives_a_long_stream_of_random_input() {
     .unwrap()
     .trim()
     .to_string();
-    assert!(!pid.is_empty() && !pid.contains('\n'), "one rltui process: {pid:?}");
+    assert!(
+        !pid.is_empty() && !pid.contains('\n'),
+        "one rltui process: {pid:?}"
+    );
 
     let mut rng = Stream(seed);
     let send = |keys: &[&str]| {
@@ -190,8 +196,7 @@ fn the_screen_survives_a_long_stream_of_random_input() {
 
     // The run folder: whole files, a summary, a table numpy can read, a checkpoint to go on.
     let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap())
-            .unwrap();
+        serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["stopped"], "quit");
     for file in ["metrics.csv", "events.csv"] {
         let text = std::fs::read_to_string(run.join(file)).unwrap();

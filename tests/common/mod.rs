@@ -50,3 +50,41 @@ pub fn metrics_but_wall(dir: &std::path::Path) -> Vec<String> {
         .map(|l| l.rsplit_once(',').map_or(l, |(head, _)| head).to_string())
         .collect()
 }
+
+/// Trains `preset` briefly into `dir/run` and returns the saved `qtable.npy`.
+pub fn trained_table(dir: &std::path::Path, preset: &str, extra: &[&str]) -> PathBuf {
+    let run = dir.join("run");
+    let mut args = vec![
+        "train",
+        "--headless",
+        "--preset",
+        preset,
+        "--out",
+        run.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    let out = rltui(&args);
+    assert!(out.status.success(), "{}", stderr(&out));
+    run.join("qtable.npy")
+}
+
+/// `rltui export FILE --to TO -o OUT [--preset P]`.
+pub fn export(
+    file: &std::path::Path,
+    to: &str,
+    out: &std::path::Path,
+    preset: Option<&str>,
+) -> std::process::Output {
+    let mut args = vec![
+        "export",
+        file.to_str().unwrap(),
+        "--to",
+        to,
+        "-o",
+        out.to_str().unwrap(),
+    ];
+    if let Some(p) = preset {
+        args.extend(["--preset", p]);
+    }
+    rltui(&args)
+}

@@ -1,0 +1,632 @@
+//! Every bad input rltui is known to meet, in one place: each is run through the real binary
+//! and must get one line naming the problem and the fix, exit code 2, no panic, and no file
+//! changed. (Faults of the machine rather than the input, a full disk, signals, a panic,
+//! are in `faults.rs`; inputs the fuzzers found are in `fuzz_regressions.rs`.)
+
+mod common;
+use common::*;
+use std::path::{Path, PathBuf};
+
+fn refused(args: &[&str], needles: &[&str]) {
+    let out = rltui(args);
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(2), "rltui {args:?}: {err}");
+    assert_eq!(
+        err.trim_end().lines().count(),
+        1,
+        "rltui {args:?} printed:\n{err}"
+    );
+    for n in needles {
+        assert!(err.contains(n), "rltui {args:?}: `{err}` lacks `{n}`");
+    }
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+const CP: &[&str] = &["--headless", "--preset", "cartpole_q"];
+
+fn with(extra: &[&'static str]) -> Vec<&'static str> {
+    let mut v = CP.to_vec();
+    v.extend_from_slice(extra);
+    v
+}
+
+#[test]
+fn unknown_preset_lists_the_known_ones() {
+    refused(
+        &["--headless", "--preset", "mountaincar_qq"],
+        &[
+            "unknown preset `mountaincar_qq`",
+            "did you mean `mountaincar_q`?",
+            "taxi_q",
+            "rltui presets",
+        ],
+    );
+}
+
+#[test]
+fn unknown_key_suggests_the_closest() {
+    refused(
+        &with(&["--set", "agent.alpah=0.2"]),
+        &["unknown key `agent.alpah`", "did you mean `agent.alpha`?"],
+    );
+    refused(
+        &with(&["--set", "trian.episodes=5"]),
+        &[
+            "unknown key `trian.episodes`",
+            "did you mean `train.episodes`?",
+        ],
+    );
+}
+
+#[test]
+fn wrong_types_name_the_key() {
+    refused(
+        &with(&["--set", "agent.gamma=fast"]),
+        &["`agent.gamma` must be a number", "\"fast\""],
+    );
+    refused(
+        &with(&["--set", "train.episodes=1.5"]),
+        &["`train.episodes` must be a whole number"],
+    );
+    refused(
+        &with(&["--set", "discretize.low=3"]),
+        &["`discretize.low` must be a list of numbers"],
+    );
+}
+
+#[test]
+fn out_of_range_values_say_the_range() {
+    refused(
+        &with(&["--set", "agent.alpha=0"]),
+        &["`agent.alpha` is 0, outside (0, 1]"],
+    );
+    refused(&with(&["--set", "agent.alpha=1.2"]), &["outside (0, 1]"]);
+    refused(
+        &with(&["--set", "agent.gamma=-0.1"]),
+        &["`agent.gamma` is -0.1, outside [0, 1]"],
+    );
+    refused(
+        &with(&["--set", "discretize.bins=0"]),
+        &["`discretize.bins` must be at least 1"],
+    );
+    refused(
+        &with(&["--set", "discretize.low=[2.4, -3.0, -0.418, -3.5]"]),
+        &["low must be below high", "x"],
+    );
+    refused(
+        &with(&["--set", "agent.epsilon.decay=1.5"]),
+        &["`agent.epsilon.decay` is 1.5, outside (0, 1]"],
+    );
+    refused(
+        &with(&["--set", "agent.epsilon.decay=0"]),
+        &["outside (0, 1]"],
+    );
+    refused(&with(&["--episodes", "0"]), &["`train.episodes` is 0"]);
+}
+
+#[test]
+fn agents_and_discretisers_the_env_cannot_take() {
+    refused(
+        &with(&["--set", "agent.kind=value_iteration"]),
+        &["value_iteration needs a transition model", "CartPole-v1"],
+    );
+    refused(
+        &[
+            "--headless",
+            "--preset",
+            "taxi_q",
+            "--set",
+            "discretize.bins=4",
+        ],
+        &[
+            "Taxi-v3 already has discrete states",
+            "remove the [discretize] section",
+        ],
+    );
+    refused(
+        &with(&["--set", "env.id=\"Taxi-v9\""]),
+        &["unknown environment id `Taxi-v9`"],
+    );
+    refused(
+        &[
+            "--headless",
+            "--preset",
+            "taxi_q",
+            "--set",
+            "env.kwargs.is_rainy=true",
+        ],
+        &["is_rainy"],
+    );
+}
+
+#[test]
+fn malformed_toml_gives_line_and_column() {
+    let dir = temp_dir("malformed_toml");
+    let path = dir.join("bad.toml");
+    std::fs::write(
+        &path,
+        "[env]\nid = \"Taxi-v3\"\n[agent]\nkind = \"q_learning\nalpha = 0.1\n",
+    )
+    .unwrap();
+    let p = path.to_str().unwrap();
+    refused(
+        &["--headless", "--config", p],
+        &[&format!("{p}:4:"), "fix the TOML syntax"],
+    );
+    refused(
+        &["--headless", "--config", "/nonexistent/x.toml"],
+        &["cannot read config file /nonexistent/x.toml"],
+    );
+}
+
+#[test]
+fn nothing_to_train_and_both_sources() {
+    refused(
+        &["train", "--headless"],
+        &["--preset NAME", "--config FILE"],
+    );
+    let out = rltui(&["--preset", "taxi_q", "--config", "x.toml"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("cannot be used with"));
+}
+
+#[test]
+fn an_existing_run_folder_is_not_overwritten() {
+    let dir = temp_dir("existing_run");
+    let out = dir.join("run");
+    let o = out.to_str().unwrap();
+    let first = rltui(&[
+        "--headless",
+        "--preset",
+        "taxi_q",
+        "--episodes",
+        "10",
+        "--out",
+        o,
+    ]);
+    assert!(first.status.success(), "{}", stderr(&first));
+    let before = std::fs::read(out.join("metrics.csv")).unwrap();
+    refused(
+        &[
+            "--headless",
+            "--preset",
+            "taxi_q",
+            "--episodes",
+            "10",
+            "--out",
+            o,
+        ],
+        &["already holds a run"],
+    );
+    assert_eq!(std::fs::read(out.join("metrics.csv")).unwrap(), before);
+}
+
+#[test]
+fn without_a_terminal_the_screen_asks_for_headless_and_writes_nothing() {
+    let dir = temp_dir("no_terminal");
+    let out = dir.join("run");
+    refused(
+        &["--preset", "taxi_q", "--out", out.to_str().unwrap()],
+        &["no terminal on stdout", "--headless"],
+    );
+    assert!(!out.exists(), "no run folder for a run that did not start");
+}
+
+#[test]
+fn settings_a_model_agent_cannot_take_are_refused_with_one_line() {
+    let dir = temp_dir("rbf-bad");
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &["--preset", "taxi_q", "--set", "agent.kind=rbf_q"],
+            "learns from continuous observations, but Taxi-v3 has 500 discrete states",
+        ),
+        (
+            &["--preset", "cartpole_q", "--set", "agent.kind=rbf_q"],
+            "remove the [discretize] section",
+        ),
+        (
+            &["--preset", "mountaincar_q", "--set", "features.samples=100"],
+            "`[features]` is for the rbf_q and reinforce agents",
+        ),
+        (
+            &[
+                "--preset",
+                "mountaincar_rbf_q",
+                "--set",
+                "features.gammas=[]",
+            ],
+            "`features.gammas` is empty",
+        ),
+        (
+            &[
+                "--preset",
+                "mountaincar_rbf_q",
+                "--set",
+                "features.gammas=[1.0, -2.0]",
+            ],
+            "every kernel width must be a positive number",
+        ),
+        (
+            &[
+                "--preset",
+                "mountaincar_rbf_q",
+                "--set",
+                "features.components=[10, 20]",
+            ],
+            "has 2 counts for 4 gammas",
+        ),
+        (
+            &[
+                "--preset",
+                "mountaincar_rbf_q",
+                "--set",
+                "features.samples=1",
+            ],
+            "`features.samples` is 1",
+        ),
+        (
+            &[
+                "--preset",
+                "mountaincar_rbf_q",
+                "--set",
+                "features.gamma=[1.0]",
+            ],
+            "did you mean `features.gammas`?",
+        ),
+        (
+            &[
+                "--preset",
+                "cartpole_q",
+                "--set",
+                "train.changes=[{episode = 2, key = \"batch\", value = 4}]",
+            ],
+            "\"batch\" is a parameter of the dqn agent, not q_learning",
+        ),
+        (
+            &[
+                "--preset",
+                "cartpole_dqn",
+                "--set",
+                "train.changes=[{episode = 2, key = \"bach\", value = 4}]",
+            ],
+            "(did you mean \"batch\"?)",
+        ),
+    ];
+    for (args, want) in cases {
+        let mut all = vec!["train", "--headless", "--out"];
+        let out_dir = dir.join("never");
+        all.push(out_dir.to_str().unwrap());
+        all.extend_from_slice(args);
+        let out = rltui(&all);
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(want), "{args:?}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        assert!(!out_dir.exists(), "{args:?} made a run folder");
+    }
+}
+
+#[test]
+fn bad_sweeps_and_plots_fail_before_anything_runs_with_one_line() {
+    let dir = temp_dir("sweep-bad");
+    let never = dir.join("never");
+    let n = never.to_str().unwrap();
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &[
+                "sweep",
+                "--preset",
+                "cartpole_q",
+                "--vary",
+                "agent.alhpa=0.1,0.2",
+                "--out",
+                n,
+            ],
+            "did you mean `agent.alpha`?",
+        ),
+        (
+            &[
+                "sweep",
+                "--preset",
+                "cartpole_q",
+                "--vary",
+                "agent.alpha=0.1,2.0",
+                "--out",
+                n,
+            ],
+            "sweep point agent.alpha=2.0",
+        ),
+        (
+            &[
+                "sweep",
+                "--preset",
+                "cartpole_q",
+                "--vary",
+                "agent.alpha",
+                "--out",
+                n,
+            ],
+            "needs the form KEY=V1,V2",
+        ),
+        (
+            &["sweep", "--preset", "cartpole_q", "--out", n],
+            "nothing to vary",
+        ),
+        (
+            &[
+                "sweep",
+                "--preset",
+                "cartpole_q",
+                "--vary",
+                "agent.alpha=0.1",
+                "--seeds",
+                "0",
+                "--out",
+                n,
+            ],
+            "--seeds is 0",
+        ),
+        (
+            &[
+                "sweep",
+                "--preset",
+                "cartpole_q",
+                "--vary",
+                "agent.alpha=0.1",
+                "--shard",
+                "4/3",
+                "--out",
+                n,
+            ],
+            "--shard `4/3` is not K/N",
+        ),
+        (
+            &[
+                "sweep",
+                "--preset",
+                "cartpol_q",
+                "--vary",
+                "agent.alpha=0.1",
+                "--out",
+                n,
+            ],
+            "did you mean `cartpole_q`?",
+        ),
+        (
+            &["sweep", "--vary", "agent.alpha=0.1", "--out", n],
+            "say what to sweep",
+        ),
+        (&["sweep", "merge", n, "--out", n], "is not a sweep folder"),
+        (
+            &["--preset", "cartpole_epsilon", "--headless", "--out", n],
+            "is a sweep preset",
+        ),
+        (
+            &["plot", n, "-o", "x.svg"],
+            "neither a run folder nor a sweep folder",
+        ),
+        (
+            &["plot", n, "-o", "x.jpg"],
+            "end the file name in .svg or .png",
+        ),
+    ];
+    for (args, want) in cases {
+        let o = rltui(args);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {e}");
+        assert!(e.contains(want), "{args:?}: {e}");
+        assert_eq!(e.trim().lines().count(), 1, "{args:?}: {e}");
+        assert!(!e.contains("panicked"), "{args:?}: {e}");
+        assert!(!never.exists(), "{args:?} made a folder");
+    }
+}
+
+/// Bad files give one line, exit 2, no panic, and leave every file as it was.
+#[test]
+fn foreign_damaged_and_misfit_tables_are_refused_without_touching_disk() {
+    let dir = temp_dir("tables-refused");
+    let npy = trained_table(&dir, "taxi_q", &["--episodes", "500"]);
+    let good = std::fs::read(&npy).unwrap();
+    let json = dir.join("q.json");
+    assert!(export(&npy, "json", &json, Some("taxi_q")).status.success());
+    let json_text = std::fs::read_to_string(&json).unwrap();
+    let png = dir.join("image.npy");
+    std::fs::write(&png, b"\x89PNG\r\n\x1a\n\0\0\0\rIHDR").unwrap();
+    let cut = dir.join("cut.npy");
+    std::fs::write(&cut, &good[..good.len() / 2]).unwrap();
+    let no_field = dir.join("no_field.json");
+    std::fs::write(&no_field, json_text.replacen("\"shape\":[500,6],", "", 1)).unwrap();
+    let nan_csv = dir.join("nan.csv");
+    let csv = dir.join("q.csv");
+    assert!(export(&npy, "csv", &csv, Some("taxi_q")).status.success());
+    let csv_text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines: Vec<String> = csv_text.lines().map(String::from).collect();
+    let mut fields: Vec<String> = lines[3].split(',').map(String::from).collect();
+    fields[6] = "NaN".into();
+    lines[3] = fields.join(",");
+    std::fs::write(&nan_csv, lines.join("\n") + "\n").unwrap();
+    let eval = |preset: &str, file: &Path| -> Vec<String> {
+        let file = file.display().to_string();
+        ["eval", "--preset", preset, "--load", &file]
+            .map(String::from)
+            .to_vec()
+    };
+    let export_to = |file: &Path, to: &str| -> Vec<String> {
+        let file = file.display().to_string();
+        ["export", &file, "--to", to].map(String::from).to_vec()
+    };
+    let cases: Vec<(Vec<String>, &str)> = vec![
+        (eval("taxi_q", &png), "magic"),
+        (eval("taxi_q", &cut), "truncated"),
+        (export_to(&no_field, "npy"), "shape"),
+        (eval("taxi_q", &nan_csv), "finite"),
+        (eval("cartpole_q", &npy), "expects [6, 6, 6, 6, 2]"),
+        (eval("frozenlake_q", &json), "does not fit"),
+        (export_to(&npy, "csv"), "add --preset"),
+        (export_to(&npy, "png"), "not a table format"),
+        (export_to(&json, "json"), "overwrite its own input"),
+        (
+            vec!["eval".into(), "--load".into(), npy.display().to_string()],
+            "--preset NAME",
+        ),
+    ];
+    let before: Vec<(PathBuf, Vec<u8>)> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.path().is_file())
+        .map(|e| (e.path(), std::fs::read(e.path()).unwrap()))
+        .collect();
+    for (args, needle) in &cases {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let out = rltui(&args);
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: wanted `{needle}` in {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+    let after: Vec<(PathBuf, Vec<u8>)> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.path().is_file())
+        .map(|e| (e.path(), std::fs::read(e.path()).unwrap()))
+        .collect();
+    assert_eq!(before, after, "a refused table changed the folder");
+    println!("{} bad tables refused", cases.len());
+}
+
+#[test]
+fn a_json_table_for_other_bins_is_refused_naming_both() {
+    let dir = temp_dir("tables-other-bins");
+    let npy = trained_table(&dir, "mountaincar_q", &["--episodes", "20"]);
+    let json = dir.join("q.json");
+    assert!(
+        export(&npy, "json", &json, Some("mountaincar_q"))
+            .status
+            .success()
+    );
+    let out = rltui(&[
+        "eval",
+        "--preset",
+        "mountaincar_q",
+        "--set",
+        "discretize.high=[0.6, 0.08]",
+        "--load",
+        json.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = stderr(&out);
+    assert!(
+        err.contains("discretisation") && err.contains("0.07") && err.contains("0.08"),
+        "{err}"
+    );
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+}
+
+#[test]
+fn unknown_env_is_one_line_and_exit_2() {
+    let out = rltui(&["bench", "--env", "CartPole-v9"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(
+        err.contains("unknown environment id `CartPole-v9`"),
+        "{err}"
+    );
+    assert!(err.contains("did you mean `CartPole-v1`?"), "{err}");
+    assert!(!err.contains("panicked"));
+}
+
+#[test]
+fn bad_seconds_is_refused_by_the_parser() {
+    let out = rltui(&["bench", "--seconds", "0"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(err.contains("not a number of seconds"), "{err}");
+}
+
+#[test]
+fn a_budget_given_both_ways_is_a_contradiction() {
+    refused(
+        &with(&["--set", "train.steps=5", "--episodes", "5"]),
+        &["not both"],
+    );
+}
+
+/// `--resume` on folders that cannot be resumed: finished, damaged, foreign, empty.
+#[test]
+fn runs_that_cannot_be_resumed_say_why_and_change_nothing() {
+    let dir = temp_dir("bad-resume");
+    let parts = dir.join("run");
+    let first = rltui(&[
+        "train",
+        "--headless",
+        "--preset",
+        "frozenlake_q",
+        "--episodes",
+        "300",
+        "--set",
+        "eval.episodes=5",
+        "--out",
+        parts.to_str().unwrap(),
+    ]);
+    assert!(first.status.success(), "{}", stderr(&first));
+    let resume = |dir: &Path, extra: &[&str]| {
+        let mut args = vec!["--resume", dir.to_str().unwrap(), "--headless"];
+        args.extend_from_slice(extra);
+        rltui(&args)
+    };
+    // A finished run says how to go on; a folder without a checkpoint says what is missing.
+    let out = resume(&parts, &[]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        stderr(&out).contains("give --episodes above"),
+        "{}",
+        stderr(&out)
+    );
+    // A damaged checkpoint is refused before anything in the folder changes.
+    let metrics_before = std::fs::read(parts.join("metrics.csv")).unwrap();
+    let good = std::fs::read(parts.join("checkpoint.json")).unwrap();
+    for (bad, needle) in [
+        (good[..good.len() / 3].to_vec(), "damaged or cut short"),
+        (b"\x89PNG\r\n\x1a\n".to_vec(), "damaged or cut short"),
+        (br#"{"format": 7}"#.to_vec(), "format 7"),
+        (
+            String::from_utf8(good.clone())
+                .unwrap()
+                .replacen("\"steps\":", "\"stepz\":", 1)
+                .into_bytes(),
+            "not a valid checkpoint",
+        ),
+        (
+            String::from_utf8(good.clone())
+                .unwrap()
+                .replacen("\"n_states\":16,", "\"n_states\":1000000000000,", 1)
+                .into_bytes(),
+            "do not fill their shapes",
+        ),
+        (
+            String::from_utf8(good.clone())
+                .unwrap()
+                .replacen("\"n_states\":16,", "\"n_states\":15,", 1)
+                .into_bytes(),
+            "do not fill their shapes",
+        ),
+    ] {
+        std::fs::write(parts.join("checkpoint.json"), &bad).unwrap();
+        let out = resume(&parts, &["--episodes", "600"]);
+        assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+        assert!(stderr(&out).contains(needle), "{needle}: {}", stderr(&out));
+        assert!(!stderr(&out).contains("panicked"));
+        assert_eq!(
+            std::fs::read(parts.join("metrics.csv")).unwrap(),
+            metrics_before
+        );
+    }
+    let empty = dir.join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    let out = resume(&empty, &[]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("no checkpoint"), "{}", stderr(&out));
+}
