@@ -630,3 +630,59 @@ fn runs_that_cannot_be_resumed_say_why_and_change_nothing() {
     assert_eq!(out.status.code(), Some(2));
     assert!(stderr(&out).contains("no checkpoint"), "{}", stderr(&out));
 }
+
+#[test]
+fn a_table_numpy_saved_for_other_bins_is_refused_saying_what_fits() {
+    let f32_table =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/numpy/mountaincar_q_f32.npy");
+    refused(
+        &[
+            "eval",
+            "--preset",
+            "mountaincar_q",
+            "--load",
+            f32_table.to_str().unwrap(),
+        ],
+        &["[19, 15, 3]", "expects [20, 20, 3]"],
+    );
+}
+
+#[test]
+fn merging_two_of_three_shards_names_the_missing_one_and_writes_nothing() {
+    let dir = temp_dir("bad-merge");
+    let shard = |k: u32| {
+        let d = dir.join(format!("shard{k}"));
+        let out = rltui(&[
+            "sweep",
+            "--preset",
+            "cartpole_q",
+            "--vary",
+            "agent.alpha=0.1,0.2,0.3",
+            "--episodes",
+            "5",
+            "--set",
+            "eval.episodes=1",
+            "--shard",
+            &format!("{k}/3"),
+            "--headless",
+            "--out",
+            d.to_str().unwrap(),
+        ]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        d
+    };
+    let (first, third) = (shard(1), shard(3));
+    let partial = dir.join("partial");
+    refused(
+        &[
+            "sweep",
+            "merge",
+            first.to_str().unwrap(),
+            third.to_str().unwrap(),
+            "--out",
+            partial.to_str().unwrap(),
+        ],
+        &["are missing (shards 2/3)"],
+    );
+    assert!(!partial.exists(), "nothing written for a refused merge");
+}

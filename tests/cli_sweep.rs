@@ -115,23 +115,6 @@ fn three_shards_merged_give_the_unsharded_sweep() {
             "{run} copied"
         );
     }
-    // Two of three shards: the missing runs and the shard to run are named.
-    let o = rltui(&[
-        "sweep",
-        "merge",
-        shards[0].to_str().unwrap(),
-        shards[2].to_str().unwrap(),
-        "--out",
-        dir.join("partial").to_str().unwrap(),
-    ]);
-    assert_eq!(o.status.code(), Some(2));
-    let e = stderr(&o);
-    assert!(e.contains("are missing (shards 2/3)"), "{e}");
-    assert_eq!(e.trim().lines().count(), 1, "{e}");
-    assert!(
-        !dir.join("partial").exists(),
-        "nothing written for a refused merge"
-    );
 }
 
 #[test]

@@ -109,20 +109,6 @@ fn tables_numpy_wrote_load_and_evaluate() {
     let f32_table = fixtures.join("mountaincar_q_f32.npy");
     let result = eval_json("mountaincar_q_round", &f32_table);
     assert_eq!(result["episodes"], 200);
-    // The same table where bins do not match is refused, saying what was expected.
-    let out = rltui(&[
-        "eval",
-        "--preset",
-        "mountaincar_q",
-        "--load",
-        f32_table.to_str().unwrap(),
-    ]);
-    assert_eq!(out.status.code(), Some(2));
-    let err = stderr(&out);
-    assert!(
-        err.contains("[19, 15, 3]") && err.contains("expects [20, 20, 3]"),
-        "{err}"
-    );
 }
 
 /// Where Python with numpy is at hand, `numpy.load` reads what rltui wrote.
