@@ -542,3 +542,55 @@ fn a_folder_that_cannot_be_made_is_one_line() {
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(err.contains("cannot create the run folder"), "{err}");
 }
+
+/// A model whose weights sit at the edge of the floats (a checkpoint edited to 1e308): its
+/// first updates overflow, the run stops naming the learning rate, and the model saved before
+/// stays as it was.
+#[test]
+fn a_model_whose_weights_overflow_stops_and_keeps_the_model_saved_before() {
+    let run = temp_dir("fault-model-numbers").join("run");
+    let first = rltui(&[
+        "--preset",
+        "acrobot_rbf_q",
+        "--episodes",
+        "3",
+        "--headless",
+        "--set",
+        "features.components=20",
+        "--set",
+        "eval.episodes=1",
+        "--out",
+        run.to_str().unwrap(),
+    ]);
+    assert!(first.status.success(), "{}", stderr(&first));
+    let model_before = std::fs::read(run.join("model.json")).unwrap();
+    let path = run.join("checkpoint.json");
+    let mut ckp: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let weights = ckp["agent"]["LinearQ"]["weights"].as_array_mut().unwrap();
+    weights
+        .iter_mut()
+        .for_each(|w| *w = serde_json::json!(1e308));
+    std::fs::write(&path, serde_json::to_string(&ckp).unwrap()).unwrap();
+    let checkpoint_before = std::fs::read(&path).unwrap();
+    let out = rltui(&[
+        "--resume",
+        run.to_str().unwrap(),
+        "--headless",
+        "--episodes",
+        "6",
+    ]);
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    let last = err.lines().last().unwrap();
+    assert!(
+        last.starts_with("rltui: training stopped: the model's weights became infinite or NaN")
+            && last.contains("agent.alpha"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read(run.join("model.json")).unwrap(), model_before);
+    assert_eq!(std::fs::read(&path).unwrap(), checkpoint_before);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["stopped"], "non_finite");
+}

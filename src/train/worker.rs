@@ -1326,7 +1326,10 @@ impl Trainer {
         let eval =
             (self.config.eval.episodes > 0).then(|| self.evaluate_now(self.config.eval.episodes));
         let eval_wall_s = eval.as_ref().map(|_| eval_clock.elapsed().as_secs_f64());
-        self.save_table()?;
+        // Weights that are no longer numbers are not saved: the last good model stays.
+        if !self.poisoned {
+            self.save_table()?;
+        }
         let secs = self.train_time.as_secs_f64();
         let summary = Summary {
             preset: self.config.preset.clone(),
