@@ -594,3 +594,32 @@ fn a_model_whose_weights_overflow_stops_and_keeps_the_model_saved_before() {
         serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["stopped"], "non_finite");
 }
+
+#[test]
+fn overflowing_values_pause_the_screen_with_the_parameter_on_it() {
+    use common::tmux::{start, tmux, wait_for};
+    if !common::tmux::available() {
+        println!("skipped: tmux is not installed (the CI script installs it)");
+        return;
+    }
+    let run = temp_dir("fault-numbers-screen").join("run");
+    let sets: Vec<String> = OVERFLOWING
+        .chunks(2)
+        .map(|kv| format!("{} '{}'", kv[0], kv[1]))
+        .collect();
+    let s = start(
+        format!("rltui-numbers-{}", std::process::id()),
+        &format!(
+            "--preset frozenlake_q {} --out {}",
+            sets.join(" "),
+            run.display()
+        ),
+    );
+    let text = wait_for(&s, "paused: Q[", 30);
+    assert!(text.contains("PAUSED"), "{text}");
+    assert!(text.contains("would have become"), "{text}");
+    tmux(&["send-keys", "-t", &s.0, "q"]);
+    let text = wait_for(&s, "EXIT=", 30);
+    assert!(text.contains("EXIT=0"), "{text}");
+    finite_table(&run.join("qtable.npy"));
+}
