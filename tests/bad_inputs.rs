@@ -297,12 +297,7 @@ fn settings_a_model_agent_cannot_take_are_refused_with_one_line() {
         let out_dir = dir.join("never");
         all.push(out_dir.to_str().unwrap());
         all.extend_from_slice(args);
-        let out = rltui(&all);
-        let err = stderr(&out);
-        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
-        assert!(err.contains(want), "{args:?}: {err}");
-        assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
-        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        refused(&all, &[want]);
         assert!(!out_dir.exists(), "{args:?} made a run folder");
     }
 }
@@ -412,12 +407,7 @@ fn bad_sweeps_and_plots_fail_before_anything_runs_with_one_line() {
         ),
     ];
     for (args, want) in cases {
-        let o = rltui(args);
-        let e = stderr(&o);
-        assert_eq!(o.status.code(), Some(2), "{args:?}: {e}");
-        assert!(e.contains(want), "{args:?}: {e}");
-        assert_eq!(e.trim().lines().count(), 1, "{args:?}: {e}");
-        assert!(!e.contains("panicked"), "{args:?}: {e}");
+        refused(args, &[want]);
         assert!(!never.exists(), "{args:?} made a folder");
     }
 }
@@ -479,12 +469,7 @@ fn foreign_damaged_and_misfit_tables_are_refused_without_touching_disk() {
         .collect();
     for (args, needle) in &cases {
         let args: Vec<&str> = args.iter().map(String::as_str).collect();
-        let out = rltui(&args);
-        let err = stderr(&out);
-        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
-        assert!(err.contains(needle), "{args:?}: wanted `{needle}` in {err}");
-        assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
-        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        refused(&args, &[needle]);
     }
     let after: Vec<(PathBuf, Vec<u8>)> = std::fs::read_dir(&dir)
         .unwrap()

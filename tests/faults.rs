@@ -8,6 +8,19 @@ use std::time::Duration;
 
 use common::{rltui, stderr, temp_dir};
 
+/// `rltui --resume run --headless --episodes N` succeeds: the run goes on from what was left.
+fn resumes(run: &Path, episodes: impl std::fmt::Display) {
+    let episodes = episodes.to_string();
+    let out = rltui(&[
+        "--resume",
+        run.to_str().unwrap(),
+        "--headless",
+        "--episodes",
+        &episodes,
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+}
+
 /// A slippery 4x4 lake whose goal pays 1e308 and whose holes cost as much: with alpha 1 a
 /// state between the two swings from +1e308 toward -1e308 and the update overflows.
 const OVERFLOWING: [&str; 8] = [
@@ -143,8 +156,7 @@ fn kill(signal: &str, run: &Path) {
 /// `q` closes it (checkpoint, table, summary) and the exit code is the shell's for it.
 fn signal_in_the_screen(signal: &str, code: u8, name: &str) {
     use common::tmux::{alternate_on, screen, start, wait_for};
-    if !common::tmux::available() {
-        println!("skipped: tmux is not installed (the CI script installs it)");
+    if common::tmux::missing() {
         return;
     }
     let run = temp_dir(&format!("fault-{name}")).join("run");
@@ -184,14 +196,10 @@ fn signal_in_the_screen(signal: &str, code: u8, name: &str) {
         serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["stopped"], "quit");
     // And it goes on from there.
-    let out = rltui(&[
-        "--resume",
-        run.to_str().unwrap(),
-        "--headless",
-        "--episodes",
-        &(summary["episodes"].as_u64().unwrap() + 5).to_string(),
-    ]);
-    assert!(out.status.success(), "{}", stderr(&out));
+    resumes(
+        &run,
+        (summary["episodes"].as_u64().unwrap() + 5).to_string(),
+    );
 }
 
 #[test]
@@ -245,8 +253,7 @@ fn sigterm_to_a_headless_run_closes_it() {
 #[test]
 fn a_panic_in_the_worker_is_shown_the_terminal_given_back_and_a_checkpoint_left() {
     use common::tmux::{alternate_on, start_env, tmux, wait_for};
-    if !common::tmux::available() {
-        println!("skipped: tmux is not installed (the CI script installs it)");
+    if common::tmux::missing() {
         return;
     }
     let run = temp_dir("fault-panic-screen").join("run");
@@ -269,14 +276,7 @@ fn a_panic_in_the_worker_is_shown_the_terminal_given_back_and_a_checkpoint_left(
     );
     assert!(text.contains("a checkpoint of episode 299"), "{text}");
     assert!(!alternate_on(&s));
-    let out = rltui(&[
-        "--resume",
-        run.to_str().unwrap(),
-        "--headless",
-        "--episodes",
-        "320",
-    ]);
-    assert!(out.status.success(), "{}", stderr(&out));
+    resumes(&run, "320");
 }
 
 #[test]
@@ -308,8 +308,7 @@ fn a_panic_in_a_headless_worker_is_one_line_and_a_checkpoint() {
 #[test]
 fn a_terminal_that_hangs_up_leaves_a_closed_run() {
     use common::tmux::{start, tmux, wait_for};
-    if !common::tmux::available() {
-        println!("skipped: tmux is not installed (the CI script installs it)");
+    if common::tmux::missing() {
         return;
     }
     let run = temp_dir("fault-hangup").join("run");
@@ -464,14 +463,7 @@ fn a_disk_that_fills_during_training_stops_the_run_with_whole_files() {
         .status()
         .unwrap();
     assert!(copied.success());
-    let out = rltui(&[
-        "--resume",
-        moved.to_str().unwrap(),
-        "--headless",
-        "--episodes",
-        "2000",
-    ]);
-    assert!(out.status.success(), "{}", stderr(&out));
+    resumes(&moved, "2000");
 }
 
 #[test]
@@ -598,8 +590,7 @@ fn a_model_whose_weights_overflow_stops_and_keeps_the_model_saved_before() {
 #[test]
 fn overflowing_values_pause_the_screen_with_the_parameter_on_it() {
     use common::tmux::{start, tmux, wait_for};
-    if !common::tmux::available() {
-        println!("skipped: tmux is not installed (the CI script installs it)");
+    if common::tmux::missing() {
         return;
     }
     let run = temp_dir("fault-numbers-screen").join("run");

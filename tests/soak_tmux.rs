@@ -47,8 +47,7 @@ const KEYS: &[&str] = &[
 
 #[test]
 fn the_screen_survives_a_long_stream_of_random_input() {
-    if !common::tmux::available() {
-        println!("skipped: tmux is not installed (the CI script installs it)");
+    if common::tmux::missing() {
         return;
     }
     let secs: u64 = std::env::var("RLTUI_SOAK_SECS")

@@ -20,8 +20,7 @@ fn episode_counter(text: &str) -> String {
 
 #[test]
 fn a_person_pauses_changes_alpha_saves_and_quits() {
-    if !common::tmux::available() {
-        println!("skipped: tmux is not installed (the CI script installs it)");
+    if common::tmux::missing() {
         return;
     }
     let dir = common::temp_dir("tmux_session");
@@ -126,8 +125,7 @@ fn a_person_pauses_changes_alpha_saves_and_quits() {
 /// keys that would steer it say why they do nothing, and q leaves the trainer running.
 #[test]
 fn watch_follows_a_run_a_headless_process_is_writing() {
-    if !common::tmux::available() {
-        println!("skipped: tmux is not installed (the CI script installs it)");
+    if common::tmux::missing() {
         return;
     }
     let dir = common::temp_dir("tmux_watch").join("run");
@@ -182,8 +180,7 @@ fn watch_follows_a_run_a_headless_process_is_writing() {
 /// `rltui sweep` on a terminal shows the table of runs live; enter opens one, esc returns.
 #[test]
 fn a_sweep_on_the_screen_lists_its_runs_and_opens_one() {
-    if !common::tmux::available() {
-        println!("skipped: tmux is not installed (the CI script installs it)");
+    if common::tmux::missing() {
         return;
     }
     let dir = common::temp_dir("tmux_sweep").join("sweep");

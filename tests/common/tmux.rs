@@ -3,9 +3,13 @@
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-/// Whether tmux can be run here (tests that need it say they skip when not).
-pub fn available() -> bool {
-    Command::new("tmux").arg("-V").output().is_ok()
+/// Whether tmux cannot be run here; says so, for the test that then skips.
+pub fn missing() -> bool {
+    let missing = Command::new("tmux").arg("-V").output().is_err();
+    if missing {
+        println!("skipped: tmux is not installed (the CI script installs it)");
+    }
+    missing
 }
 
 pub struct Session(pub String);
