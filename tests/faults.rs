@@ -60,7 +60,9 @@ fn overflowing_values_stop_a_headless_run_naming_the_parameter_and_keep_the_tabl
     assert_eq!(out.status.code(), Some(2), "{err}");
     let last = err.lines().last().unwrap_or_default();
     assert!(
-        last.starts_with("rltui: training stopped: Q[") && last.contains("agent.alpha (now 1)"),
+        last.starts_with("rltui: training stopped: Q[")
+            && last.contains("agent.alpha (now 1)")
+            && !last.contains("  "),
         "{err}"
     );
     assert!(!err.contains("panicked"), "{err}");
@@ -577,7 +579,8 @@ fn a_model_whose_weights_overflow_stops_and_keeps_the_model_saved_before() {
     let last = err.lines().last().unwrap();
     assert!(
         last.starts_with("rltui: training stopped: the model's weights became infinite or NaN")
-            && last.contains("agent.alpha"),
+            && last.contains("agent.alpha")
+            && !last.contains("  "),
         "{err}"
     );
     assert_eq!(std::fs::read(run.join("model.json")).unwrap(), model_before);

@@ -705,27 +705,34 @@ impl Trainer {
     /// model's non-finite weights (after every episode). A run with a screen pauses, so the
     /// user can lower the parameter and go on; one without stops.
     fn check_numbers(&mut self, ended: bool) -> Result<()> {
-        let alpha = self.alpha.value();
-        let gamma = self.learner.gamma();
-        let (what, message) = match &mut self.learner {
-            Learner::Table(agent) => {
-                let Some(f) = agent.take_fault() else {
-                    return Ok(());
-                };
-                (
-                    format!("Q[{}, {}]", f.state, f.action),
-                    describe_fault(&f, alpha, gamma, self.episodes, self.steps),
-                )
-            }
+        // Only a fault costs more than a look: the parameters are read once one is found.
+        let fault = match &mut self.learner {
+            Learner::Table(agent) => match agent.take_fault() {
+                Some(f) => Some(f),
+                None => return Ok(()),
+            },
             Learner::Model(m) => {
                 if !ended || self.poisoned || m.is_consistent() {
                     return Ok(());
                 }
+                None
+            }
+        };
+        let (alpha, gamma) = (self.alpha.value(), self.learner.gamma());
+        let (what, message) = match fault {
+            Some(f) => (
+                format!("Q[{}, {}]", f.state, f.action),
+                describe_fault(&f, alpha, gamma, self.episodes, self.steps),
+            ),
+            None => {
                 self.poisoned = true;
                 (
                     "weights".to_string(),
                     format!(
-                        "the model's weights became infinite or NaN in episode {} (step {}):                          lower agent.alpha, the learning rate (now {alpha}), or agent.gamma                          (now {gamma}), or make the rewards smaller; the model saved before                          stays on disk",
+                        "the model's weights became infinite or NaN in episode {} (step {}): \
+                         lower agent.alpha, the learning rate (now {alpha}), or agent.gamma \
+                         (now {gamma}), or make the rewards smaller; the model saved before \
+                         stays on disk",
                         self.episodes + 1,
                         self.steps
                     ),
