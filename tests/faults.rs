@@ -214,9 +214,9 @@ fn sighup_in_the_screen_gives_the_terminal_back_and_closes_the_run() {
     signal_in_the_screen("-HUP", 129, "SIGHUP");
 }
 
-#[test]
-fn sigterm_to_a_headless_run_closes_it() {
-    let run = temp_dir("fault-sigterm-headless").join("run");
+/// A headless run stopped by `signal` closes cleanly and exits with `code`.
+fn signal_to_a_headless_run(signal: &str, code: i32, name: &str) {
+    let run = temp_dir(&format!("fault-{name}-headless")).join("run");
     let child = std::process::Command::new(env!("CARGO_BIN_EXE_rltui"))
         .args([
             "--preset",
@@ -244,12 +244,22 @@ fn sigterm_to_a_headless_run_closes_it() {
         std::thread::sleep(Duration::from_millis(50));
     }
     std::thread::sleep(Duration::from_millis(300));
-    kill("-TERM", &run);
+    kill(signal, &run);
     let out = child.wait_with_output().unwrap();
     let err = stderr(&out);
-    assert_eq!(out.status.code(), Some(143), "{err}");
-    assert!(err.contains("stopped by SIGTERM"), "{err}");
+    assert_eq!(out.status.code(), Some(code), "{err}");
+    assert!(err.contains(&format!("stopped by {name}")), "{err}");
     assert!(run.join("checkpoint.json").exists() && run.join("qtable.npy").exists());
+}
+
+#[test]
+fn sigterm_to_a_headless_run_closes_it() {
+    signal_to_a_headless_run("-TERM", 143, "SIGTERM");
+}
+
+#[test]
+fn sigint_to_a_headless_run_closes_it() {
+    signal_to_a_headless_run("-INT", 130, "SIGINT");
 }
 
 #[test]
