@@ -7,21 +7,6 @@ mod common;
 use common::*;
 use std::path::{Path, PathBuf};
 
-fn refused(args: &[&str], needles: &[&str]) {
-    let out = rltui(args);
-    let err = stderr(&out);
-    assert_eq!(out.status.code(), Some(2), "rltui {args:?}: {err}");
-    assert_eq!(
-        err.trim_end().lines().count(),
-        1,
-        "rltui {args:?} printed:\n{err}"
-    );
-    for n in needles {
-        assert!(err.contains(n), "rltui {args:?}: `{err}` lacks `{n}`");
-    }
-    assert!(!err.contains("panicked"), "{err}");
-}
-
 const CP: &[&str] = &["--headless", "--preset", "cartpole_q"];
 
 fn with(extra: &[&'static str]) -> Vec<&'static str> {

@@ -420,18 +420,16 @@ fn a_full_disk_at_the_start_is_one_line_and_nothing_half_written() {
     };
     disk.fill();
     let run = disk.0.join("run");
-    let out = rltui(&[
-        "--preset",
-        "taxi_q",
-        "--headless",
-        "--out",
-        run.to_str().unwrap(),
-    ]);
-    let err = stderr(&out);
-    assert_eq!(out.status.code(), Some(2), "{err}");
-    assert_eq!(err.lines().count(), 1, "{err}");
-    assert!(err.contains("No space left on device"), "{err}");
-    assert!(!err.contains("panicked"), "{err}");
+    common::refused(
+        &[
+            "--preset",
+            "taxi_q",
+            "--headless",
+            "--out",
+            run.to_str().unwrap(),
+        ],
+        &["No space left on device"],
+    );
     if run.exists() {
         assert_whole(&run);
     }
@@ -534,17 +532,16 @@ fn a_folder_that_cannot_be_made_is_one_line() {
     let file = temp_dir("fault-unwritable").join("a-file");
     std::fs::write(&file, "not a folder").unwrap();
     let run = file.join("run");
-    let out = rltui(&[
-        "--preset",
-        "taxi_q",
-        "--headless",
-        "--out",
-        run.to_str().unwrap(),
-    ]);
-    let err = stderr(&out);
-    assert_eq!(out.status.code(), Some(2), "{err}");
-    assert_eq!(err.lines().count(), 1, "{err}");
-    assert!(err.contains("cannot create the run folder"), "{err}");
+    common::refused(
+        &[
+            "--preset",
+            "taxi_q",
+            "--headless",
+            "--out",
+            run.to_str().unwrap(),
+        ],
+        &["cannot create the run folder"],
+    );
 }
 
 /// A model whose weights sit at the edge of the floats (a checkpoint edited to 1e308): its

@@ -88,3 +88,20 @@ pub fn export(
     }
     rltui(&args)
 }
+
+/// The input is refused as bad input must be: exit code 2, one line holding every needle, no
+/// panic.
+pub fn refused(args: &[&str], needles: &[&str]) {
+    let out = rltui(args);
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(2), "rltui {args:?}: {err}");
+    assert_eq!(
+        err.trim_end().lines().count(),
+        1,
+        "rltui {args:?} printed:\n{err}"
+    );
+    for n in needles {
+        assert!(err.contains(n), "rltui {args:?}: `{err}` lacks `{n}`");
+    }
+    assert!(!err.contains("panicked"), "{err}");
+}
