@@ -179,6 +179,10 @@ pub struct TrainArgs {
     /// Print the summary to stdout as one JSON object
     #[arg(long)]
     pub json: bool,
+    /// The screen's pace from the start: max, or episodes per second (200), or steps per
+    /// second (8steps); default: the budget stretched to about 30 seconds
+    #[arg(long, value_name = "max|EP_PER_S", value_parser = parse_pace, conflicts_with = "headless")]
+    pub pace: Option<rltui::pace::Pace>,
     /// With --resume: train on to this many steps in all
     #[arg(long, requires = "resume", conflicts_with = "episodes")]
     pub steps: Option<u64>,
@@ -216,6 +220,10 @@ pub struct BenchArgs {
     /// Timed runs per environment (the median is reported)
     #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=1000))]
     pub repeats: u32,
+}
+
+fn parse_pace(s: &str) -> Result<rltui::pace::Pace, String> {
+    s.parse()
 }
 
 fn positive_seconds(s: &str) -> Result<f64, String> {

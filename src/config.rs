@@ -45,6 +45,24 @@ pub struct RunConfig {
     pub eval: EvalConfig,
     #[serde(default)]
     pub output: OutputConfig,
+    /// The screen's settings (nothing here changes what a run learns).
+    #[serde(default, skip_serializing_if = "TuiConfig::is_default")]
+    pub tui: TuiConfig,
+}
+
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TuiConfig {
+    /// The pace a screen trains at from the start: `"max"`, episodes per second (`200`), or
+    /// steps per second (`"8steps"`); absent: the budget stretched to about 30 seconds.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pace: Option<crate::pace::PaceSetting>,
+}
+
+impl TuiConfig {
+    fn is_default(&self) -> bool {
+        *self == TuiConfig::default()
+    }
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -492,6 +510,8 @@ enum Ty {
     AnyTable,
     /// A list of `{ episode, key, value }` tables.
     Changes,
+    /// `"max"`, a positive number, or `"<n>steps"`.
+    Pace,
     Choice(&'static [&'static str]),
 }
 
@@ -563,6 +583,7 @@ const SCHEMA: &[(&str, Ty)] = &[
     ("eval.max_episode_steps", Ty::Int),
     ("output.dir", Ty::Str),
     ("output.metrics_every", Ty::Int),
+    ("tui.pace", Ty::Pace),
 ];
 
 /// The keys of a schedule table, with their types.
@@ -746,6 +767,25 @@ fn check_leaf(path: &str, ty: Ty, v: &mut Value) -> Result<(), ConfigError> {
                     Some(Value::Float(_)) => {}
                     _ => return err(format!("`{path}[{i}].value` must be a number")),
                 }
+            }
+        }
+        Ty::Pace => {
+            let text = match v {
+                Value::Integer(i) => i.to_string(),
+                Value::Float(f) => f.to_string(),
+                Value::String(s) => s.clone(),
+                other => {
+                    return wrong(
+                        "\"max\", episodes per second such as 200, or \"8steps\"",
+                        other,
+                    );
+                }
+            };
+            if let Err(e) = text.parse::<crate::pace::Pace>() {
+                return err(format!("`{path}`: {e}"));
+            }
+            if let Value::Integer(i) = v {
+                *v = Value::Float(*i as f64);
             }
         }
         Ty::AnyTable => {

@@ -173,16 +173,20 @@ fn run_resume(args: &TrainArgs, dir: &std::path::Path) -> Result<()> {
         ),
         (None, _) => None,
     };
-    if !args.headless && !std::io::stdout().is_terminal() {
-        anyhow::bail!(
-            "there is no terminal on stdout to draw on; add --headless to train without the screen"
-        );
+    if !args.headless {
+        tui::terminal::check()?;
     }
     let run = RunDir::resume(dir, &ckp.files)?;
     let summary = if args.headless {
-        headless::follow(armed(train::spawn_resumed(ckp, run, budget, false)?)?)?
+        headless::follow(armed(train::spawn_resumed(ckp, run, budget, None)?)?)?
     } else {
-        tui::watch(|| train::spawn_resumed(ckp, run, budget, true))?
+        let left = match budget.unwrap_or(ckp.budget) {
+            Budget::Episodes(n) => Budget::Episodes(n.saturating_sub(ckp.episodes)),
+            Budget::Steps(n) => Budget::Steps(n.saturating_sub(ckp.steps)),
+            Budget::None => Budget::None,
+        };
+        let pace = tui::start_pace(args.pace, &ckp.config, left);
+        tui::watch(|| train::spawn_resumed(ckp, run, budget, Some(pace)))?
     };
     say!("{}", headless::describe(&summary));
     if args.json {
@@ -222,10 +226,8 @@ fn run_train(args: TrainArgs) -> Result<()> {
     let Some((config, _)) = load_run(&args.run, overrides)? else {
         anyhow::bail!("say what to train: --preset NAME (see `rltui presets`) or --config FILE")
     };
-    if !args.headless && !std::io::stdout().is_terminal() {
-        anyhow::bail!(
-            "there is no terminal on stdout to draw on; add --headless to train without the screen"
-        );
+    if !args.headless {
+        tui::terminal::check()?;
     }
     let dir = match &config.output.dir {
         Some(d) => std::path::PathBuf::from(d),
@@ -235,7 +237,7 @@ fn run_train(args: TrainArgs) -> Result<()> {
     let summary = if args.headless {
         headless::follow(armed(train::spawn(config, run)?)?)?
     } else {
-        tui::run(config, run)?
+        tui::run(config, run, args.pace)?
     };
     say!("{}", headless::describe(&summary));
     if args.json {

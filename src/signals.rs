@@ -28,7 +28,7 @@ pub fn arm(commands: Sender<Command>) -> Result<()> {
             for sig in signals.forever() {
                 if RECEIVED.swap(sig, Ordering::SeqCst) != 0 {
                     if SCREEN.load(Ordering::SeqCst) {
-                        let _ = ratatui::try_restore();
+                        let _ = crate::tui::terminal::restore();
                     }
                     use std::io::Write as _;
                     let _ = writeln!(

@@ -190,10 +190,13 @@ fn an_existing_run_folder_is_not_overwritten() {
 fn without_a_terminal_the_screen_asks_for_headless_and_writes_nothing() {
     let dir = temp_dir("no_terminal");
     let out = dir.join("run");
-    refused(
-        &["--preset", "taxi_q", "--out", out.to_str().unwrap()],
-        &["no terminal on stdout", "--headless"],
-    );
+    let args = ["--preset", "taxi_q", "--out", out.to_str().unwrap()];
+    let got = common::rltui_detached(&args);
+    let err = common::stderr(&got);
+    assert_eq!(got.status.code(), Some(2), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(err.contains("there is no terminal to draw on"), "{err}");
+    assert!(err.contains("--headless"), "{err}");
     assert!(!out.exists(), "no run folder for a run that did not start");
 }
 

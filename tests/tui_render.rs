@@ -1,4 +1,6 @@
-//! Every panel drawn for each kind of environment, on ratatui's TestBackend (no terminal).
+//! Every panel drawn for each kind of environment, on ratatui's TestBackend (no terminal),
+//! at the classic 80x24, at 120x40 and at 200x60: no number cut, the key hints visible, the
+//! finished screen showing the final table, policy and evaluation.
 
 mod common;
 
@@ -8,19 +10,28 @@ use ratatui::Terminal;
 use ratatui::backend::TestBackend;
 use rltui::config::{Overrides, Source, load};
 use rltui::io::RunDir;
-use rltui::train::{Command, Event, spawn};
+use rltui::train::{Command, Event, Pace, spawn_paced};
 use rltui::tui::app::{App, Msg, update};
 use rltui::tui::ui;
 
-/// An App fed with every event of a short real run (asking for a table and a replay early).
-fn app_after(preset: &str, sets: &[&str]) -> App {
+const SIZES: [(u16, u16); 3] = [(80, 24), (120, 40), (200, 60)];
+
+/// An App fed with every event of a short real run on the screen's worker (at max pace),
+/// asking for a table and a replay early and changing alpha; with the screens drawn at
+/// `SIZES` halfway through.
+fn app_after(preset: &str, sets: &[&str]) -> (App, Vec<String>) {
     let dir = common::temp_dir(&format!("render_{preset}")).join("run");
     let overrides = Overrides {
         sets: sets.iter().map(|s| s.to_string()).collect(),
         ..Default::default()
     };
     let config = load(Source::Preset(preset), &overrides).unwrap();
-    let h = spawn(config, RunDir::create(&dir).unwrap()).unwrap();
+    let (budget, by_steps) = match (config.train.episodes, config.train.steps) {
+        (Some(e), _) => (e, false),
+        (None, Some(s)) => (s, true),
+        _ => (0, false),
+    };
+    let h = spawn_paced(config, RunDir::create(&dir).unwrap(), Pace::Max).unwrap();
     for c in [
         Command::Snapshot,
         Command::Replay,
@@ -29,6 +40,7 @@ fn app_after(preset: &str, sets: &[&str]) -> App {
         h.commands.send(c).unwrap();
     }
     let mut app = App::default();
+    let mut halfway = Vec::new();
     loop {
         let e = h
             .events
@@ -36,12 +48,23 @@ fn app_after(preset: &str, sets: &[&str]) -> App {
             .expect("events");
         let done = matches!(e, Event::Finished(_));
         update(&mut app, Msg::Worker(e));
+        if halfway.is_empty()
+            && budget > 0
+            && app
+                .progress
+                .as_ref()
+                .is_some_and(|p| (if by_steps { p.steps } else { p.episodes }) >= budget / 2)
+            && !app.history.points().is_empty()
+        {
+            halfway = SIZES.iter().map(|&(w, h)| screen(&app, w, h)).collect();
+        }
         if done {
             break;
         }
     }
+    h.commands.send(Command::Quit).unwrap();
     h.thread.join().unwrap().unwrap();
-    app
+    (app, halfway)
 }
 
 fn screen(app: &App, w: u16, h: u16) -> String {
@@ -64,42 +87,140 @@ fn has_all(s: &str, needles: &[&str]) {
     }
 }
 
-const PANELS: &[&str] = &[
-    "rltui",
-    "DONE",
-    "return",
-    "epsilon",
-    "parameters",
-    "alpha",
-    "gamma",
-    "budget",
-    "Q-table",
-    "environment",
-];
+/// A count as the screen abbreviates it: `812`, `26.7k`, `1.5M`.
+fn count(text: &str) -> Option<f64> {
+    let (num, mul) = match text.chars().last()? {
+        'k' => (&text[..text.len() - 1], 1e3),
+        'M' => (&text[..text.len() - 1], 1e6),
+        'G' => (&text[..text.len() - 1], 1e9),
+        _ => (text, 1.0),
+    };
+    num.parse::<f64>().ok().map(|v| v * mul)
+}
+
+/// No number or word is cut by a border or the screen's edge, the header's counts parse whole,
+/// and the key hints are on the last line.
+fn whole(s: &str, what: &str) {
+    let lines: Vec<Vec<char>> = s.lines().map(|l| l.chars().collect()).collect();
+    let w = lines[0].len();
+    let word = |c: char| c.is_ascii_alphanumeric() || matches!(c, '%' | ')' | ']' | '/');
+    for (y, l) in lines.iter().enumerate() {
+        // Text that runs into the edge of the screen may have been cut.
+        assert!(
+            l[w - 1] == ' ' || !word(l[w - 1]) || l[w - 2] == ' ',
+            "{what}: line {y} runs into the edge:\n{s}"
+        );
+        for x in 0..w - 1 {
+            let (a, b) = (l[x], l[x + 1]);
+            // A title cut by its frame, or a panel's text by its right border.
+            let cut_title = word(a) && matches!(b, '─' | '┐');
+            let cut_text = word(a) && b == '│' && (x + 2 == w || l[x + 2] == '│');
+            assert!(
+                !(cut_title || cut_text),
+                "{what}: `{a}{b}` at line {y}, column {x} is cut:\n{s}"
+            );
+        }
+    }
+    let header: String = lines[0].iter().collect();
+    for key in ["ep ", "step "] {
+        if let Some(at) = header.find(key) {
+            let rest = &header[at + key.len()..];
+            let token = rest.split_whitespace().next().unwrap_or("");
+            if let Some((a, b)) = token.split_once('/') {
+                let (a, b) = (count(a), count(b));
+                assert!(
+                    a.is_some() && b.is_some() && a <= b,
+                    "{what}: the header's `{token}` does not parse whole:\n{s}"
+                );
+            }
+        }
+    }
+    let hints: String = lines[lines.len() - 1].iter().collect();
+    assert!(
+        hints.contains("? help") && hints.contains("q quit") && hints.contains("pause"),
+        "{what}: the key hints are not on the last line:\n{s}"
+    );
+}
+
+/// The finished screen at every size, and halfway through at every size, for one preset.
+fn check_sizes(preset: &str, app: &App, halfway: &[String], needles: &[&str]) {
+    assert_eq!(halfway.len(), SIZES.len(), "{preset}: drawn halfway");
+    for (i, &(w, h)) in SIZES.iter().enumerate() {
+        whole(&halfway[i], &format!("{preset} halfway at {w}x{h}"));
+        let s = screen(app, w, h);
+        let what = format!("{preset} finished at {w}x{h}");
+        whole(&s, &what);
+        has_all(
+            &s,
+            &["rltui", preset, "DONE", "return", "parameters", "final"],
+        );
+        if w >= 120 {
+            has_all(&s, needles);
+        }
+    }
+}
+
+/// The heatmap title's range: `[lo, hi]`.
+fn printed_range(s: &str) -> (f64, f64) {
+    let title = s
+        .lines()
+        .find(|l| l.contains("max Q") && l.contains('['))
+        .unwrap_or_else(|| panic!("no range on the heatmap:\n{s}"));
+    let inside = &title[title.find('[').unwrap() + 1..title.find(']').unwrap()];
+    let (a, b) = inside.split_once(", ").unwrap();
+    (a.parse().unwrap(), b.parse().unwrap())
+}
+
+/// The finished heatmap is of the final table: its range is the saved table's.
+fn range_is_the_tables(app: &App) {
+    let q = app.q.as_ref().expect("a final table");
+    let maxes: Vec<f64> = (0..q.n_states()).map(|s| q.max(s)).collect();
+    let lo = maxes.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = maxes.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let (plo, phi) = printed_range(&screen(app, 120, 40));
+    let close = |a: f64, b: f64| (a - b).abs() <= 0.006 * b.abs().max(1.0);
+    assert!(
+        close(plo, lo) && close(phi, hi),
+        "[{plo}, {phi}] vs [{lo}, {hi}]"
+    );
+}
 
 #[test]
 fn mountaincar_shows_position_by_velocity_and_the_hill() {
-    let app = app_after("mountaincar_q", &["train.episodes=300"]);
-    let s = screen(&app, 100, 30);
-    has_all(&s, PANELS);
-    has_all(
-        &s,
+    let (app, halfway) = app_after("mountaincar_q", &["train.episodes=300"]);
+    check_sizes(
+        "mountaincar_q",
+        &app,
+        &halfway,
         &[
-            "mountaincar_q",
             "MountainCar-v0",
             "ep 300/300",
-            "max Q over position × velocity",
-            "greedy replay",
+            "max Q",
+            "position × velocity",
+            "final policy",
+            "mean return",
+            "set at ep",
         ],
     );
+    range_is_the_tables(&app);
+    assert!(
+        app.anim.replay.final_policy,
+        "the replay is of the final policy"
+    );
+    let s = screen(&app, 120, 40);
     assert!(s.contains('⣀') || s.contains('⠤'), "braille curves:\n{s}");
-    // The marker of the alpha change and its echo.
-    has_all(&s, &["finished (budget)"]);
+    has_all(
+        &s,
+        &["finished (budget)", "per episode", "━ mean", "┊ change"],
+    );
+    // A point per episode from episode 1: the curve is at the chart's resolution.
+    assert_eq!(app.history.points().len(), 300);
+    assert_eq!(app.history.points()[0].episode, 1);
 }
 
 #[test]
 fn a_model_agent_is_shown_on_a_grid_of_its_values() {
-    let app = app_after(
+    let (app, halfway) = app_after(
         "acrobot_rbf_q",
         &[
             "train.episodes=6",
@@ -107,26 +228,20 @@ fn a_model_agent_is_shown_on_a_grid_of_its_values() {
             "features.components=20",
         ],
     );
-    let s = screen(&app, 120, 36);
-    // Every panel, the table's named for what it is.
-    let panels: Vec<&str> = PANELS.iter().copied().filter(|p| *p != "Q-table").collect();
-    has_all(&s, &panels);
-    has_all(&s, &["Q on features · max Q"]);
-    has_all(
-        &s,
+    check_sizes(
+        "acrobot_rbf_q",
+        &app,
+        &halfway,
         &[
-            "acrobot_rbf_q",
+            "Q on features",
             "Q-learning on RBF features",
             "ep 6/6",
-            // The first two observation dimensions, the others held at their mean.
-            "max Q over cos_theta1 × sin_theta1",
-            "greedy replay",
-            // The loss panel beside the return curve.
+            "cos_theta1 × sin_theta1",
+            "final policy",
             "loss · ",
         ],
     );
-    // A DQN's panel holds its own parameters, its alpha named as the learning rate.
-    let dqn = app_after(
+    let (dqn, halfway) = app_after(
         "cartpole_dqn",
         &[
             "train.episodes=4",
@@ -141,47 +256,54 @@ fn a_model_agent_is_shown_on_a_grid_of_its_values() {
         panel,
         ["lr", "gamma", "epsilon", "batch", "target", "budget"]
     );
-    let s = screen(&dqn, 120, 36);
-    has_all(
-        &s,
+    check_sizes(
+        "cartpole_dqn",
+        &dqn,
+        &halfway,
         &["lr       0.2000", "batch    4", "target   10", "episodes"],
     );
-    let tabular = screen(&app_after("mountaincar_q", &["train.episodes=50"]), 120, 36);
+    let (tabular, _) = app_after("mountaincar_q", &["train.episodes=50"]);
     assert!(
-        !tabular.contains("loss · "),
+        !screen(&tabular, 120, 36).contains("loss · "),
         "a table run has no loss panel"
     );
 }
 
 #[test]
 fn taxi_shows_its_map_and_the_table_on_it() {
-    let mut app = app_after("taxi_q", &["train.episodes=500"]);
-    let s = screen(&app, 100, 30);
-    has_all(&s, PANELS);
-    has_all(&s, &["passenger R · destination G", "|R: | : :G|"]);
+    let (mut app, halfway) = app_after("taxi_q", &["train.episodes=3000"]);
+    check_sizes(
+        "taxi_q",
+        &app,
+        &halfway,
+        &["passenger R · destination G", "|R: | : :G|", "penalties"],
+    );
+    range_is_the_tables(&app);
     update(
         &mut app,
         Msg::Key(ratatui::crossterm::event::KeyEvent::from(
             ratatui::crossterm::event::KeyCode::Char('a'),
         )),
     );
-    has_all(&screen(&app, 100, 30), &["passenger G · destination G"]);
+    has_all(&screen(&app, 120, 40), &["passenger G · destination G"]);
 }
 
 #[test]
 fn maze_shows_walls_flags_and_the_flag_set() {
-    let app = app_after("maze_q", &["train.steps=3000"]);
-    let s = screen(&app, 100, 30);
-    has_all(&s, PANELS);
-    has_all(&s, &["flag set 0", "█", "step 3000/3000"]);
+    let (app, halfway) = app_after("maze_q", &["train.steps=3000"]);
+    check_sizes(
+        "maze_q",
+        &app,
+        &halfway,
+        &["flag set 0", "█", "step 3000/3000"],
+    );
+    range_is_the_tables(&app);
 }
 
 #[test]
 fn cartpole_shows_a_slice_of_four_dimensions_and_the_cart() {
-    let mut app = app_after("cartpole_q", &["train.episodes=300"]);
-    let s = screen(&app, 100, 30);
-    has_all(&s, PANELS);
-    has_all(&s, &["max Q over x × x_dot"]);
+    let (mut app, halfway) = app_after("cartpole_q", &["train.episodes=300"]);
+    check_sizes("cartpole_q", &app, &halfway, &["max Q", "x × x_dot"]);
     update(
         &mut app,
         Msg::Key(ratatui::crossterm::event::KeyEvent::from(
@@ -194,10 +316,9 @@ fn cartpole_shows_a_slice_of_four_dimensions_and_the_cart() {
             ratatui::crossterm::event::KeyCode::Tab,
         )),
     );
-    has_all(
-        &screen(&app, 100, 30),
-        &["greedy action over x_dot × theta"],
-    );
+    let s = screen(&app, 120, 40);
+    has_all(&s, &["greedy action", "x_dot × theta"]);
+    whole(&s, "cartpole_q's greedy actions");
 }
 
 #[test]
@@ -205,16 +326,20 @@ fn frozenlake_and_cliff_grids_and_a_planner() {
     for (preset, sets) in [
         ("frozenlake_q", vec!["train.episodes=300"]),
         ("cliffwalking_sarsa", vec![]),
-        ("maze_vi", vec![]),
     ] {
-        let app = app_after(preset, &sets);
-        let s = screen(&app, 80, 24);
-        has_all(&s, &["rltui", "Q-table", "environment", preset]);
+        let (app, halfway) = app_after(preset, &sets);
+        check_sizes(preset, &app, &halfway, &["Q-table", "final policy"]);
+    }
+    let (plan, _) = app_after("maze_vi", &[]);
+    for &(w, h) in &SIZES {
+        let s = screen(&plan, w, h);
+        whole(&s, &format!("maze_vi at {w}x{h}"));
+        has_all(&s, &["maze_vi", "DONE", "V(start)", "iterations"]);
     }
 }
 
 #[test]
-fn a_small_terminal_is_asked_to_grow_and_help_overlays() {
+fn a_small_terminal_is_asked_to_grow_and_help_fits() {
     let mut app = App::default();
     let s = screen(&app, 60, 20);
     has_all(
@@ -227,16 +352,24 @@ fn a_small_terminal_is_asked_to_grow_and_help_overlays() {
             ratatui::crossterm::event::KeyCode::Char('?'),
         )),
     );
-    has_all(
-        &screen(&app, 80, 24),
-        &["keys", "pause / resume", "save the Q-table"],
-    );
+    for &(w, h) in &SIZES {
+        let s = screen(&app, w, h);
+        // Every line of the key table, whole, inside the overlay's frame.
+        for (keys, what, _) in rltui::tui::keymap::KEYS {
+            let line = s
+                .lines()
+                .find(|l| l.contains(what))
+                .unwrap_or_else(|| panic!("help at {w}x{h} lacks `{what}`:\n{s}"));
+            assert!(line.contains(keys), "{line}");
+        }
+        has_all(&s, &["keys · any key closes"]);
+    }
 }
 
 #[test]
 fn frame_time_at_200_by_60() {
     // Reported, not asserted: timing belongs to benchmarks on this shared machine.
-    let app = app_after("mountaincar_q", &["train.episodes=300"]);
+    let (app, _) = app_after("mountaincar_q", &["train.episodes=300"]);
     let mut t = Terminal::new(TestBackend::new(200, 60)).unwrap();
     let start = Instant::now();
     for _ in 0..20 {

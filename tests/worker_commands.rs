@@ -73,10 +73,11 @@ fn pause_set_step_resume_and_quit_are_applied_and_recorded() {
     };
     assert_eq!((q.n_states(), q.n_actions()), (1296, 2));
     h.commands.send(Command::Replay).unwrap();
-    let Event::Frames(frames) = wait_for(&h, |e| matches!(e, Event::Frames(_))) else {
+    let Event::Frames(replay) = wait_for(&h, |e| matches!(e, Event::Frames(_))) else {
         unreachable!()
     };
-    assert!(frames.len() >= 2);
+    assert!(replay.frames.len() >= 2);
+    assert!(!replay.final_policy);
 
     h.commands.send(Command::Resume).unwrap();
     h.commands.send(Command::Quit).unwrap();

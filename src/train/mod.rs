@@ -4,6 +4,7 @@
 
 pub mod checkpoint;
 pub mod eval;
+pub mod history;
 mod learner;
 pub mod model_run;
 pub mod panel;
@@ -19,8 +20,9 @@ pub use eval::{EvalResult, Policy, evaluate};
 pub use learner::Learner;
 pub use poll::{Polled, polled};
 pub use protocol::{
-    Budget, Change, Command, Event, Param, ParamSlot, PastWindow, Progress, RunInfo, RunState,
+    Budget, Change, Command, Event, LiveStep, Pace, Param, ParamSlot, PastWindow, Progress, Replay,
+    RunInfo, RunState,
 };
 pub use state_map::StateMap;
 pub use summary::Summary;
-pub use worker::{Handle, spawn, spawn_resumed, spawn_with};
+pub use worker::{Handle, spawn, spawn_paced, spawn_resumed, spawn_with};

@@ -4,10 +4,12 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use super::eval::EvalResult;
+use super::history::CurveUpdate;
 use super::stats::Chunk;
 use super::summary::Summary;
 use crate::agent::QTable;
 use crate::env::{EnvSpec, View};
+pub use crate::pace::Pace;
 pub use crate::param::Param;
 
 /// One line of the parameter panel: a parameter this run's agent takes, the name the panel
@@ -38,6 +40,8 @@ pub enum Command {
     Snapshot,
     /// Play one greedy episode with the current table and send its frames.
     Replay,
+    /// Keep this pace from now on (the worker only waits between steps or episodes).
+    SetPace(Pace),
     Quit,
 }
 
@@ -106,6 +110,18 @@ pub struct Progress {
     /// A model agent's mean update loss since the previous progress event.
     pub loss: Option<f64>,
     pub wall_s: f64,
+    /// Time spent training (no pauses, pacing waits, evaluations or checkpoints): what the
+    /// rates are of.
+    pub train_s: f64,
+    /// Time the run has been running: wall time less pauses and the time after it finished.
+    pub running_s: f64,
+    /// The pace kept now.
+    pub pace: Pace,
+    /// The return curve's points changed since the last progress event (none from a run
+    /// followed through its folder, whose chunks make the curve).
+    pub curve: Option<CurveUpdate>,
+    /// The return of the last finished episode.
+    pub last_return: Option<f64>,
     pub state: RunState,
     pub budget: Budget,
     /// The model agent's own parameters ([`Param::Batch`] and the like) and their values.
@@ -176,6 +192,36 @@ impl PastWindow {
     }
 }
 
+/// A greedy episode played for the screen, frame by frame.
+#[derive(Clone, Debug, Default)]
+pub struct Replay {
+    pub frames: Vec<View>,
+    /// Training episodes finished when it was played: the table it shows is of then.
+    pub episode: u64,
+    /// Played with the final table or model, after the run ended.
+    pub final_policy: bool,
+    pub ret: f64,
+    /// Whether the episode ended as the environment's users count success (the goal, the
+    /// passenger delivered, the pole kept up).
+    pub success: bool,
+}
+
+/// One step of the training episode itself, sent at a watching pace.
+#[derive(Clone, Debug)]
+pub struct LiveStep {
+    pub view: View,
+    /// The episode being played (1 for the first).
+    pub episode: u64,
+    /// Steps taken in it so far.
+    pub step: u64,
+    pub epsilon: f64,
+    /// Whether the next move is an exploratory one (not the greedy action); unknown for a
+    /// model agent and at an episode's first step.
+    pub explored: Option<bool>,
+    pub ret: f64,
+    pub done: bool,
+}
+
 #[derive(Clone, Debug)]
 pub enum Event {
     Started(Box<RunInfo>),
@@ -184,7 +230,9 @@ pub enum Event {
     Progress(Progress),
     Snapshot(Arc<QTable>),
     /// A greedy episode, frame by frame, for the animation.
-    Frames(Vec<View>),
+    Frames(Replay),
+    /// A step of the training episode, at a watching pace.
+    Live(LiveStep),
     Applied(Change),
     Evaluated(EvalPoint),
     Saved(PathBuf),

@@ -1,27 +1,21 @@
 //! The screen's state and how every key, worker event and tick changes it: plain data and one
 //! `update` function, so tests drive the whole interface without a terminal.
 
-use std::collections::VecDeque;
 use std::sync::Arc;
 
 use ratatui::crossterm::event::{KeyCode, KeyEvent};
 
-use super::history::History;
+use super::animation::Animation;
+pub use super::animation::{SPEEDS, TICKS_PER_S};
 use super::keymap::{Action, action};
 use crate::agent::QTable;
 use crate::env::View;
-use crate::train::{Budget, Command, Event, Param, Progress, RunInfo, RunState, Summary};
+use crate::train::history::{CURVE_POINTS, History};
+use crate::train::protocol::EvalPoint;
+use crate::train::{Budget, Command, Event, Pace, Param, Progress, RunInfo, RunState, Summary};
 
-/// Ticks per second of the render loop.
-pub const TICKS_PER_S: u64 = 30;
 /// Table snapshots are asked for this often (in ticks).
 const SNAPSHOT_EVERY: u64 = 10;
-/// A new greedy episode is asked for this long after the last one ended (in ticks).
-const REPLAY_EVERY: u64 = 2 * TICKS_PER_S;
-/// The sparkline keeps this many recent progress chunks.
-const RECENT: usize = 240;
-/// Animation speeds, frames per second.
-pub const SPEEDS: [u64; 6] = [2, 5, 10, 15, 30, 60];
 
 /// What a message to the app can be.
 #[derive(Debug)]
@@ -56,7 +50,6 @@ pub struct App {
     pub info: Option<RunInfo>,
     pub progress: Option<Progress>,
     pub history: History,
-    pub recent: VecDeque<f64>,
     /// Episodes at which a parameter changed, with what changed.
     pub markers: Vec<(u64, String)>,
     pub q: Option<Arc<QTable>>,
@@ -64,9 +57,12 @@ pub struct App {
     /// Which dimensions (or passenger/destination, or flag set) the table view holds.
     pub view_a: usize,
     pub view_b: usize,
-    pub frames: Vec<View>,
-    pub frame: usize,
-    pub speed: usize,
+    /// The environment panel: greedy replays, or the training episode at a watching pace.
+    pub anim: Animation,
+    /// The latest periodic evaluation, shown until the next.
+    pub last_eval: Option<EvalPoint>,
+    /// Mean episode length of the latest episodes (what a pace in steps is converted with).
+    pub mean_len: f64,
     pub selected: usize,
     pub editing: Option<String>,
     pub status: String,
@@ -76,9 +72,6 @@ pub struct App {
     pub finished: Option<Summary>,
     pub failed: Option<String>,
     pub ticks: u64,
-    frame_clock: u64,
-    replay_pending: bool,
-    idle_since: u64,
     export_next: usize,
     /// Following a run another process trains (`rltui watch`): nothing here steers it.
     pub watching: bool,
@@ -89,28 +82,24 @@ impl Default for App {
         App {
             info: None,
             progress: None,
-            history: History::new(512, 1),
-            recent: VecDeque::with_capacity(RECENT),
+            history: History::new(CURVE_POINTS, 1),
             markers: Vec::new(),
             q: None,
             heat_mode: HeatMode::Value,
             view_a: 0,
             view_b: 1,
-            frames: Vec::new(),
-            frame: 0,
-            speed: 3,
+            anim: Animation::new(),
+            last_eval: None,
+            mean_len: 0.0,
             selected: 0,
             editing: None,
-            status: "space pause · ↑↓ select · ←→ change · s save · ? help · q quit".into(),
+            status: String::new(),
             help: false,
             smoothing: 0.6,
             quitting: false,
             finished: None,
             failed: None,
             ticks: 0,
-            frame_clock: 0,
-            replay_pending: false,
-            idle_since: 0,
             export_next: 0,
             watching: false,
         }
@@ -139,8 +128,84 @@ impl App {
 
     /// The frame the animation shows now.
     pub fn current_frame(&self) -> Option<&View> {
-        self.frames
-            .get(self.frame.min(self.frames.len().saturating_sub(1)))
+        match &self.anim.live {
+            Some(live) if self.shows_training() => Some(&live.view),
+            _ => self.anim.current(),
+        }
+    }
+
+    /// Whether the environment panel shows the training episode itself (a watching pace).
+    pub fn shows_training(&self) -> bool {
+        self.state() != RunState::Done
+            && self.anim.live.is_some()
+            && self
+                .progress
+                .as_ref()
+                .is_some_and(|p| p.pace.shows_training())
+    }
+
+    /// Any frame of the environment: what a grid world's table is drawn on.
+    pub fn map_view(&self) -> Option<&View> {
+        self.anim
+            .frames()
+            .first()
+            .or(self.anim.live.as_ref().map(|l| &l.view))
+    }
+
+    /// The pace kept now.
+    pub fn pace(&self) -> Pace {
+        self.progress.as_ref().map_or(Pace::Max, |p| p.pace)
+    }
+
+    /// Training's own rates: steps and episodes per second of training time.
+    pub fn train_rates(&self) -> (f64, f64) {
+        self.progress.as_ref().map_or((0.0, 0.0), |p| {
+            if p.train_s > 0.0 {
+                (p.steps as f64 / p.train_s, p.episodes as f64 / p.train_s)
+            } else {
+                (0.0, 0.0)
+            }
+        })
+    }
+
+    /// Seconds left at the current pace (or at training's own rate at `max`).
+    pub fn time_left(&self) -> Option<f64> {
+        let p = self.progress.as_ref()?;
+        if self.state() != RunState::Running {
+            return None;
+        }
+        let (sps, eps) = self.train_rates();
+        let left = match p.budget {
+            Budget::Episodes(n) => n.saturating_sub(p.episodes) as f64,
+            Budget::Steps(n) => n.saturating_sub(p.steps) as f64,
+            Budget::None => return None,
+        };
+        let by_steps = matches!(p.budget, Budget::Steps(_));
+        let own = if by_steps { sps } else { eps };
+        let paced = match p.pace {
+            Pace::Max => own,
+            Pace::EpisodesPerS(e) if by_steps => e * self.mean_len.max(1.0),
+            Pace::EpisodesPerS(e) => e,
+            Pace::StepsPerS(s) if by_steps => s,
+            Pace::StepsPerS(s) => s / self.mean_len.max(1.0),
+        };
+        let rate = if own > 0.0 { paced.min(own) } else { paced };
+        (rate > 0.0).then(|| left / rate)
+    }
+
+    fn set_pace(&mut self, pace: Pace) -> Vec<Command> {
+        self.status = match pace {
+            Pace::Max => "pace max: training as fast as it goes".into(),
+            p if p.shows_training() => format!(
+                "pace {}: the environment panel shows the training episode itself",
+                p.label()
+            ),
+            p => format!("pace {}", p.label()),
+        };
+        if let Some(p) = self.progress.as_mut() {
+            p.pace = pace;
+        }
+        vec![Command::SetPace(pace)]
     }
 
     /// Whether the loop can end: the worker has finished after a quit (or on its own).
@@ -187,8 +252,8 @@ impl App {
                 let value = match (param, self.progress.as_ref()) {
                     (_, None) => String::new(),
                     (None, Some(p)) => match p.budget {
-                        Budget::Episodes(n) => format!("{n} episodes"),
-                        Budget::Steps(n) => format!("{n} steps"),
+                        Budget::Episodes(n) => format!("{} ep", crate::fmt::count(n)),
+                        Budget::Steps(n) => format!("{} steps", crate::fmt::count(n)),
                         Budget::None => "-".into(),
                     },
                     (Some(param), Some(p)) => match p.value(param) {
@@ -197,10 +262,23 @@ impl App {
                         None => "-".into(),
                     },
                 };
-                let note = param
-                    .and_then(|p| self.info.as_ref()?.params.iter().find(|s| s.param == p))
-                    .map(|s| s.note.clone())
-                    .unwrap_or_default();
+                // A change makes a schedule a constant from the episode it took effect at.
+                let changed = param.and_then(|p| {
+                    let what = format!("set {}", p.name());
+                    self.markers.iter().rev().find(|(_, w)| *w == what)
+                });
+                let note = match (param, changed) {
+                    (_, Some((episode, _))) => {
+                        format!("set at ep {}", crate::fmt::count(*episode))
+                    }
+                    (None, _) => String::new(),
+                    (Some(p), None) => self
+                        .info
+                        .as_ref()
+                        .and_then(|i| i.params.iter().find(|s| s.param == p))
+                        .map(|s| s.note.clone())
+                        .unwrap_or_default(),
+                };
                 PanelRow {
                     label: self.label(i),
                     value,
@@ -317,34 +395,29 @@ impl App {
                 for w in &windows {
                     self.history
                         .push(w.episode, &w.chunk, w.epsilon, w.alpha, w.loss);
-                    if self.recent.len() == RECENT {
-                        self.recent.pop_front();
-                    }
-                    self.recent.push_back(w.chunk.mean());
                 }
             }
-            Event::Progress(p) => {
+            Event::Progress(mut p) => {
                 if p.state != RunState::Done && self.finished.is_some() && !self.quitting {
                     // The budget grew after the run had finished: it trains on.
                     self.finished = None;
                 }
+                match p.curve.take() {
+                    Some(update) => self.history.apply(update),
+                    // A run followed through its folder: its chunks make the curve.
+                    None if p.chunk.episodes > 0 => self
+                        .history
+                        .push(p.episodes, &p.chunk, p.epsilon, p.alpha, p.loss),
+                    None => {}
+                }
                 if p.chunk.episodes > 0 {
-                    self.history
-                        .push(p.episodes, &p.chunk, p.epsilon, p.alpha, p.loss);
-                    if self.recent.len() == RECENT {
-                        self.recent.pop_front();
-                    }
-                    self.recent.push_back(p.chunk.mean());
+                    self.mean_len = p.chunk.mean_length();
                 }
                 self.progress = Some(p);
             }
             Event::Snapshot(q) => self.q = Some(q),
-            Event::Frames(frames) => {
-                self.frames = frames;
-                self.frame = 0;
-                self.frame_clock = 0;
-                self.replay_pending = false;
-            }
+            Event::Frames(replay) => self.anim.receive(replay, self.ticks),
+            Event::Live(step) => self.anim.live = Some(step),
             Event::Applied(c) => {
                 if c.what.starts_with("set") || c.what.starts_with("extend") {
                     self.markers.push((c.episode, c.what.clone()));
@@ -352,18 +425,15 @@ impl App {
                         format!("{} {} → {} at episode {}", c.what, c.old, c.new, c.episode);
                 }
             }
-            Event::Evaluated(p) => {
-                self.status = format!(
-                    "evaluation at episode {}: mean return {:.2}, success {:.2}",
-                    p.episode, p.result.mean_return, p.result.success_rate
-                );
-            }
+            Event::Evaluated(p) => self.last_eval = Some(p),
             Event::Saved(path) => {
                 self.status = if path.extension().is_some_and(|e| e == "npy") {
                     format!("saved {} and a checkpoint", path.display())
                 } else {
                     format!("saved {}", path.display())
-                }
+                };
+                // What was saved is what the heatmap shows.
+                return vec![Command::Snapshot];
             }
             Event::Log(line) => self.status = line,
             Event::Finished(s) => {
@@ -373,7 +443,7 @@ impl App {
                     ""
                 };
                 self.status = format!(
-                    "finished ({}) · summary in {}{more} · q to leave",
+                    "finished ({}) · run folder {}{more} · q leaves",
                     s.stopped, s.run_dir
                 );
                 self.finished = Some(*s);
@@ -445,6 +515,9 @@ impl App {
                 | Action::Save
                 | Action::Export
                 | Action::Replay
+                | Action::PaceSlower
+                | Action::PaceFaster
+                | Action::PaceMax
         );
         if self.watching && steers {
             self.status =
@@ -503,19 +576,29 @@ impl App {
                 vec![Command::Export(format.to_string())]
             }
             Action::Replay => {
-                self.replay_pending = true;
+                self.anim.pending = true;
                 vec![Command::Replay]
             }
             Action::Slower => {
-                self.speed = self.speed.saturating_sub(1);
-                self.status = format!("animation {} frames/s", SPEEDS[self.speed]);
+                self.status = format!("animation {} frames/s", self.anim.slower());
                 vec![]
             }
             Action::Faster => {
-                self.speed = (self.speed + 1).min(SPEEDS.len() - 1);
-                self.status = format!("animation {} frames/s", SPEEDS[self.speed]);
+                self.status = format!("animation {} frames/s", self.anim.faster());
                 vec![]
             }
+            Action::PaceSlower | Action::PaceFaster | Action::PaceMax
+                if self.state() == RunState::Done =>
+            {
+                self.status = "the run has finished: → on the budget trains on".into();
+                vec![]
+            }
+            Action::PaceSlower => {
+                let (_, eps) = self.train_rates();
+                self.set_pace(self.pace().slower(self.mean_len, eps))
+            }
+            Action::PaceFaster => self.set_pace(self.pace().faster(self.mean_len)),
+            Action::PaceMax => self.set_pace(Pace::Max),
             Action::CycleView => {
                 self.heat_mode = match self.heat_mode {
                     HeatMode::Value => HeatMode::Greedy,
@@ -560,34 +643,21 @@ impl App {
     fn on_tick(&mut self) -> Vec<Command> {
         self.ticks += 1;
         let mut out = Vec::new();
-        // Advance the animation at its own speed.
-        let per_frame = (TICKS_PER_S / SPEEDS[self.speed]).max(1);
-        let steps = if SPEEDS[self.speed] > TICKS_PER_S {
-            SPEEDS[self.speed] / TICKS_PER_S
-        } else {
-            1
-        };
-        self.frame_clock += 1;
-        if self.frame_clock >= per_frame && !self.frames.is_empty() {
-            self.frame_clock = 0;
-            if self.frame + 1 < self.frames.len() {
-                self.frame = (self.frame + steps as usize).min(self.frames.len() - 1);
-                self.idle_since = self.ticks;
-            }
-        }
-        if self.state() == RunState::Done {
+        let running = self.state() == RunState::Running;
+        let wants_replay = self.anim.tick(self.ticks, running);
+        if !running {
             return out;
         }
         if self.ticks.is_multiple_of(SNAPSHOT_EVERY) {
             out.push(Command::Snapshot);
         }
-        let ended = self.frames.is_empty() || self.frame + 1 >= self.frames.len();
-        if ended
-            && !self.replay_pending
-            && self.ticks.saturating_sub(self.idle_since) >= REPLAY_EVERY
-        {
-            self.replay_pending = true;
-            out.push(Command::Replay);
+        if wants_replay {
+            if self.shows_training() {
+                // The training episode is on screen: no replay is asked for.
+                self.anim.pending = false;
+            } else {
+                out.push(Command::Replay);
+            }
         }
         out
     }
@@ -626,10 +696,44 @@ mod tests {
             steps_per_s: 1e7,
             loss: None,
             wall_s: 1.0,
+            train_s: 1.0,
+            running_s: 1.0,
+            pace: Pace::EpisodesPerS(200.0),
+            curve: None,
+            last_return: Some(-150.0),
             state,
             budget: Budget::Episodes(1000),
             own: vec![],
         })
+    }
+
+    #[test]
+    fn pace_keys_walk_the_ladder_and_max_jumps_to_the_top() {
+        let mut app = App::default();
+        update(&mut app, Msg::Worker(progress(10, RunState::Running, 0.1)));
+        assert_eq!(
+            update(&mut app, key(KeyCode::Char('>'))),
+            vec![Command::SetPace(Pace::EpisodesPerS(800.0))]
+        );
+        assert_eq!(
+            update(&mut app, key(KeyCode::Char('<'))),
+            vec![Command::SetPace(Pace::EpisodesPerS(200.0))]
+        );
+        // 150 steps an episode: 3.125 episodes a second are under a thousand steps, so the
+        // pace is kept per step from there on.
+        update(&mut app, key(KeyCode::Char('<')));
+        update(&mut app, key(KeyCode::Char('<')));
+        assert_eq!(
+            update(&mut app, key(KeyCode::Char('<'))),
+            vec![Command::SetPace(Pace::StepsPerS(468.75))]
+        );
+        assert_eq!(
+            update(&mut app, key(KeyCode::Char('m'))),
+            vec![Command::SetPace(Pace::Max)]
+        );
+        assert!(app.status.contains("max"), "{}", app.status);
+        // 990 episodes left at training's own 10 episodes a second.
+        assert_eq!(app.time_left().map(|t| t.round()), Some(99.0));
     }
 
     #[test]
@@ -865,7 +969,7 @@ mod tests {
         }
         assert_eq!(app.smoothing, 0.0);
         update(&mut app, key(KeyCode::Char(']')));
-        assert_eq!(app.speed, 4);
+        assert_eq!(app.anim.speed, 4);
     }
 
     #[test]
@@ -884,11 +988,17 @@ mod tests {
             max: 0.6,
             goal: 0.5,
         };
-        update(&mut app, Msg::Worker(Event::Frames(vec![view.clone(); 5])));
-        for _ in 0..TICKS_PER_S {
+        update(
+            &mut app,
+            Msg::Worker(Event::Frames(crate::train::Replay {
+                frames: vec![view.clone(); 5],
+                ..Default::default()
+            })),
+        );
+        for _ in 0..TICKS_PER_S / 2 {
             update(&mut app, Msg::Tick);
         }
-        assert_eq!(app.frame, 4, "played to the last frame");
+        assert_eq!(app.anim.frame, 4, "played to the last frame");
     }
 
     #[test]

@@ -16,6 +16,9 @@ pub enum Action {
     Replay,
     Slower,
     Faster,
+    PaceSlower,
+    PaceFaster,
+    PaceMax,
     CycleView,
     NextA,
     NextB,
@@ -29,6 +32,12 @@ pub enum Action {
 pub const KEYS: &[(&str, &str, Action)] = &[
     ("space", "pause / resume", Action::TogglePause),
     ("n", "one episode while paused", Action::StepEpisode),
+    (
+        "< >",
+        "train slower / faster (x4 a press)",
+        Action::PaceFaster,
+    ),
+    ("m", "train at max pace (no waiting)", Action::PaceMax),
     ("↑ ↓", "select a parameter", Action::SelectUp),
     (
         "← → - +",
@@ -36,24 +45,16 @@ pub const KEYS: &[(&str, &str, Action)] = &[
         Action::Increase,
     ),
     ("enter", "type a value for it", Action::Edit),
-    (
-        "s",
-        "save the Q-table and a checkpoint (for --resume)",
-        Action::Save,
-    ),
-    (
-        "e",
-        "export the Q-table (npy, csv, json in turn)",
-        Action::Export,
-    ),
+    ("s", "save the Q-table and a checkpoint", Action::Save),
+    ("e", "export the Q-table (npy, csv, json)", Action::Export),
     ("r", "replay a greedy episode now", Action::Replay),
-    ("[ ]", "animation slower / faster", Action::Faster),
-    ("tab", "cycle the Q-table view", Action::CycleView),
+    ("[ ]", "replay animation slower / faster", Action::Faster),
     (
-        "a b",
-        "cycle what the view holds fixed (slice, passenger, flags...)",
-        Action::NextA,
+        "tab",
+        "Q-table view: value / greedy action",
+        Action::CycleView,
     ),
+    ("a b", "what the table view holds fixed", Action::NextA),
     (
         ", .",
         "less / more smoothing of the curve",
@@ -65,6 +66,20 @@ pub const KEYS: &[(&str, &str, Action)] = &[
         "quit (the run folder is completed)",
         Action::Quit,
     ),
+];
+
+/// The key hints always on screen, most needed first: as many as fit are shown.
+pub const HINTS: &[&str] = &[
+    "? help",
+    "q quit",
+    "space pause",
+    "< > pace",
+    "m max",
+    "↑↓ select",
+    "←→ change",
+    "s save",
+    "r replay",
+    "tab view",
 ];
 
 /// The action of a key press, if any.
@@ -83,6 +98,9 @@ pub fn action(key: KeyEvent) -> Option<Action> {
         KeyCode::Char('s') => Action::Save,
         KeyCode::Char('e') => Action::Export,
         KeyCode::Char('r') => Action::Replay,
+        KeyCode::Char('<') => Action::PaceSlower,
+        KeyCode::Char('>') => Action::PaceFaster,
+        KeyCode::Char('m') => Action::PaceMax,
         KeyCode::Char('[') => Action::Slower,
         KeyCode::Char(']') => Action::Faster,
         KeyCode::Tab => Action::CycleView,

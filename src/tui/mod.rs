@@ -3,42 +3,59 @@
 //! One loop waits on keys, worker events and a render tick at once, folds each into `App`
 //! with a pure `update`, and draws `App` with ratatui. The worker never waits for the screen.
 
+pub mod animation;
 pub mod app;
-pub mod history;
 pub mod keymap;
+pub mod terminal;
 pub mod ui;
 pub mod widgets;
 
-use std::io::IsTerminal;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-use anyhow::{Context, Result, bail};
+use anyhow::Result;
 use crossbeam_channel::{Receiver, never, select, tick, unbounded};
 use ratatui::crossterm::event::{self, Event as TermEvent, KeyEventKind};
 
 use crate::config::RunConfig;
 use crate::io::RunDir;
-use crate::train::{self, Handle, Summary};
+use crate::train::{self, Budget, Handle, Pace, Summary};
 use app::{App, Msg, TICKS_PER_S, update};
 
-/// Trains `config` into `run` with the screen attached; returns the summary once the user has
-/// left (the run folder is complete by then, as headless leaves it).
-pub fn run(config: RunConfig, run: RunDir) -> Result<Summary> {
-    watch(|| train::spawn_with(config, run, true))
+/// The pace a screen starts at: the one asked for (`--pace`, else the config's `[tui] pace`),
+/// else one that stretches the budget left to about 30 seconds.
+pub fn start_pace(asked: Option<Pace>, config: &RunConfig, left: Budget) -> Pace {
+    asked
+        .or(config.tui.pace.map(|p| p.0))
+        .unwrap_or(match left {
+            Budget::Episodes(e) => Pace::for_budget(Some(e), None),
+            Budget::Steps(s) => Pace::for_budget(None, Some(s)),
+            Budget::None => Pace::Max,
+        })
+}
+
+/// Trains `config` into `run` with the screen attached at `pace` (see [`start_pace`]); returns
+/// the summary once the user has left (the run folder is complete by then, as headless leaves
+/// it).
+pub fn run(config: RunConfig, run: RunDir, pace: Option<Pace>) -> Result<Summary> {
+    let pace = start_pace(pace, &config, Budget::of(&config));
+    watch(|| train::spawn_paced(config, run, pace))
 }
 
 /// The screen over a worker `start` spawns (a new run, or a resumed one).
 pub fn watch(start: impl FnOnce() -> Result<train::Handle>) -> Result<Summary> {
-    if !std::io::stdout().is_terminal() {
-        bail!(
-            "there is no terminal on stdout to draw on; add --headless to train without the screen"
-        );
-    }
+    terminal::check()?;
     let handle = start()?;
     crate::signals::arm(handle.commands.clone())?;
-    let mut terminal = ratatui::try_init().context("cannot set up the terminal")?;
+    let mut terminal = match terminal::open() {
+        Ok(t) => t,
+        Err(e) => {
+            let _ = handle.commands.send(train::Command::Quit);
+            let _ = handle.thread.join();
+            return Err(e);
+        }
+    };
     crate::signals::screen_active(true);
     // In front of ratatui's hook: a worker's panic is reported by the worker, on screen.
     train::panics::chain();
@@ -46,8 +63,8 @@ pub fn watch(start: impl FnOnce() -> Result<train::Handle>) -> Result<Summary> {
     let keys = spawn_input(stop.clone());
     let result = drive(&mut terminal, &handle, &keys, false);
     stop.store(true, Ordering::Relaxed);
-    // Not `restore`: on a terminal that hung up it reports with `eprintln!`, which panics.
-    let _ = ratatui::try_restore();
+    // Writes that fail on a terminal that hung up are ignored: nothing here may panic.
+    let _ = terminal::restore();
     crate::signals::screen_active(false);
     let (summary, failure) = match result {
         Ok(app) => (app.finished, app.failed),

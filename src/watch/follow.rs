@@ -99,7 +99,10 @@ impl Follower {
             let (info, frame) = run_info(&config, &self.dir)?;
             out.push(Event::Started(Box::new(info)));
             if let Some(view) = frame {
-                out.push(Event::Frames(vec![view]));
+                out.push(Event::Frames(crate::train::Replay {
+                    frames: vec![view],
+                    ..Default::default()
+                }));
             }
             self.config = Some(config);
             self.status = Status::Running;
@@ -194,6 +197,12 @@ impl Follower {
             steps_per_s: if wall > 0.0 { steps as f64 / wall } else { 0.0 },
             loss: last.and_then(|r| r.loss),
             wall_s: wall,
+            // The folder has wall time only: training's own time is not recorded there.
+            train_s: wall,
+            running_s: wall,
+            pace: crate::train::Pace::Max,
+            curve: None,
+            last_return: last.map(|r| r.ret),
             state,
             budget,
             own: Vec::new(),

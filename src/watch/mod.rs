@@ -4,13 +4,12 @@
 pub mod follow;
 pub mod sweep_view;
 
-use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use crossbeam_channel::{Receiver, never, select, tick};
 use ratatui::crossterm::event::{Event as TermEvent, KeyCode, KeyEvent, KeyEventKind};
 
@@ -124,21 +123,18 @@ pub fn screen_for(dirs: &[PathBuf]) -> Result<Box<dyn Screen>> {
 /// Draws `screen` in the terminal until the user leaves; `notes` brings messages (the end of
 /// a sweep this process runs).
 pub fn run(mut screen: Box<dyn Screen>, notes: Option<Receiver<String>>) -> Result<()> {
-    if !std::io::stdout().is_terminal() {
-        bail!("there is no terminal on stdout to draw on; run this in a terminal");
-    }
-    let mut terminal = ratatui::try_init().context("cannot set up the terminal")?;
+    let mut terminal = crate::tui::terminal::open()?;
     let stop = Arc::new(AtomicBool::new(false));
     let keys = crate::tui::spawn_input(stop.clone());
     let result = drive(&mut terminal, screen.as_mut(), &keys, notes);
     stop.store(true, Ordering::Relaxed);
-    // Not `restore`: on a terminal that hung up it reports with `eprintln!`, which panics.
-    let _ = ratatui::try_restore();
+    // Nothing here may panic on a terminal that hung up.
+    let _ = crate::tui::terminal::restore();
     result
 }
 
 fn drive(
-    terminal: &mut ratatui::DefaultTerminal,
+    terminal: &mut crate::tui::terminal::Screen,
     screen: &mut dyn Screen,
     keys: &Receiver<TermEvent>,
     notes: Option<Receiver<String>>,

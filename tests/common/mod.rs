@@ -13,6 +13,23 @@ pub fn rltui(args: &[&str]) -> Output {
         .expect("run rltui")
 }
 
+/// rltui in a session of its own, without a controlling terminal (as under cron or CI): the
+/// screen has nowhere to draw, also when the tests run in a terminal.
+#[allow(dead_code)]
+pub fn rltui_detached(args: &[&str]) -> Output {
+    use std::os::unix::process::CommandExt;
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_rltui"));
+    cmd.args(args).stdin(std::process::Stdio::null());
+    // SAFETY: setsid is async-signal-safe and touches nothing of the parent.
+    unsafe {
+        cmd.pre_exec(|| {
+            libc::setsid();
+            Ok(())
+        });
+    }
+    cmd.output().expect("run rltui")
+}
+
 /// A fresh folder for one test, under cargo's per-project temporary folder.
 pub fn temp_dir(name: &str) -> PathBuf {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);

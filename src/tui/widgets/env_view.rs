@@ -9,21 +9,65 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::Paragraph;
 use ratatui::widgets::canvas::{Canvas, Circle, Line as CLine, Points, Rectangle};
 
-use super::panel;
+use super::{panel, title};
 use crate::env::{GridView, TaxiView, View};
-use crate::tui::app::{App, SPEEDS};
+use crate::fmt;
+use crate::train::RunState;
+use crate::tui::app::App;
+
+/// What the panel shows: the training episode (at a watching pace), a greedy replay of a
+/// recent table, or the final policy once the run has ended.
+fn heading(app: &App) -> Vec<(u8, String)> {
+    if app.shows_training()
+        && let Some(live) = &app.anim.live
+    {
+        let mut out = vec![
+            (9, format!("training episode {}", fmt::count(live.episode))),
+            (6, format!("step {}", fmt::count(live.step))),
+            (7, format!("ε {}", fmt::value(live.epsilon))),
+        ];
+        match live.explored {
+            Some(true) => out.push((8, "explored".into())),
+            Some(false) => out.push((8, "greedy".into())),
+            None => {}
+        }
+        out.push((5, format!("return {}", fmt::value(live.ret))));
+        return out;
+    }
+    let r = &app.anim.replay;
+    let n = r.frames.len();
+    if n == 0 {
+        return vec![(9, "environment".into())];
+    }
+    let at = format!("{}/{}", (app.anim.frame + 1).min(n), n);
+    let running = app.state() == RunState::Running;
+    let mut out = if r.final_policy {
+        vec![(9, "final policy".to_string())]
+    } else {
+        vec![
+            (9, "greedy replay".to_string()),
+            (7, format!("table of ep {}", fmt::count(r.episode))),
+        ]
+    };
+    out.push((8, format!("step {at}")));
+    if n > 1 {
+        out.push((6, format!("return {}", fmt::value(r.ret))));
+    }
+    if r.success && app.anim.frame + 1 >= n {
+        out.push((8, "goal reached".into()));
+    }
+    out.push((3, format!("{} fps", app.anim.fps(running))));
+    if r.final_policy {
+        out.push((4, "r: another".into()));
+    }
+    out
+}
 
 pub fn render(f: &mut Frame, area: Rect, app: &App) {
-    let title = format!(
-        " environment · greedy replay {}/{} · {} frames/s ",
-        (app.frame + 1).min(app.frames.len()),
-        app.frames.len(),
-        SPEEDS[app.speed]
-    );
-    let block = panel(title);
+    let block = panel(title(&heading(app), area.width));
     let Some(view) = app.current_frame() else {
         f.render_widget(
-            Paragraph::new("waiting for a greedy episode...").block(block),
+            Paragraph::new("waiting for an episode...").block(block),
             area,
         );
         return;

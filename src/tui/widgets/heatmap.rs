@@ -8,9 +8,10 @@ use ratatui::style::{Color, Style};
 use ratatui::text::{Line, Span};
 use ratatui::widgets::Paragraph;
 
-use super::{panel, short};
+use super::{panel, short, title};
 use crate::agent::QTable;
 use crate::env::{View, grid_state};
+use crate::fmt;
 use crate::tui::app::{App, HeatMode};
 
 /// An arrow or letter for an action, from its name.
@@ -66,7 +67,7 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
     };
     if info.shape.len() >= 2 {
         render_bins(f, area, app, q, mode);
-    } else if let Some(view) = app.frames.first() {
+    } else if let Some(view) = app.map_view() {
         render_grid(f, area, app, q, view, names, mode);
     } else {
         f.render_widget(
@@ -75,6 +76,30 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
             area,
         );
     }
+}
+
+/// The panel's title: what it draws and the whole table's range of the shown value (min and
+/// max over every state, as `numpy` finds them in the saved table), the range kept longest.
+fn heading(name: &str, mode: &str, what: String, q: &QTable, area: Rect) -> String {
+    let (lo, hi) = (0..q.n_states())
+        .map(|s| q.max(s))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
+    let range = if lo <= hi {
+        format!("[{}, {}]", fmt::value(lo), fmt::value(hi))
+    } else {
+        String::new()
+    };
+    title(
+        &[
+            (9, name.to_string()),
+            (5, mode.to_string()),
+            (7, what),
+            (8, range),
+        ],
+        area.width,
+    )
 }
 
 /// A discretised table projected onto two dimensions, two bins per character row (half
@@ -109,26 +134,27 @@ fn render_bins(f: &mut Frame, area: Rect, app: &App, q: &QTable, mode: &str) {
     let (lo, hi) = value_range(best.iter().map(|c| c.0));
     let xname = info.spec.obs_names.get(dx).copied().unwrap_or("x");
     let yname = info.spec.obs_names.get(dy).copied().unwrap_or("y");
-    let title = format!(
-        " {} · {mode} over {xname} × {yname} · [{}, {}] ",
+    let block = panel(heading(
         info.heat_title,
-        short(lo),
-        short(hi)
-    );
-    let block = panel(title);
+        mode,
+        format!("{xname} × {yname}"),
+        q,
+        area,
+    ));
     let inner = block.inner(area);
     f.render_widget(block, area);
     let label_w = 7u16;
     let width = inner.width.saturating_sub(label_w) as usize;
-    let height = inner.height.saturating_sub(1) as usize;
+    let legend_rows = (app.heat_mode == HeatMode::Greedy) as u16;
+    let height = inner.height.saturating_sub(1 + legend_rows) as usize;
     if width == 0 || height == 0 {
         return;
     }
-    // Small tables are scaled up (several characters per bin), large ones sampled down.
-    let kx = (width / nx).clamp(1, 6);
-    let ky = ((2 * height) / ny).clamp(1, 4);
-    let cols = width.min(nx * kx).max(1);
-    let rows = height.min((ny * ky).div_ceil(2)).max(1);
+    // The table fills the panel: every column and half-row maps to a bin, so a small table
+    // is drawn large and a large one sampled down.
+    let cols = width;
+    let greedy_glyphs = app.heat_mode == HeatMode::Greedy && height >= ny;
+    let rows = height;
     let centres = |d: usize, i: usize| {
         info.centres
             .get(d)
@@ -136,16 +162,16 @@ fn render_bins(f: &mut Frame, area: Rect, app: &App, q: &QTable, mode: &str) {
             .copied()
             .unwrap_or(i as f64)
     };
-    let cell_at = |c: usize, r2: usize| -> (f64, usize) {
+    // (column, sub-row of `subs` per text row) to the cell's best value and action.
+    let cell_at = |c: usize, sub: usize, subs: usize| -> (f64, usize) {
         let bx = (c * nx / cols).min(nx - 1);
-        let by = (r2 * ny / (rows * 2)).min(ny - 1);
+        let by = (sub * ny / (rows * subs)).min(ny - 1);
         best[bx * ny + by]
     };
-    let mut lines = Vec::with_capacity(rows + 1);
+    let names = &info.spec.action_names;
+    let mut lines = Vec::with_capacity(rows + 2);
     for r in 0..rows {
         // Velocity grows upward: the top text row holds the highest bins.
-        let top = rows * 2 - 1 - 2 * r;
-        let bottom = top - 1;
         let label = if r == 0 {
             short(centres(dy, ny - 1))
         } else if r == rows - 1 {
@@ -158,16 +184,21 @@ fn render_bins(f: &mut Frame, area: Rect, app: &App, q: &QTable, mode: &str) {
             Style::default().fg(Color::DarkGray),
         )];
         for c in 0..cols {
-            let (vt, at) = cell_at(c, top);
-            let (vb, _) = cell_at(c, bottom);
-            let t = (vt - lo) / (hi - lo);
-            let b = (vb - lo) / (hi - lo);
-            let span = match app.heat_mode {
-                HeatMode::Value => Span::styled("▀", Style::default().fg(heat(t)).bg(heat(b))),
-                HeatMode::Greedy => Span::styled(
-                    glyph(info.spec.action_names.get(at).copied().unwrap_or("")).to_string(),
-                    Style::default().fg(action_color(at, n_actions)),
-                ),
+            let span = if greedy_glyphs {
+                let (_, a) = cell_at(c, rows - 1 - r, 1);
+                Span::styled(
+                    glyph(names.get(a).copied().unwrap_or("")).to_string(),
+                    Style::default().fg(action_color(a, n_actions)),
+                )
+            } else {
+                let (vt, at) = cell_at(c, 2 * (rows - 1 - r) + 1, 2);
+                let (vb, ab) = cell_at(c, 2 * (rows - 1 - r), 2);
+                let (fg, bg) = match app.heat_mode {
+                    HeatMode::Value => (heat((vt - lo) / (hi - lo)), heat((vb - lo) / (hi - lo))),
+                    // Too few rows for a glyph per bin: each half-row in its action's colour.
+                    HeatMode::Greedy => (action_color(at, n_actions), action_color(ab, n_actions)),
+                };
+                Span::styled("▀", Style::default().fg(fg).bg(bg))
             };
             spans.push(span);
         }
@@ -180,6 +211,20 @@ fn render_bins(f: &mut Frame, area: Rect, app: &App, q: &QTable, mode: &str) {
         format!("{:>7}{left} {xname}{}{right}", "", " ".repeat(pad)),
         Style::default().fg(Color::DarkGray),
     ));
+    if app.heat_mode == HeatMode::Greedy && !greedy_glyphs {
+        let mut legend = vec![Span::raw(format!("{:>7}", ""))];
+        for (a, name) in names.iter().enumerate() {
+            legend.push(Span::styled(
+                "▀",
+                Style::default().fg(action_color(a, n_actions)),
+            ));
+            legend.push(Span::styled(
+                format!(" {name}  "),
+                Style::default().fg(Color::Gray),
+            ));
+        }
+        lines.push(Line::from(legend));
+    }
     f.render_widget(Paragraph::new(lines), inner);
 }
 
@@ -221,60 +266,58 @@ fn render_grid(
     let (lo, hi) = value_range(values.into_iter());
     let held = match view {
         View::Taxi(_) => format!(
-            " · passenger {} · destination {} (a, b)",
+            "passenger {} · destination {}",
             ["R", "G", "Y", "B", "in taxi"][app.view_a % 5],
             ["R", "G", "Y", "B"][app.view_b % 4]
         ),
-        View::Grid(g) if g.tiles.contains(&b'W') => format!(" · flag set {} (a)", app.view_a % 8),
+        View::Grid(g) if g.tiles.contains(&b'W') => format!("flag set {} (a)", app.view_a % 8),
         _ => String::new(),
     };
-    let block = panel(format!(
-        " {} · {mode}{held} · [{}, {}] ",
-        app.info.as_ref().map_or("Q-table", |i| i.heat_title),
-        short(lo),
-        short(hi)
-    ));
+    let name = app.info.as_ref().map_or("Q-table", |i| i.heat_title);
+    let block = panel(heading(name, mode, held, q, area));
     let inner = block.inner(area);
     f.render_widget(block, area);
-    let wide = inner.width as usize >= cols * 5;
+    // Each cell grows to fill the panel: as wide and as tall as the map allows.
+    let cw = (inner.width as usize / cols).clamp(1, 14);
+    let ch = (inner.height as usize / rows).clamp(1, 5);
     let mut lines = Vec::new();
     for r in 0..rows {
-        let mut spans = Vec::new();
-        for c in 0..cols {
-            let tile = tiles[r * cols + c];
-            let text = match cells[r * cols + c] {
-                None => {
-                    if wide {
-                        " ███ ".to_string()
-                    } else {
-                        "█".to_string()
+        for line in 0..ch {
+            let middle = line == ch / 2;
+            let mut spans = Vec::new();
+            for c in 0..cols {
+                let tile = tiles[r * cols + c];
+                let cell = cells[r * cols + c];
+                let text = match cell {
+                    None => "█".repeat(cw),
+                    Some(_) if !middle => " ".repeat(cw),
+                    Some(s) => {
+                        let a = q.argmax(s);
+                        let g = glyph(names.get(a).copied().unwrap_or(""));
+                        let mark = match tile {
+                            b'H' | b'C' => 'x',
+                            b'G' => '◎',
+                            _ => g,
+                        };
+                        let value = fmt::value(q.max(s));
+                        let shown = match app.heat_mode {
+                            HeatMode::Value if value.chars().count() < cw => value,
+                            HeatMode::Value if cw >= 2 => mark.to_string(),
+                            _ => mark.to_string(),
+                        };
+                        let w = shown.chars().count().min(cw);
+                        let left = (cw - w) / 2;
+                        format!("{}{shown}{}", " ".repeat(left), " ".repeat(cw - w - left))
                     }
-                }
-                Some(s) => {
-                    let a = q.argmax(s);
-                    let g = glyph(names.get(a).copied().unwrap_or(""));
-                    let mark = match tile {
-                        b'H' | b'C' => 'x',
-                        b'G' => '◎',
-                        _ => g,
-                    };
-                    match app.heat_mode {
-                        HeatMode::Value if wide => {
-                            format!("{:>4.1} ", q.max(s)).chars().take(5).collect()
-                        }
-                        _ if wide => format!("  {mark}  "),
-                        _ => mark.to_string(),
-                    }
-                }
-            };
-            let color =
-                cells[r * cols + c].map_or(Color::DarkGray, |s| heat((q.max(s) - lo) / (hi - lo)));
-            spans.push(Span::styled(
-                text,
-                Style::default().fg(Color::Black).bg(color),
-            ));
+                };
+                let color = cell.map_or(Color::DarkGray, |s| heat((q.max(s) - lo) / (hi - lo)));
+                spans.push(Span::styled(
+                    text,
+                    Style::default().fg(Color::Black).bg(color),
+                ));
+            }
+            lines.push(Line::from(spans));
         }
-        lines.push(Line::from(spans));
     }
     f.render_widget(Paragraph::new(lines), inner);
 }

@@ -10,8 +10,14 @@ use super::panel;
 use crate::tui::keymap::KEYS;
 
 pub fn render(f: &mut Frame, area: Rect) {
-    let w = 64.min(area.width);
-    let h = (KEYS.len() as u16 + 3).min(area.height);
+    // As wide as its longest line (the screen is at least 80 columns, so it fits whole).
+    let longest = KEYS
+        .iter()
+        .map(|(_, what, _)| what.chars().count())
+        .max()
+        .unwrap_or(0);
+    let w = (longest as u16 + 11 + 3).max(30).min(area.width);
+    let h = (KEYS.len() as u16 + 2).min(area.height);
     let r = Rect::new(
         area.x + (area.width - w) / 2,
         area.y + (area.height - h) / 2,

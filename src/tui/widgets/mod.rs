@@ -6,6 +6,7 @@ pub mod heatmap;
 pub mod help;
 pub mod loss_chart;
 pub mod params;
+pub mod result;
 pub mod reward_chart;
 pub mod schedule;
 
@@ -32,6 +33,69 @@ pub fn short(v: f64) -> String {
         format!("{v:.1}")
     } else {
         format!("{v:.3}")
+    }
+}
+
+/// Joins the pieces that fit in `width` columns with `sep`, in their order, dropping whole
+/// pieces with the lowest priority first (a higher number is kept longer): no number is ever
+/// cut in the middle.
+pub fn fit(pieces: &[(u8, String)], sep: &str, width: usize) -> String {
+    let mut keep: Vec<bool> = pieces.iter().map(|(_, t)| !t.is_empty()).collect();
+    let len = |keep: &[bool]| -> usize {
+        let shown: Vec<&String> = pieces
+            .iter()
+            .zip(keep)
+            .filter(|(_, k)| **k)
+            .map(|((_, t), _)| t)
+            .collect();
+        shown.iter().map(|t| t.chars().count()).sum::<usize>()
+            + sep.chars().count() * shown.len().saturating_sub(1)
+    };
+    while len(&keep) > width {
+        let lowest = pieces
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| keep[*i])
+            .min_by_key(|(i, (p, _))| (*p, usize::MAX - i))
+            .map(|(i, _)| i);
+        match lowest {
+            Some(i) => keep[i] = false,
+            None => break,
+        }
+    }
+    pieces
+        .iter()
+        .zip(&keep)
+        .filter(|(_, k)| **k)
+        .map(|((_, t), _)| t.as_str())
+        .collect::<Vec<_>>()
+        .join(sep)
+}
+
+/// A panel title made of pieces that fit in a panel `width` wide (borders and padding
+/// taken off).
+pub fn title(pieces: &[(u8, String)], width: u16) -> String {
+    format!(
+        " {} ",
+        fit(pieces, " · ", (width as usize).saturating_sub(4))
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn fit_drops_whole_pieces_lowest_priority_first() {
+        let p = [
+            (9, "return".to_string()),
+            (5, "last -143.2".to_string()),
+            (7, "mean(100) -151.0".to_string()),
+        ];
+        assert_eq!(
+            super::fit(&p, " · ", 80),
+            "return · last -143.2 · mean(100) -151.0"
+        );
+        assert_eq!(super::fit(&p, " · ", 30), "return · mean(100) -151.0");
+        assert_eq!(super::fit(&p, " · ", 7), "return");
     }
 }
 

@@ -1,4 +1,5 @@
-//! The parameters that can change while training runs, with the selected one highlighted.
+//! The parameters that can change while training runs, with the selected one highlighted:
+//! what each is, its current value (after a change too), and the schedule or unit behind it.
 
 use ratatui::Frame;
 use ratatui::layout::Rect;
@@ -6,51 +7,67 @@ use ratatui::style::{Color, Modifier, Style};
 use ratatui::text::{Line, Span};
 use ratatui::widgets::Paragraph;
 
-use super::panel;
+use super::{fit, panel};
 use crate::tui::app::App;
 
+/// Columns: the marker, the name, the value.
+const NAME_W: usize = 8;
+const VALUE_W: usize = 12;
+
 pub fn render(f: &mut Frame, area: Rect, app: &App) {
-    let lines: Vec<Line> = app
-        .panel_rows()
-        .into_iter()
-        .enumerate()
-        .map(|(i, row)| {
-            let selected = i == app.selected;
-            let value = match (&app.editing, selected) {
-                (Some(buf), true) => format!("{buf}▏"),
-                _ => row.value,
-            };
-            let style = if selected {
-                Style::default()
-                    .fg(Color::Black)
-                    .bg(Color::Yellow)
-                    .add_modifier(Modifier::BOLD)
-            } else {
-                Style::default()
-            };
-            Line::from(vec![
-                Span::styled(
-                    format!(
-                        "{} {:<8} {value:<14}",
-                        if selected { "▶" } else { " " },
-                        row.label
-                    ),
-                    style,
+    let inner_w = area.width.saturating_sub(2) as usize;
+    let note_w = inner_w.saturating_sub(2 + NAME_W + 1 + VALUE_W + 2);
+    let grey = Style::default().fg(Color::DarkGray);
+    let mut lines = vec![Line::styled(
+        format!(
+            "  {:<NAME_W$} {:<VALUE_W$} {}",
+            "param",
+            "now",
+            if note_w >= 8 { "schedule" } else { "" }
+        ),
+        grey.add_modifier(Modifier::UNDERLINED),
+    )];
+    for (i, row) in app.panel_rows().into_iter().enumerate() {
+        let selected = i == app.selected;
+        let value = match (&app.editing, selected) {
+            (Some(buf), true) => format!("{buf}▏"),
+            _ => row.value,
+        };
+        let style = if selected {
+            Style::default()
+                .fg(Color::Black)
+                .bg(Color::Yellow)
+                .add_modifier(Modifier::BOLD)
+        } else {
+            Style::default()
+        };
+        // A schedule's description in whole pieces ("1 x 0.995/episode", "min 0.01").
+        let parts: Vec<(u8, String)> = row
+            .note
+            .split(", ")
+            .enumerate()
+            .map(|(i, p)| (u8::MAX - i as u8, p.to_string()))
+            .collect();
+        let note = fit(&parts, ", ", note_w);
+        lines.push(Line::from(vec![
+            Span::styled(
+                format!(
+                    "{} {:<NAME_W$} {value:<VALUE_W$}",
+                    if selected { "▶" } else { " " },
+                    row.label
                 ),
-                Span::styled(
-                    format!(" {}", row.note),
-                    Style::default().fg(Color::DarkGray),
-                ),
-            ])
-        })
-        .collect();
-    // A short terminal shows the lines around the selected one.
-    let rows = area.height.saturating_sub(2) as usize;
-    let top = (app.selected + 1).saturating_sub(rows.max(1)) as u16;
+                style,
+            ),
+            Span::styled(format!(" {note}"), grey),
+        ]));
+    }
+    // A short terminal shows the lines around the selected one (the heading stays).
+    let rows = area.height.saturating_sub(3) as usize;
+    let top = (app.selected + 1).saturating_sub(rows.max(1));
+    let mut shown = vec![lines[0].clone()];
+    shown.extend(lines.into_iter().skip(1 + top));
     f.render_widget(
-        Paragraph::new(lines)
-            .block(panel(" parameters ".into()))
-            .scroll((top, 0)),
+        Paragraph::new(shown).block(panel(" parameters ".into())),
         area,
     );
 }

@@ -1,33 +1,73 @@
-//! The return curve: per-window min, mean and max, the smoothed mean, markers where a
-//! parameter changed, and a sparkline of the latest progress chunks. Negative returns
-//! (MountainCar, Acrobot) read the right way up: the axes follow the data.
+//! The return curve: per-window min and max (the band), the mean, the smoothed mean, markers
+//! where a parameter changed, a legend naming each, and a sparkline of the latest windows.
+//! The curve has a point per window from episode 1 on, at least as many as the chart is wide.
+//! Negative returns (MountainCar, Acrobot) read the right way up: the axes follow the data.
 
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::{Color, Style};
 use ratatui::symbols::Marker;
+use ratatui::text::{Line, Span};
 use ratatui::widgets::{Axis, Chart, Dataset, GraphType, Paragraph, Sparkline};
 
-use super::{braille_line, panel, short};
+use super::{braille_line, panel, short, title};
+use crate::fmt;
 use crate::tui::app::App;
+
+/// Labels for an axis over episodes `0..=x1`: readable units, never the same label twice.
+pub fn episode_labels(x1: f64) -> Vec<String> {
+    let top = x1.max(0.0).round() as u64;
+    let mut labels = vec!["0".to_string()];
+    for v in [top / 2, top] {
+        let l = fmt::count(v);
+        if !labels.contains(&l) {
+            labels.push(l);
+        }
+    }
+    labels
+}
 
 pub fn render(f: &mut Frame, area: Rect, app: &App) {
     let pts = app.history.points();
-    let per = pts.last().map_or(0, |p| p.episode) / pts.len().max(1) as u64;
-    let title = format!(
-        " return · min/mean/max per ~{} ep · EMA {:.1} ",
-        per.max(1),
-        app.smoothing
-    );
-    let block = panel(title);
+    let mut pieces = vec![(9, "return".to_string())];
+    if let Some(p) = &app.progress {
+        if let Some(r) = p.last_return {
+            pieces.push((7, format!("last {}", fmt::value(r))));
+        }
+        if let Some(m) = p.mean_last100 {
+            pieces.push((8, format!("mean(100) {}", fmt::value(m))));
+        }
+    }
+    let window = app.history.window();
+    pieces.push((
+        4,
+        if window == 1 {
+            "per episode".to_string()
+        } else {
+            format!("per {} ep", fmt::count(window))
+        },
+    ));
+    let block = panel(title(&pieces, area.width));
     let inner = block.inner(area);
     f.render_widget(block, area);
-    let [chart_area, spark_area] =
-        Layout::vertical([Constraint::Min(3), Constraint::Length(2)]).areas(inner);
+    let spark_h = if inner.height >= 10 { 2 } else { 1 };
+    let [chart_area, legend_area, spark_area] = Layout::vertical([
+        Constraint::Min(3),
+        Constraint::Length(1),
+        Constraint::Length(spark_h),
+    ])
+    .areas(inner);
     if pts.is_empty() {
+        let planned = app.finished.as_ref().is_some_and(|s| s.planning.is_some());
+        let text = if planned {
+            "a planner trains no episodes: it solves the model; its V(start) and the test of \
+             its policy are on the line below"
+        } else {
+            "waiting for the first episodes..."
+        };
         f.render_widget(
-            Paragraph::new("waiting for the first episodes..."),
-            chart_area,
+            Paragraph::new(text).wrap(ratatui::widgets::Wrap { trim: true }),
+            inner,
         );
         return;
     }
@@ -44,16 +84,10 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
     } else {
         (lo, hi)
     };
-    let x0 = xs
-        .first()
-        .copied()
-        .unwrap_or(0.0)
-        .min(xs.last().copied().unwrap_or(1.0) - 1.0);
-    let x1 = xs.last().copied().unwrap_or(1.0);
+    let x1 = xs.last().copied().unwrap_or(1.0).max(1.0);
     let marks: Vec<(f64, f64)> = app
         .markers
         .iter()
-        .filter(|(e, _)| (*e as f64) >= x0)
         .flat_map(|(e, _)| {
             let x = *e as f64;
             (0..8).map(move |i| (x, lo + (hi - lo) * i as f64 / 7.0))
@@ -62,8 +96,8 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
     let datasets = vec![
         braille_line(&min, Color::DarkGray),
         braille_line(&max, Color::DarkGray),
-        braille_line(&mean, Color::Blue).name("mean"),
-        braille_line(&ema, Color::LightYellow).name("smoothed"),
+        braille_line(&mean, Color::Blue),
+        braille_line(&ema, Color::LightYellow),
         Dataset::default()
             .marker(Marker::Dot)
             .graph_type(GraphType::Scatter)
@@ -73,8 +107,8 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
     let chart = Chart::new(datasets)
         .x_axis(
             Axis::default()
-                .bounds([x0, x1])
-                .labels([short(x0), short((x0 + x1) / 2.0), short(x1)])
+                .bounds([0.0, x1])
+                .labels(episode_labels(x1))
                 .style(Style::default().fg(Color::DarkGray)),
         )
         .y_axis(
@@ -84,10 +118,25 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
                 .style(Style::default().fg(Color::DarkGray)),
         )
         .legend_position(None);
+    // A column of air on the right: the last x label does not touch the frame.
+    let chart_area = Rect {
+        width: chart_area.width.saturating_sub(1),
+        ..chart_area
+    };
     f.render_widget(chart, chart_area);
-    // The sparkline shows heights above the lowest recent value, so negative returns work.
+    f.render_widget(
+        Paragraph::new(legend(app, legend_area.width as usize)),
+        legend_area,
+    );
+    // The sparkline: the latest windows' means, as heights above the lowest of them.
     let width = spark_area.width as usize;
-    let recent: Vec<f64> = app.recent.iter().rev().take(width).rev().copied().collect();
+    let recent: Vec<f64> = pts
+        .iter()
+        .rev()
+        .take(width)
+        .rev()
+        .map(|p| p.mean())
+        .collect();
     let rlo = recent.iter().copied().fold(f64::INFINITY, f64::min);
     let rhi = recent.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let span = (rhi - rlo).max(1e-9);
@@ -102,4 +151,47 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
             .style(Style::default().fg(Color::Green)),
         spark_area,
     );
+}
+
+/// What each mark is, in its colour: as many as fit in `width`.
+fn legend(app: &App, width: usize) -> Line<'static> {
+    let mut entries = vec![
+        ("━", Color::Blue, "mean".to_string()),
+        (
+            "━",
+            Color::LightYellow,
+            format!("smoothed {:.1}", app.smoothing),
+        ),
+        ("━", Color::DarkGray, "min/max".to_string()),
+    ];
+    if !app.markers.is_empty() {
+        entries.push(("┊", Color::Magenta, "change".to_string()));
+    }
+    entries.push(("▆", Color::Green, "latest".to_string()));
+    let mut spans = Vec::new();
+    let mut used = 0;
+    for (mark, color, what) in entries {
+        let w = 1 + 1 + what.chars().count() + 2;
+        if used + w > width + 2 {
+            break;
+        }
+        used += w;
+        spans.push(Span::styled(mark, Style::default().fg(color)));
+        spans.push(Span::styled(
+            format!(" {what}  "),
+            Style::default().fg(Color::Gray),
+        ));
+    }
+    Line::from(spans)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn episode_labels_are_readable_and_distinct() {
+        assert_eq!(super::episode_labels(202.0), ["0", "101", "202"]);
+        assert_eq!(super::episode_labels(100_000.0), ["0", "50k", "100k"]);
+        assert_eq!(super::episode_labels(1.0), ["0", "1"]);
+        assert_eq!(super::episode_labels(3_000_000.0), ["0", "1.5M", "3M"]);
+    }
 }

@@ -1,7 +1,23 @@
-//! The return curve as the screen keeps it: a bounded number of windows that merge pairwise
-//! when full, so a ten-million-episode run takes the same memory as a short one.
+//! The return curve at the chart's resolution: a bounded number of windows that merge pairwise
+//! when full, so a ten-million-episode run takes the same memory as a short one and its curve
+//! still starts at episode 1. The worker keeps one per episode and sends what changed
+//! ([`CurveUpdate`]); the screen mirrors it.
 
-use crate::train::stats::Chunk;
+use super::stats::Chunk;
+
+/// Points the worker's curve keeps at most: between half and all of it, always more than a
+/// chart on the widest terminal has columns.
+pub const CURVE_POINTS: usize = 1024;
+
+/// What changed in the worker's curve since the last update: the points from index `from` on
+/// (the last of them may still be filling).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CurveUpdate {
+    pub from: usize,
+    pub points: Vec<Point>,
+    /// Episodes per point.
+    pub window: u64,
+}
 
 /// One window of episodes: min, mean and max of the return, and the schedules at its end.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -48,6 +64,8 @@ pub struct History {
     /// Episodes per point; doubles whenever the points are merged.
     window: u64,
     cap: usize,
+    /// The first point changed since the last [`History::take_update`].
+    dirty_from: usize,
 }
 
 impl History {
@@ -57,7 +75,86 @@ impl History {
             points: Vec::with_capacity(cap),
             window: window.max(1),
             cap: cap.max(2) & !1,
+            dirty_from: 0,
         }
+    }
+
+    /// Episodes per point.
+    pub fn window(&self) -> u64 {
+        self.window
+    }
+
+    /// One finished episode: the worker's path, once per episode.
+    #[inline]
+    pub fn push_episode(
+        &mut self,
+        episode: u64,
+        ret: f64,
+        epsilon: f64,
+        alpha: f64,
+        loss: (f64, u64),
+    ) {
+        if let Some(last) = self.points.last_mut()
+            && last.count < self.window
+        {
+            last.episode = episode;
+            last.count += 1;
+            last.sum += ret;
+            last.min = last.min.min(ret);
+            last.max = last.max.max(ret);
+            last.epsilon = epsilon;
+            last.alpha = alpha;
+            last.loss_sum += loss.0;
+            last.loss_n += loss.1;
+            self.dirty_from = self.dirty_from.min(self.points.len() - 1);
+            return;
+        }
+        self.points.push(Point {
+            episode,
+            count: 1,
+            sum: ret,
+            min: ret,
+            max: ret,
+            epsilon,
+            alpha,
+            loss_sum: loss.0,
+            loss_n: loss.1,
+        });
+        self.dirty_from = self.dirty_from.min(self.points.len() - 1);
+        if self.points.len() > self.cap {
+            self.halve();
+        }
+    }
+
+    /// The points changed since the last call, if any.
+    pub fn take_update(&mut self) -> Option<CurveUpdate> {
+        if self.dirty_from >= self.points.len() {
+            return None;
+        }
+        let from = self.dirty_from;
+        self.dirty_from = self.points.len();
+        Some(CurveUpdate {
+            from,
+            points: self.points[from..].to_vec(),
+            window: self.window,
+        })
+    }
+
+    /// The points from `from` on go with the next update again (the last one did not arrive).
+    pub fn resend_from(&mut self, from: usize) {
+        self.dirty_from = self.dirty_from.min(from);
+    }
+
+    /// Every point to be sent again (a screen that attached later, a resumed run).
+    pub fn mark_all(&mut self) {
+        self.dirty_from = 0;
+    }
+
+    /// Mirrors the worker's curve.
+    pub fn apply(&mut self, update: CurveUpdate) {
+        self.points.truncate(update.from);
+        self.points.extend(update.points);
+        self.window = update.window;
     }
 
     pub fn points(&self) -> &[Point] {
@@ -91,6 +188,7 @@ impl History {
             Some(last) if last.count < self.window => last.merge(&p),
             _ => self.points.push(p),
         }
+        self.dirty_from = self.dirty_from.min(self.points.len() - 1);
         if self.points.len() > self.cap {
             self.halve();
         }
@@ -110,6 +208,7 @@ impl History {
             .collect();
         self.points = merged;
         self.window *= 2;
+        self.dirty_from = 0;
     }
 
     /// TensorBoard's smoothing: an exponential moving average of the means, debiased so the
@@ -150,6 +249,23 @@ mod tests {
         assert_eq!(h.points().iter().map(|p| p.count).sum::<u64>(), 1000);
         assert_eq!(h.points().last().unwrap().episode, 1000);
         assert_eq!(h.points()[0].min, 1.0);
+    }
+
+    #[test]
+    fn a_mirror_fed_with_updates_equals_the_curve() {
+        let mut worker = History::new(16, 1);
+        let mut screen = History::new(16, 1);
+        for e in 1..=1000u64 {
+            worker.push_episode(e, -(e as f64), 0.5, 0.1, (0.0, 0));
+            if e % 7 == 0 {
+                screen.apply(worker.take_update().unwrap());
+            }
+        }
+        screen.apply(worker.take_update().unwrap());
+        assert_eq!(screen.points(), worker.points());
+        assert!(worker.take_update().is_none());
+        assert_eq!(worker.points()[0].episode, worker.window());
+        assert_eq!(worker.points().iter().map(|p| p.count).sum::<u64>(), 1000);
     }
 
     #[test]

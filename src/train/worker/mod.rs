@@ -13,13 +13,17 @@ use anyhow::{Context, Result};
 use crossbeam_channel::{Receiver, Sender, TryRecvError, TrySendError, bounded, unbounded};
 use rand::SeedableRng;
 
+mod pacing;
+
+use self::pacing::Stopwatch;
 use super::Learner;
 use super::StateMap;
 use super::checkpoint::{Checkpoint, EpisodeState};
 use super::eval::{EvalResult, Policy, evaluate, rmse};
+use super::history::{CURVE_POINTS, History};
 use super::model_run::{self, Grid};
 use super::protocol::{
-    Budget, Change, Command, EvalPoint, Event, Param, Progress, RunInfo, RunState,
+    Budget, Change, Command, EvalPoint, Event, Pace, Param, Progress, RunInfo, RunState,
 };
 use super::stats::{Chunk, Rolling};
 use super::summary::{PlanningSummary, Summary};
@@ -29,6 +33,7 @@ use crate::agent::{AgentKind, QTable, TdAgent};
 use crate::config::RunConfig;
 use crate::env::{Env, EnvSpec, EnvVisitor, Obs, Rng, View, make_with};
 use crate::io::{MetricsRow, RunDir};
+use crate::pace::Pacer;
 use crate::schedule::Schedule;
 
 /// Episodes between looks at the clock, the command channel and the event channel.
@@ -80,35 +85,42 @@ impl Handle {
 
 /// Starts training `config` into `run` on a new thread; it ends when the run does.
 pub fn spawn(config: RunConfig, run: RunDir) -> Result<Handle> {
-    spawn_with(config, run, false)
+    spawn_inner(config, run, None, None)
 }
 
 /// Continues the run a checkpoint was taken of, in `run` (reopened with
-/// [`RunDir::resume`]), with the checkpoint's configuration and `budget` if one is given.
+/// [`RunDir::resume`]), with the checkpoint's configuration and `budget` if one is given. With
+/// a `screen` pace it lingers and keeps that pace, as [`spawn_paced`].
 pub fn spawn_resumed(
     mut ckp: Checkpoint,
     run: RunDir,
     budget: Option<Budget>,
-    linger: bool,
+    screen: Option<Pace>,
 ) -> Result<Handle> {
     if let Some(b) = budget {
         ckp.budget = b;
     }
     let config = ckp.config.clone();
-    spawn_inner(config, run, linger, Some(Box::new(ckp)))
+    spawn_inner(config, run, screen, Some(Box::new(ckp)))
 }
 
 /// As [`spawn`]; with `linger`, a finished worker (folder complete, summary sent) stays to take
 /// commands: a budget extension trains on from where it stopped, a quit ends it. The screen
 /// uses this, so a run that finished in a blink can be continued from the keyboard.
 pub fn spawn_with(config: RunConfig, run: RunDir, linger: bool) -> Result<Handle> {
-    spawn_inner(config, run, linger, None)
+    spawn_inner(config, run, linger.then_some(Pace::Max), None)
+}
+
+/// As [`spawn_with`] with `linger`, training at `pace` (until a [`Command::SetPace`]): the
+/// screen's worker.
+pub fn spawn_paced(config: RunConfig, run: RunDir, pace: Pace) -> Result<Handle> {
+    spawn_inner(config, run, Some(pace), None)
 }
 
 fn spawn_inner(
     config: RunConfig,
     run: RunDir,
-    linger: bool,
+    screen: Option<Pace>,
     resume: Option<Box<Checkpoint>>,
 ) -> Result<Handle> {
     let (cmd_tx, cmd_rx) = unbounded();
@@ -118,7 +130,8 @@ fn spawn_inner(
         run,
         cmd: cmd_rx,
         events: evt_tx.clone(),
-        linger,
+        linger: screen.is_some(),
+        pace: screen.unwrap_or(Pace::Max),
         resume,
     };
     let thread = std::thread::Builder::new()
@@ -151,6 +164,7 @@ struct Start {
     cmd: Receiver<Command>,
     events: Sender<Event>,
     linger: bool,
+    pace: Pace,
     resume: Option<Box<Checkpoint>>,
 }
 
@@ -163,6 +177,7 @@ impl EnvVisitor for Start {
         }
         let mut t = Trainer::new(self.config, &env, self.run, self.cmd, self.events)?;
         t.linger = self.linger;
+        t.pacer = Pacer::new(self.pace);
         if let Some(ckp) = self.resume {
             t.restore(*ckp, &mut env)?;
         }
@@ -238,6 +253,19 @@ struct Trainer {
     started: Instant,
     train_time: Duration,
     segment: Instant,
+    /// Whether the training clock runs (not during waits, evaluations, checkpoints, or after
+    /// the run ended).
+    clock_running: bool,
+    /// Wall time less pauses and the time after the run ended: the screen's elapsed clock.
+    running: Stopwatch,
+    pacer: Pacer,
+    /// Parameter changes asked for mid-episode, applied at its end.
+    deferred: Vec<Command>,
+    /// The return curve at the chart's resolution, from episode 1.
+    curve: History,
+    /// A model agent's loss since the last finished episode (for the curve).
+    curve_loss: (f64, u64),
+    last_return: Option<f64>,
     last_progress: Instant,
     last_flush: Instant,
     since_check: (u64, u64),
@@ -342,6 +370,13 @@ impl Trainer {
             started: now,
             train_time: Duration::ZERO,
             segment: now,
+            clock_running: true,
+            running: Stopwatch::started(),
+            pacer: Pacer::new(Pace::Max),
+            deferred: Vec::new(),
+            curve: History::new(CURVE_POINTS, 1),
+            curve_loss: (0.0, 0),
+            last_return: None,
             last_progress: now,
             last_flush: now,
             since_check: (0, 0),
@@ -373,7 +408,7 @@ impl Trainer {
         // Writing it is not training: the clock stops, as for an evaluation.
         self.pause_clock();
         let written = self.write_checkpoint(env);
-        self.segment = Instant::now();
+        self.resume_clock();
         written
     }
 
@@ -530,6 +565,8 @@ impl Trainer {
             .checked_sub(Duration::from_secs_f64(ckp.wall_s.max(0.0)))
             .unwrap_or(now);
         self.segment = now;
+        self.clock_running = true;
+        self.running.set(ckp.train_s);
         let mut ep = Episode::default();
         if let Some(e) = ckp.episode {
             let obs = env
@@ -583,13 +620,17 @@ impl Trainer {
         let _ = self.events.send(Event::Started(Box::new(self.info())));
         if self.resumed {
             self.record("resume", "episode", "", &self.episodes.to_string())?;
-            let past = self.past_windows()?;
-            let _ = self.events.send(Event::History(past));
+            self.rebuild_curve()?;
         } else {
             self.record("start", "seed", "", &self.config.train.seed.to_string())?;
         }
         if self.config.agent.kind.is_planning() {
-            return self.plan();
+            let summary = self.plan()?;
+            // A screen still asks for replays and saves of the plan.
+            if self.linger {
+                self.wait_for_more(env)?;
+            }
+            return Ok(summary);
         }
         loop {
             self.train(env)?;
@@ -616,11 +657,18 @@ impl Trainer {
             };
             match cmd {
                 Command::Quit => return Ok(false),
+                Command::ExtendBudget(_) if self.budget == Budget::None => {
+                    let _ = self
+                        .events
+                        .try_send(Event::Log("a plan has no budget to extend".into()));
+                }
                 Command::ExtendBudget(n) => {
                     self.apply(Command::ExtendBudget(n), env)?;
                     self.stopped = None;
                     self.paused = false;
-                    self.segment = Instant::now();
+                    self.resume_clock();
+                    self.running.start();
+                    self.pacer.restart();
                     self.send_progress(true);
                     return Ok(true);
                 }
@@ -637,6 +685,9 @@ impl Trainer {
         loop {
             if !ep.active {
                 self.scheduled_changes()?;
+                if !self.deferred.is_empty() {
+                    self.apply_deferred(env)?;
+                }
                 self.boundary(env)?;
                 if self.budget_spent() {
                     self.stopped = Some("budget");
@@ -649,6 +700,8 @@ impl Trainer {
             }
             let cap = self.step_cap();
             let seed = (self.episodes == 0 && !ep.active).then_some(self.config.train.seed);
+            let (steps_before, watching) = (self.steps, self.pacer.pace().shows_training());
+            let (episode, explored) = (self.episodes + 1, watching.then(|| self.exploring(&ep)));
             use crate::agent::td_rule as rule;
             let rule = match &self.learner {
                 Learner::Table(agent) => agent.rule(),
@@ -663,6 +716,9 @@ impl Trainer {
                 _ => advance::<E, { rule::ANY }>(env, self, &mut ep, seed, cap),
             };
             self.check_numbers(ended)?;
+            if watching {
+                self.send_live(env, &ep, episode, explored.flatten(), ended);
+            }
             if ended {
                 self.current_ep = ep;
                 self.end_episode(&ep)?;
@@ -673,6 +729,10 @@ impl Trainer {
             } else {
                 self.current_ep = ep;
                 self.since_check.1 = CHECK_EVERY_STEPS;
+            }
+            if self.paced() && self.stopped.is_none() {
+                let steps = self.steps - steps_before;
+                self.keep_pace(env, ended as u64, steps, !ended)?;
             }
             if let Budget::Steps(total) = self.budget
                 && self.steps >= total
@@ -767,7 +827,7 @@ impl Trainer {
     /// How many steps the current stretch may take: up to the budget, the next step-based
     /// evaluation, or the next look at the commands.
     fn step_cap(&self) -> u64 {
-        let mut cap = CHECK_EVERY_STEPS;
+        let mut cap = self.pacer.pace().stretch().unwrap_or(CHECK_EVERY_STEPS);
         if let Budget::Steps(total) = self.budget {
             cap = cap.min(total.saturating_sub(self.steps));
             if self.config.eval.every > 0 {
@@ -785,6 +845,15 @@ impl Trainer {
             );
         }
         self.episodes += 1;
+        self.last_return = Some(ep.ret);
+        let loss = std::mem::take(&mut self.curve_loss);
+        self.curve.push_episode(
+            self.episodes,
+            ep.ret,
+            self.epsilon.value(),
+            self.alpha.value(),
+            loss,
+        );
         let success = self.last_success;
         self.progress_chunk.push(ep.ret, ep.len, success);
         self.row_chunk.push(ep.ret, ep.len, success);
@@ -860,6 +929,7 @@ impl Trainer {
     /// and the commands.
     fn boundary<E: Env>(&mut self, env: &mut E) -> Result<()> {
         if self.paused && !self.step_once
+            || self.paced()
             || self.since_check.0 >= self.check_every
             || self.since_check.1 >= CHECK_EVERY_STEPS
         {
@@ -888,11 +958,16 @@ impl Trainer {
             self.last_flush = now;
         }
         loop {
-            let waiting = self.paused && !self.step_once && !mid_episode && self.stopped.is_none();
+            // At a step pace a pause holds mid-episode too: the person watches single steps.
+            let holds = !mid_episode || self.pacer.pace().stretch().is_some();
+            let waiting = self.paused && !self.step_once && holds && self.stopped.is_none();
             let cmd = if waiting {
                 self.pause_clock();
+                self.running.hold();
                 let c = self.cmd.recv().unwrap_or(Command::Quit);
-                self.segment = Instant::now();
+                self.resume_clock();
+                self.running.start();
+                self.pacer.restart();
                 c
             } else {
                 match self.cmd.try_recv() {
@@ -901,7 +976,7 @@ impl Trainer {
                     Err(TryRecvError::Disconnected) => Command::Quit,
                 }
             };
-            self.apply(cmd, env)?;
+            self.take(cmd, env, mid_episode)?;
             if self.stopped.is_some() {
                 break;
             }
@@ -977,8 +1052,12 @@ impl Trainer {
                 let _ = self.events.try_send(Event::Snapshot(q));
             }
             Command::Replay => {
-                let frames = self.replay();
-                let _ = self.events.try_send(Event::Frames(frames));
+                let replay = self.replay(self.stopped.is_some());
+                let _ = self.events.try_send(Event::Frames(replay));
+            }
+            Command::SetPace(pace) => {
+                self.pacer.set(pace);
+                self.send_progress(true);
             }
             Command::Quit => {
                 self.stopped = Some("quit");
@@ -1047,12 +1126,26 @@ impl Trainer {
     }
 
     fn pause_clock(&mut self) {
-        self.train_time += self.segment.elapsed();
-        self.segment = Instant::now();
+        if self.clock_running {
+            self.train_time += self.segment.elapsed();
+        }
+        self.clock_running = false;
+    }
+
+    fn resume_clock(&mut self) {
+        if !self.clock_running {
+            self.segment = Instant::now();
+            self.clock_running = true;
+        }
     }
 
     fn train_seconds(&self) -> f64 {
-        (self.train_time + self.segment.elapsed()).as_secs_f64()
+        let open = if self.clock_running {
+            self.segment.elapsed()
+        } else {
+            Duration::ZERO
+        };
+        (self.train_time + open).as_secs_f64()
     }
 
     fn progress(&self, chunk: Chunk) -> Progress {
@@ -1072,6 +1165,11 @@ impl Trainer {
             },
             loss: None,
             wall_s: self.started.elapsed().as_secs_f64(),
+            train_s: secs,
+            running_s: self.running.seconds(),
+            pace: self.pacer.pace(),
+            curve: None,
+            last_return: self.last_return,
             state: if self.stopped.is_some() {
                 RunState::Done
             } else if self.paused && !self.step_once {
@@ -1101,9 +1199,17 @@ impl Trainer {
             self.last_progress = Instant::now();
             return;
         }
+        // The points changed since the event before (given back to the curve if it does not
+        // fit in the channel, to go with the next one).
+        p.curve = self.curve.take_update();
         match self.events.try_send(Event::Progress(p)) {
             Ok(()) => {}
-            Err(TrySendError::Full(Event::Progress(p))) => self.unsent = Some(p),
+            Err(TrySendError::Full(Event::Progress(mut p))) => {
+                if let Some(u) = p.curve.take() {
+                    self.curve.resend_from(u.from);
+                }
+                self.unsent = Some(p);
+            }
             Err(_) => {}
         }
         self.last_progress = Instant::now();
@@ -1201,12 +1307,12 @@ impl Trainer {
             result,
             q_rmse,
         }));
-        self.segment = Instant::now();
+        self.resume_clock();
         Ok(())
     }
 
-    /// One greedy episode with the current table (or model), frame by frame.
-    fn replay(&mut self) -> Vec<View> {
+    /// One greedy episode with the current table (or model), frame by frame, and its return.
+    fn play_greedy(&mut self) -> (Vec<View>, f64, bool) {
         let mut model = match &self.learner {
             Learner::Model(m) => Some(m.clone()),
             Learner::Table(_) => None,
@@ -1218,6 +1324,8 @@ impl Trainer {
         let env = self.eval_env.as_mut();
         let mut obs = env.reset(None);
         let mut frames = vec![env.view()];
+        let mut ret = 0.0;
+        let mut success = false;
         let cap = if env.spec().max_episode_steps.is_some() {
             MAX_FRAMES
         } else {
@@ -1235,13 +1343,15 @@ impl Trainer {
                 (None, None) => 0,
             };
             let step = env.step(a);
+            ret += step.reward;
             frames.push(env.view());
             if step.done() {
+                success = self.spec.success.judge(&step);
                 break;
             }
             obs = step.obs;
         }
-        frames
+        (frames, ret, success)
     }
 
     /// What this run's tables are checked against and labelled with.
@@ -1364,7 +1474,9 @@ impl Trainer {
         self.run.flush()?;
         self.run
             .write_summary(&(serde_json::to_string_pretty(&summary)? + "\n"))?;
+        self.running.hold();
         self.send_progress(true);
+        self.send_final();
         let _ = self.events.send(Event::Finished(Box::new(summary.clone())));
         Ok(summary)
     }
@@ -1555,6 +1667,8 @@ fn advance_model<E: Env>(
             t.loss.1 += 1;
             t.progress_loss.0 += l;
             t.progress_loss.1 += 1;
+            t.curve_loss.0 += l;
+            t.curve_loss.1 += 1;
         }
         a = a2;
         std::mem::swap(&mut obs, &mut next);
@@ -1565,6 +1679,8 @@ fn advance_model<E: Env>(
                 t.loss.1 += 1;
                 t.progress_loss.0 += l;
                 t.progress_loss.1 += 1;
+                t.curve_loss.0 += l;
+                t.curve_loss.1 += 1;
             }
             t.last_success = t.spec.success.judge(&step);
             break true;

@@ -1,0 +1,86 @@
+//! One line of results: once the run has ended, the final evaluation (mean return ± std,
+//! success rate, mean length, Taxi's penalties) and a planner's V(start), iterations and
+//! sweeps; while it runs, the latest periodic evaluation, shown until the next.
+
+use ratatui::Frame;
+use ratatui::layout::Rect;
+use ratatui::style::{Color, Modifier, Style};
+use ratatui::text::{Line, Span};
+use ratatui::widgets::Paragraph;
+
+use super::fit;
+use crate::fmt;
+use crate::train::EvalResult;
+use crate::tui::app::App;
+
+fn eval_pieces(e: &EvalResult, out: &mut Vec<(u8, String)>) {
+    out.push((
+        9,
+        format!(
+            "mean return {} ± {}",
+            fmt::value(e.mean_return),
+            fmt::value(e.std_return)
+        ),
+    ));
+    out.push((8, format!("success {:.0}%", e.success_rate * 100.0)));
+    out.push((7, format!("length {}", fmt::value(e.mean_length))));
+    if let Some(p) = e.penalties_per_episode {
+        out.push((6, format!("penalties {}", fmt::value(p))));
+    }
+    if e.cut_at_max_steps > 0 {
+        out.push((
+            4,
+            format!("{} cut at max steps", fmt::count(e.cut_at_max_steps)),
+        ));
+    }
+}
+
+pub fn render(f: &mut Frame, area: Rect, app: &App) {
+    let mut pieces: Vec<(u8, String)> = Vec::new();
+    let head = if let Some(s) = &app.finished {
+        if let Some(p) = &s.planning {
+            pieces.push((9, format!("V(start) {}", fmt::value(p.v_start))));
+            pieces.push((8, format!("{} iterations", fmt::count(p.iterations))));
+            pieces.push((6, format!("{} sweeps", fmt::count(p.sweeps))));
+            if !p.converged {
+                pieces.push((8, "not converged".into()));
+            }
+        }
+        match &s.eval {
+            Some(e) => {
+                let mut test = vec![(9, format!("test {} ep", fmt::count(e.episodes)))];
+                eval_pieces(e, &mut test);
+                // A plan's own figures are kept longer than its test's.
+                let less = if s.planning.is_some() { 3 } else { 0 };
+                pieces.extend(test.into_iter().map(|(p, t)| (p - less, t)));
+            }
+            None => {
+                if let Some(m) = s.train_mean_return_last100 {
+                    pieces.push((9, format!("training mean(100) {}", fmt::value(m))));
+                }
+            }
+        }
+        "final"
+    } else if let Some(p) = &app.last_eval {
+        pieces.push((9, format!("at ep {}", fmt::count(p.episode))));
+        eval_pieces(&p.result, &mut pieces);
+        if let Some(r) = p.q_rmse {
+            pieces.push((3, format!("Q rmse {}", fmt::value(r))));
+        }
+        "eval"
+    } else {
+        pieces.push((1, "the policy is tested when the run ends".into()));
+        "result"
+    };
+    let width = (area.width as usize).saturating_sub(head.len() + 4);
+    let line = Line::from(vec![
+        Span::styled(
+            format!(" {head} "),
+            Style::default()
+                .fg(Color::Cyan)
+                .add_modifier(Modifier::BOLD),
+        ),
+        Span::raw(fit(&pieces, " · ", width)),
+    ]);
+    f.render_widget(Paragraph::new(line), area);
+}
