@@ -307,7 +307,13 @@ fn run_once(
     let dir = std::env::temp_dir().join(format!("rltui-bench-{}-{tag}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let run = crate::io::RunDir::create(&dir)?;
-    let handle = crate::train::spawn(config.clone(), run)?;
+    // The screen's run is the screen's worker, at max pace: it lingers, sends the curve and
+    // the final state; the headless one is the headless worker.
+    let handle = if tui {
+        crate::train::spawn_paced(config.clone(), run, crate::train::Pace::Max)?
+    } else {
+        crate::train::spawn(config.clone(), run)?
+    };
     let result = if tui {
         let mut terminal = ratatui::Terminal::new(ratatui::backend::TestBackend::new(200, 60))?;
         let keys = crossbeam_channel::never();

@@ -40,7 +40,7 @@ fn a_person_pauses_changes_alpha_saves_and_quits() {
         "epsilon",
         "parameters",
         "Q-table",
-        "environment",
+        "greedy replay",
         "mountaincar_q",
     ] {
         wait_for(&s, panel, 10);
@@ -98,14 +98,13 @@ fn a_person_pauses_changes_alpha_saves_and_quits() {
     let deadline = std::time::Instant::now() + Duration::from_secs(20);
     loop {
         let text = screen(&s2);
-        // `ep 232192/200000000`: the episodes done, before the budget.
-        let now: u64 = episode_counter(&text)
+        // `ep 232k/200M`: the episodes done, before the budget.
+        let now = episode_counter(&text)
             .split('/')
             .next()
-            .unwrap_or_default()
-            .parse()
-            .unwrap_or(0);
-        if now > quit_at {
+            .and_then(common::tmux::count)
+            .unwrap_or(0.0);
+        if now > quit_at as f64 {
             break;
         }
         assert!(
@@ -149,13 +148,12 @@ fn watch_follows_a_run_a_headless_process_is_writing() {
     // The header names the run once its config.toml is there (it may not be at first).
     let first = wait_for(&s, "mountaincar_q · Q-learning", 30);
     assert!(first.contains("RUNNING"), "{first}");
-    let count = |text: &str| -> u64 {
+    let count = |text: &str| -> f64 {
         episode_counter(text)
             .split('/')
             .next()
-            .unwrap_or_default()
-            .parse()
-            .unwrap_or(0)
+            .and_then(common::tmux::count)
+            .unwrap_or(0.0)
     };
     let a = count(&first);
     std::thread::sleep(Duration::from_millis(2500));
@@ -207,4 +205,36 @@ fn a_sweep_on_the_screen_lists_its_runs_and_opens_one() {
     let end = wait_for(&s, "EXIT=", 10);
     assert!(end.contains("EXIT=0"), "{end}");
     assert!(dir.join("sweep.csv").is_file());
+}
+
+/// With stdout redirected (`--json > out.json`) the screen draws on the controlling terminal,
+/// as fzf and htop do, and the file gets exactly the summary.
+#[test]
+fn with_stdout_redirected_the_screen_draws_on_the_terminal_and_the_file_gets_the_json() {
+    if common::tmux::missing() {
+        return;
+    }
+    let dir = common::temp_dir("tmux_redirect");
+    let run = dir.join("run");
+    let out = dir.join("out.json");
+    let s = start(
+        format!("rltui-redirect-{}", std::process::id()),
+        &format!(
+            "--preset cartpole_q --pace max --json --out {} > {}",
+            run.display(),
+            out.display()
+        ),
+    );
+    let done = wait_for(&s, "DONE", 60);
+    assert!(done.contains("final test"), "{done}");
+    assert!(common::tmux::alternate_on(&s), "drawn on the terminal");
+    tmux(&["send-keys", "-t", &s.0, "q"]);
+    let end = wait_for(&s, "EXIT=0", 30);
+    assert!(!end.contains("DONE"), "the terminal was given back:\n{end}");
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert_eq!(text.lines().count(), 1, "one line of JSON:\n{text}");
+    let json: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(json, summary);
 }

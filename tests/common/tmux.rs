@@ -12,18 +12,25 @@ pub fn missing() -> bool {
     missing
 }
 
+/// The tests' own tmux server (`tmux -L`), apart from any a person runs on this machine.
+pub const SOCKET: &str = "rltui-tests";
+
 pub struct Session(pub String);
 
 impl Drop for Session {
     fn drop(&mut self) {
         let _ = Command::new("tmux")
-            .args(["kill-session", "-t", &self.0])
+            .args(["-L", SOCKET, "kill-session", "-t", &self.0])
             .output();
     }
 }
 
 pub fn tmux(args: &[&str]) -> String {
-    let out = Command::new("tmux").args(args).output().expect("tmux runs");
+    let out = Command::new("tmux")
+        .args(["-L", SOCKET])
+        .args(args)
+        .output()
+        .expect("tmux runs");
     String::from_utf8_lossy(&out.stdout).to_string()
 }
 
@@ -35,26 +42,34 @@ pub fn start(name: String, args: &str) -> Session {
 
 /// [`start`] with `env` (`NAME=value ...`) set for the program.
 pub fn start_env(name: String, env: &str, args: &str) -> Session {
+    start_sized(name, env, args, (110, 32))
+}
+
+/// [`start_env`] in a terminal of `size` (columns, rows).
+pub fn start_sized(name: String, env: &str, args: &str, size: (u16, u16)) -> Session {
+    let (w, h) = (size.0.to_string(), size.1.to_string());
     let cmd = format!(
         "{env} {} {args}; echo EXIT=$?; sleep 30",
         env!("CARGO_BIN_EXE_rltui")
     );
-    tmux(&[
-        "new-session",
-        "-d",
-        "-s",
-        &name,
-        "-x",
-        "110",
-        "-y",
-        "32",
-        &cmd,
-    ]);
+    tmux(&["new-session", "-d", "-s", &name, "-x", &w, "-y", &h, &cmd]);
     Session(name)
 }
 
 pub fn screen(s: &Session) -> String {
     tmux(&["capture-pane", "-p", "-t", &s.0])
+}
+
+/// A count as the screen abbreviates it: `812`, `26.7k`, `1.5M`.
+#[allow(dead_code)]
+pub fn count(text: &str) -> Option<f64> {
+    let (num, mul) = match text.chars().last()? {
+        'k' => (&text[..text.len() - 1], 1e3),
+        'M' => (&text[..text.len() - 1], 1e6),
+        'G' => (&text[..text.len() - 1], 1e9),
+        _ => (text, 1.0),
+    };
+    num.parse::<f64>().ok().map(|v| v * mul)
 }
 
 pub fn wait_for(s: &Session, what: &str, secs: u64) -> String {

@@ -36,7 +36,8 @@ fn heading(app: &App) -> Vec<(u8, String)> {
     }
     let r = &app.anim.replay;
     let n = r.frames.len();
-    if n == 0 {
+    if n <= 1 {
+        // Nothing played yet, or a run followed through its folder (no replays there).
         return vec![(9, "environment".into())];
     }
     let at = format!("{}/{}", (app.anim.frame + 1).min(n), n);

@@ -81,6 +81,15 @@ pub fn title(pieces: &[(u8, String)], width: u16) -> String {
     )
 }
 
+/// A braille line through `data` in `color`: every curve on the screen.
+pub fn braille_line(data: &[(f64, f64)], color: Color) -> Dataset<'_> {
+    Dataset::default()
+        .marker(Marker::Braille)
+        .graph_type(GraphType::Line)
+        .style(Style::default().fg(color))
+        .data(data)
+}
+
 #[cfg(test)]
 mod tests {
     #[test]
@@ -97,13 +106,4 @@ mod tests {
         assert_eq!(super::fit(&p, " · ", 30), "return · mean(100) -151.0");
         assert_eq!(super::fit(&p, " · ", 7), "return");
     }
-}
-
-/// A braille line through `data` in `color`: every curve on the screen.
-pub fn braille_line(data: &[(f64, f64)], color: Color) -> Dataset<'_> {
-    Dataset::default()
-        .marker(Marker::Braille)
-        .graph_type(GraphType::Line)
-        .style(Style::default().fg(color))
-        .data(data)
 }

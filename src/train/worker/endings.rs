@@ -1,0 +1,85 @@
+//! How a run ends: a planner's plan, or training's last row, the final evaluation, the saved
+//! table, the summary, and (for a screen) the final state.
+
+use super::*;
+
+impl Trainer {
+    pub(super) fn plan(&mut self) -> Result<Summary> {
+        let model = self
+            .eval_env
+            .model()
+            .context("this environment has no transition model")?
+            .clone();
+        let a = self.config.agent.clone();
+        let plan: Plan = match a.kind {
+            AgentKind::PolicyIteration => {
+                planning::policy_iteration(&model, a.gamma, a.theta, a.max_iterations)
+            }
+            _ => planning::value_iteration(&model, a.gamma, a.theta, a.max_iterations),
+        };
+        let v_start = planning::start_value(&model, &plan.v);
+        self.record(
+            "planned",
+            a.kind.name(),
+            "",
+            &format!("{} iterations, V(start) {v_start}", plan.iterations),
+        )?;
+        self.learner = Learner::Table(TdAgent::from_table(a.kind, plan.q.clone(), a.gamma));
+        self.stopped = Some("planned");
+        let planning = PlanningSummary {
+            v_start,
+            iterations: plan.iterations,
+            sweeps: plan.sweeps,
+            converged: plan.converged,
+            wall_s: plan.wall_s,
+        };
+        self.finish(Some(planning))
+    }
+
+    pub(super) fn finish(&mut self, planning: Option<PlanningSummary>) -> Result<Summary> {
+        self.pause_clock();
+        if self.row_chunk.episodes > 0 {
+            self.write_row()?;
+        }
+        let eval_clock = Instant::now();
+        let eval =
+            (self.config.eval.episodes > 0).then(|| self.evaluate_now(self.config.eval.episodes));
+        let eval_wall_s = eval.as_ref().map(|_| eval_clock.elapsed().as_secs_f64());
+        // Weights that are no longer numbers are not saved: the last good model stays.
+        if !self.poisoned {
+            self.save_table()?;
+        }
+        let secs = self.train_time.as_secs_f64();
+        let summary = Summary {
+            preset: self.config.preset.clone(),
+            env: self.spec.id.clone(),
+            agent: self.config.agent.kind.name().to_string(),
+            seed: self.config.train.seed,
+            episodes: self.episodes,
+            steps: self.steps,
+            wall_s: secs,
+            steps_per_s: if secs > 0.0 {
+                self.steps as f64 / secs
+            } else {
+                0.0
+            },
+            train_mean_return_last100: self.last100.mean(),
+            stopped: self.stopped.unwrap_or("budget").to_string(),
+            fault: self.fault.clone(),
+            eval,
+            eval_wall_s,
+            planning,
+            run_dir: self.run.path().display().to_string(),
+        };
+        let stopped = summary.stopped.clone();
+        self.record("finish", "stopped", "", &stopped)?;
+        self.run.flush()?;
+        self.run
+            .write_summary(&(serde_json::to_string_pretty(&summary)? + "\n"))?;
+        self.running.hold();
+        self.send_progress(true);
+        self.send_final();
+        let _ = self.events.send(Event::Finished(Box::new(summary.clone())));
+        Ok(summary)
+    }
+}

@@ -1,0 +1,523 @@
+//! The screen's state and how every key, worker event and tick changes it: plain data and one
+//! `update` function, so tests drive the whole interface without a terminal.
+
+use std::sync::Arc;
+
+use ratatui::crossterm::event::{KeyCode, KeyEvent};
+
+mod params;
+
+use super::animation::Animation;
+pub use super::animation::{SPEEDS, TICKS_PER_S};
+use super::keymap::{Action, action};
+use crate::agent::QTable;
+use crate::env::View;
+use crate::train::history::{CURVE_POINTS, History};
+use crate::train::protocol::EvalPoint;
+use crate::train::{Budget, Command, Event, Pace, Param, Progress, RunInfo, RunState, Summary};
+
+/// Table snapshots are asked for this often (in ticks).
+const SNAPSHOT_EVERY: u64 = 10;
+
+/// What a message to the app can be. Not boxed: each is made once and moved straight into
+/// `update`, where boxing would cost an allocation per worker event.
+#[derive(Debug)]
+#[allow(clippy::large_enum_variant)]
+pub enum Msg {
+    Key(KeyEvent),
+    Worker(Event),
+    Tick,
+}
+
+/// What the Q-table panel shows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum HeatMode {
+    /// max over actions of Q.
+    Value,
+    /// The greedy action.
+    Greedy,
+}
+
+/// The panel's list before the run has said what its agent takes.
+const DEFAULT_PARAMS: [Param; 3] = [Param::Alpha, Param::Gamma, Param::Epsilon];
+
+/// One line of the parameter panel, ready to draw.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PanelRow {
+    pub label: String,
+    pub value: String,
+    pub note: String,
+}
+
+#[derive(Debug)]
+pub struct App {
+    pub info: Option<RunInfo>,
+    pub progress: Option<Progress>,
+    pub history: History,
+    /// Episodes at which a parameter changed, with what changed.
+    pub markers: Vec<(u64, String)>,
+    pub q: Option<Arc<QTable>>,
+    pub heat_mode: HeatMode,
+    /// Which dimensions (or passenger/destination, or flag set) the table view holds.
+    pub view_a: usize,
+    pub view_b: usize,
+    /// The environment panel: greedy replays, or the training episode at a watching pace.
+    pub anim: Animation,
+    /// The latest periodic evaluation, shown until the next.
+    pub last_eval: Option<EvalPoint>,
+    /// Mean episode length of the latest episodes (what a pace in steps is converted with).
+    pub mean_len: f64,
+    pub selected: usize,
+    pub editing: Option<String>,
+    pub status: String,
+    pub help: bool,
+    pub smoothing: f64,
+    pub quitting: bool,
+    pub finished: Option<Summary>,
+    pub failed: Option<String>,
+    pub ticks: u64,
+    export_next: usize,
+    /// Following a run another process trains (`rltui watch`): nothing here steers it.
+    pub watching: bool,
+}
+
+impl Default for App {
+    fn default() -> Self {
+        App {
+            info: None,
+            progress: None,
+            history: History::new(CURVE_POINTS, 1),
+            markers: Vec::new(),
+            q: None,
+            heat_mode: HeatMode::Value,
+            view_a: 0,
+            view_b: 1,
+            anim: Animation::new(),
+            last_eval: None,
+            mean_len: 0.0,
+            selected: 0,
+            editing: None,
+            status: String::new(),
+            help: false,
+            smoothing: 0.6,
+            quitting: false,
+            finished: None,
+            failed: None,
+            ticks: 0,
+            export_next: 0,
+            watching: false,
+        }
+    }
+}
+
+impl App {
+    /// An app over a run another process trains: it draws, it does not steer.
+    pub fn watching(status: String) -> App {
+        App {
+            watching: true,
+            status,
+            ..App::default()
+        }
+    }
+
+    pub fn state(&self) -> RunState {
+        if self.finished.is_some() || self.failed.is_some() {
+            RunState::Done
+        } else {
+            self.progress
+                .as_ref()
+                .map_or(RunState::Running, |p| p.state)
+        }
+    }
+
+    /// The frame the animation shows now.
+    pub fn current_frame(&self) -> Option<&View> {
+        match &self.anim.live {
+            Some(live) if self.shows_training() => Some(&live.view),
+            _ => self.anim.current(),
+        }
+    }
+
+    /// Whether the environment panel shows the training episode itself (a watching pace).
+    pub fn shows_training(&self) -> bool {
+        self.state() != RunState::Done
+            && self.anim.live.is_some()
+            && self
+                .progress
+                .as_ref()
+                .is_some_and(|p| p.pace.shows_training())
+    }
+
+    /// Any frame of the environment: what a grid world's table is drawn on.
+    pub fn map_view(&self) -> Option<&View> {
+        self.anim
+            .frames()
+            .first()
+            .or(self.anim.live.as_ref().map(|l| &l.view))
+    }
+
+    /// The pace kept now.
+    pub fn pace(&self) -> Pace {
+        self.progress.as_ref().map_or(Pace::Max, |p| p.pace)
+    }
+
+    /// Training's own rates: steps and episodes per second of training time.
+    pub fn train_rates(&self) -> (f64, f64) {
+        self.progress.as_ref().map_or((0.0, 0.0), |p| {
+            if p.train_s > 0.0 {
+                (p.steps as f64 / p.train_s, p.episodes as f64 / p.train_s)
+            } else {
+                (0.0, 0.0)
+            }
+        })
+    }
+
+    /// Seconds left at the current pace (or at training's own rate at `max`).
+    pub fn time_left(&self) -> Option<f64> {
+        let p = self.progress.as_ref()?;
+        if self.state() != RunState::Running {
+            return None;
+        }
+        let (sps, eps) = self.train_rates();
+        let left = match p.budget {
+            Budget::Episodes(n) => n.saturating_sub(p.episodes) as f64,
+            Budget::Steps(n) => n.saturating_sub(p.steps) as f64,
+            Budget::None => return None,
+        };
+        let by_steps = matches!(p.budget, Budget::Steps(_));
+        let own = if by_steps { sps } else { eps };
+        let paced = match p.pace {
+            Pace::Max => own,
+            Pace::EpisodesPerS(e) if by_steps => e * self.mean_len.max(1.0),
+            Pace::EpisodesPerS(e) => e,
+            Pace::StepsPerS(s) if by_steps => s,
+            Pace::StepsPerS(s) => s / self.mean_len.max(1.0),
+        };
+        let rate = if own > 0.0 { paced.min(own) } else { paced };
+        (rate > 0.0).then(|| left / rate)
+    }
+
+    fn set_pace(&mut self, pace: Pace) -> Vec<Command> {
+        self.status = match pace {
+            Pace::Max => "pace max: training as fast as it goes".into(),
+            p if p.shows_training() => format!(
+                "pace {}: the environment panel shows the training episode itself",
+                p.label()
+            ),
+            p => format!("pace {}", p.label()),
+        };
+        if let Some(p) = self.progress.as_mut() {
+            p.pace = pace;
+        }
+        vec![Command::SetPace(pace)]
+    }
+
+    /// Whether the loop can end: the worker has finished after a quit (or on its own).
+    pub fn should_exit(&self) -> bool {
+        self.quitting && (self.watching || self.finished.is_some() || self.failed.is_some())
+    }
+
+    /// Whether the worker still listens; says why not in the status line.
+    fn worker_listens(&mut self) -> bool {
+        let lingers = self.info.as_ref().is_some_and(|i| i.lingers) && self.failed.is_none();
+        if self.state() == RunState::Done && !lingers {
+            self.status =
+                "the run has finished; start it again with a larger --episodes to train longer"
+                    .into();
+            return false;
+        }
+        true
+    }
+
+    fn on_event(&mut self, e: Event) -> Vec<Command> {
+        match e {
+            Event::Started(info) => {
+                // The second dimension, or Taxi's destination G.
+                self.view_b = 1;
+                self.info = Some(*info);
+                self.selected = self.selected.min(self.panel_len() - 1);
+                return vec![Command::Snapshot, Command::Replay];
+            }
+            Event::History(windows) => {
+                for w in &windows {
+                    self.history
+                        .push(w.episode, &w.chunk, w.epsilon, w.alpha, w.loss);
+                }
+            }
+            Event::Progress(mut p) => {
+                if p.state != RunState::Done && self.finished.is_some() && !self.quitting {
+                    // The budget grew after the run had finished: it trains on.
+                    self.finished = None;
+                }
+                match p.curve.take() {
+                    Some(update) => self.history.apply(update),
+                    // A run followed through its folder: its chunks make the curve.
+                    None if p.chunk.episodes > 0 => self
+                        .history
+                        .push(p.episodes, &p.chunk, p.epsilon, p.alpha, p.loss),
+                    None => {}
+                }
+                if p.chunk.episodes > 0 {
+                    self.mean_len = p.chunk.mean_length();
+                }
+                self.progress = Some(p);
+            }
+            Event::Snapshot(q) => self.q = Some(q),
+            Event::Frames(replay) => self.anim.receive(replay, self.ticks),
+            Event::Live(step) => self.anim.live = Some(step),
+            Event::Applied(c) => {
+                if c.what.starts_with("set") || c.what.starts_with("extend") {
+                    self.markers.push((c.episode, c.what.clone()));
+                    self.status =
+                        format!("{} {} → {} at episode {}", c.what, c.old, c.new, c.episode);
+                }
+            }
+            Event::Evaluated(p) => self.last_eval = Some(p),
+            Event::Saved(path) => {
+                self.status = if path.extension().is_some_and(|e| e == "npy") {
+                    format!("saved {} and a checkpoint", path.display())
+                } else {
+                    format!("saved {}", path.display())
+                };
+                // What was saved is what the heatmap shows.
+                return vec![Command::Snapshot];
+            }
+            Event::Log(line) => self.status = line,
+            Event::Finished(s) => {
+                let more = if self.info.as_ref().is_some_and(|i| i.lingers) {
+                    " · → on the budget trains on"
+                } else {
+                    ""
+                };
+                self.status = format!(
+                    "finished ({}) · run folder {}{more} · q leaves",
+                    s.stopped, s.run_dir
+                );
+                self.finished = Some(*s);
+            }
+            Event::Failed(msg) => {
+                self.status = format!("the run stopped: {msg}");
+                self.failed = Some(msg);
+            }
+        }
+        vec![]
+    }
+
+    fn on_edit_key(&mut self, key: KeyEvent) -> Vec<Command> {
+        let Some(buf) = self.editing.as_mut() else {
+            return vec![];
+        };
+        match key.code {
+            KeyCode::Esc => {
+                self.editing = None;
+                self.status = "edit cancelled".into();
+            }
+            KeyCode::Enter => {
+                let text = self.editing.take().unwrap_or_default();
+                if !self.worker_listens() {
+                    return vec![];
+                }
+                return match text.trim().parse::<f64>() {
+                    Ok(v) => self.set(self.selected, v),
+                    Err(_) => {
+                        self.status = format!("`{text}` is not a number");
+                        vec![]
+                    }
+                };
+            }
+            KeyCode::Backspace => {
+                buf.pop();
+            }
+            KeyCode::Char(c)
+                if (c.is_ascii_digit() || matches!(c, '.' | '-' | 'e' | 'E' | '+'))
+                    && buf.len() < 24 =>
+            {
+                buf.push(c);
+            }
+            _ => {}
+        }
+        vec![]
+    }
+
+    fn on_key(&mut self, key: KeyEvent) -> Vec<Command> {
+        if self.editing.is_some() {
+            return self.on_edit_key(key);
+        }
+        let act = action(key);
+        if self.help && act != Some(Action::Quit) {
+            // Any key closes the help (and does only that).
+            self.help = false;
+            return vec![];
+        }
+        let Some(act) = act else {
+            return vec![];
+        };
+        let steers = matches!(
+            act,
+            Action::TogglePause
+                | Action::StepEpisode
+                | Action::Increase
+                | Action::Decrease
+                | Action::Edit
+                | Action::Save
+                | Action::Export
+                | Action::Replay
+                | Action::PaceSlower
+                | Action::PaceFaster
+                | Action::PaceMax
+        );
+        if self.watching && steers {
+            self.status =
+                "watching: another process trains this run, so keys that steer it do nothing here"
+                    .into();
+            return vec![];
+        }
+        match act {
+            Action::TogglePause => match self.state() {
+                RunState::Paused => {
+                    self.status = "resumed".into();
+                    vec![Command::Resume]
+                }
+                RunState::Running => {
+                    self.status = "paused".into();
+                    vec![Command::Pause]
+                }
+                RunState::Done => {
+                    self.status =
+                        "the run has finished: → on the budget trains on, q leaves".into();
+                    vec![]
+                }
+            },
+            Action::StepEpisode => {
+                if self.state() == RunState::Paused {
+                    vec![Command::StepEpisode]
+                } else {
+                    self.status = "n runs one episode while paused (space pauses)".into();
+                    vec![]
+                }
+            }
+            Action::SelectUp => {
+                let n = self.panel_len();
+                self.selected = (self.selected.min(n - 1) + n - 1) % n;
+                vec![]
+            }
+            Action::SelectDown => {
+                self.selected = (self.selected + 1) % self.panel_len();
+                vec![]
+            }
+            Action::Increase => self.step_param(true),
+            Action::Decrease => self.step_param(false),
+            Action::Edit => {
+                self.editing = Some(String::new());
+                self.status = format!(
+                    "type a value for {}, enter to apply, esc to cancel",
+                    self.label(self.selected)
+                );
+                vec![]
+            }
+            Action::Save | Action::Export | Action::Replay if !self.worker_listens() => vec![],
+            Action::Save => vec![Command::Save],
+            Action::Export => {
+                let format = ["npy", "csv", "json"][self.export_next % 3];
+                self.export_next += 1;
+                vec![Command::Export(format.to_string())]
+            }
+            Action::Replay => {
+                self.anim.pending = true;
+                vec![Command::Replay]
+            }
+            Action::Slower => {
+                self.status = format!("animation {} frames/s", self.anim.slower());
+                vec![]
+            }
+            Action::Faster => {
+                self.status = format!("animation {} frames/s", self.anim.faster());
+                vec![]
+            }
+            Action::PaceSlower | Action::PaceFaster | Action::PaceMax
+                if self.state() == RunState::Done =>
+            {
+                self.status = "the run has finished: → on the budget trains on".into();
+                vec![]
+            }
+            Action::PaceSlower => {
+                let (_, eps) = self.train_rates();
+                self.set_pace(self.pace().slower(self.mean_len, eps))
+            }
+            Action::PaceFaster => self.set_pace(self.pace().faster(self.mean_len)),
+            Action::PaceMax => self.set_pace(Pace::Max),
+            Action::CycleView => {
+                self.heat_mode = match self.heat_mode {
+                    HeatMode::Value => HeatMode::Greedy,
+                    HeatMode::Greedy => HeatMode::Value,
+                };
+                vec![]
+            }
+            Action::NextA => {
+                self.view_a += 1;
+                vec![]
+            }
+            Action::NextB => {
+                self.view_b += 1;
+                vec![]
+            }
+            Action::SmoothLess => {
+                self.smoothing = ((self.smoothing - 0.1) * 10.0).round() / 10.0;
+                self.smoothing = self.smoothing.max(0.0);
+                self.status = format!("smoothing {:.1}", self.smoothing);
+                vec![]
+            }
+            Action::SmoothMore => {
+                self.smoothing = (((self.smoothing + 0.1) * 10.0).round() / 10.0).min(0.9);
+                self.status = format!("smoothing {:.1}", self.smoothing);
+                vec![]
+            }
+            Action::Help => {
+                self.help = true;
+                vec![]
+            }
+            Action::Quit => {
+                if self.quitting && self.state() != RunState::Done {
+                    return vec![];
+                }
+                self.quitting = true;
+                self.status = "finishing the run folder...".into();
+                vec![Command::Quit]
+            }
+        }
+    }
+
+    fn on_tick(&mut self) -> Vec<Command> {
+        self.ticks += 1;
+        let mut out = Vec::new();
+        let running = self.state() == RunState::Running;
+        let wants_replay = self.anim.tick(self.ticks, running);
+        if !running {
+            return out;
+        }
+        if self.ticks.is_multiple_of(SNAPSHOT_EVERY) {
+            out.push(Command::Snapshot);
+        }
+        if wants_replay {
+            if self.shows_training() {
+                // The training episode is on screen: no replay is asked for.
+                self.anim.pending = false;
+            } else {
+                out.push(Command::Replay);
+            }
+        }
+        out
+    }
+}
+
+/// Folds one message into the state; returns the commands for the worker.
+pub fn update(app: &mut App, msg: Msg) -> Vec<Command> {
+    match msg {
+        Msg::Key(k) => app.on_key(k),
+        Msg::Worker(e) => app.on_event(e),
+        Msg::Tick => app.on_tick(),
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,164 @@
+//! The parameter panel's part of the state: which parameters this run's agent takes (the
+//! budget last), what each line shows, and how a key or a typed value changes one (within its
+//! range, a batch by powers of two, the budget only upward).
+
+use super::*;
+
+impl App {
+    /// The panel's lines: the run's parameters (`None` is the budget, always last).
+    pub(super) fn slots(&self) -> Vec<Option<Param>> {
+        let mut slots: Vec<Option<Param>> = match &self.info {
+            Some(info) => info.params.iter().map(|s| Some(s.param)).collect(),
+            None => DEFAULT_PARAMS.iter().copied().map(Some).collect(),
+        };
+        slots.push(None);
+        slots
+    }
+
+    /// How many lines the parameter panel has.
+    pub fn panel_len(&self) -> usize {
+        self.slots().len()
+    }
+
+    pub(super) fn slot(&self, i: usize) -> Option<Param> {
+        self.slots().get(i).copied().flatten()
+    }
+
+    pub(super) fn label(&self, i: usize) -> String {
+        match self.slot(i) {
+            Some(p) => self
+                .info
+                .as_ref()
+                .and_then(|info| info.params.iter().find(|s| s.param == p))
+                .map_or(p.name(), |s| s.label)
+                .to_string(),
+            None => "budget".into(),
+        }
+    }
+
+    /// What the parameter panel shows, line by line.
+    pub fn panel_rows(&self) -> Vec<PanelRow> {
+        (0..self.panel_len())
+            .map(|i| {
+                let param = self.slot(i);
+                let value = match (param, self.progress.as_ref()) {
+                    (_, None) => String::new(),
+                    (None, Some(p)) => match p.budget {
+                        Budget::Episodes(n) => format!("{} ep", crate::fmt::count(n)),
+                        Budget::Steps(n) => format!("{} steps", crate::fmt::count(n)),
+                        Budget::None => "-".into(),
+                    },
+                    (Some(param), Some(p)) => match p.value(param) {
+                        Some(v) if param.is_whole() => format!("{v:.0}"),
+                        Some(v) => format!("{v:.4}"),
+                        None => "-".into(),
+                    },
+                };
+                // A change makes a schedule a constant from the episode it took effect at.
+                let changed = param.and_then(|p| {
+                    let what = format!("set {}", p.name());
+                    self.markers.iter().rev().find(|(_, w)| *w == what)
+                });
+                let note = match (param, changed) {
+                    (_, Some((episode, _))) => {
+                        format!("set at ep {}", crate::fmt::count(*episode))
+                    }
+                    (None, _) => String::new(),
+                    (Some(p), None) => self
+                        .info
+                        .as_ref()
+                        .and_then(|i| i.params.iter().find(|s| s.param == p))
+                        .map(|s| s.note.clone())
+                        .unwrap_or_default(),
+                };
+                PanelRow {
+                    label: self.label(i),
+                    value,
+                    note,
+                }
+            })
+            .collect()
+    }
+
+    pub(super) fn param_value(&self, i: usize) -> Option<f64> {
+        let p = self.progress.as_ref()?;
+        match self.slot(i) {
+            Some(param) => p.value(param),
+            None => Some(match p.budget {
+                Budget::Episodes(n) | Budget::Steps(n) => n as f64,
+                Budget::None => 0.0,
+            }),
+        }
+    }
+
+    pub(super) fn set(&mut self, i: usize, value: f64) -> Vec<Command> {
+        let Some(param) = self.slot(i) else {
+            let Some(current) = self.param_value(i) else {
+                return vec![];
+            };
+            let more = (value - current).round();
+            if more <= 0.0 {
+                self.status = "the budget can only grow".into();
+                return vec![];
+            }
+            self.status = format!("budget +{more} from the next look at the commands");
+            return vec![Command::ExtendBudget(more as u64)];
+        };
+        let label = self.label(i);
+        let (lo, hi) = param.range();
+        if !value.is_finite() || value < lo || value > hi {
+            self.status = format!("{label} must be in [{lo}, {hi}]");
+            return vec![];
+        }
+        if param.is_whole() && value.fract() != 0.0 {
+            self.status = format!("{label} must be a whole number");
+            return vec![];
+        }
+        self.status = format!("{label} → {value} from the next episode");
+        vec![Command::Set(param, value)]
+    }
+
+    pub(super) fn step_param(&mut self, up: bool) -> Vec<Command> {
+        if !self.worker_listens() {
+            return vec![];
+        }
+        let Some(v) = self.param_value(self.selected) else {
+            return vec![];
+        };
+        let next = match self.slot(self.selected) {
+            Some(Param::Gamma) => (v + if up { 0.01 } else { -0.01 }).clamp(0.0, 1.0),
+            None => {
+                if !up {
+                    self.status = "the budget can only grow".into();
+                    return vec![];
+                }
+                v + (v / 10.0).max(1.0).round()
+            }
+            // Minibatches go by powers of two.
+            Some(Param::Batch) => {
+                if up {
+                    v * 2.0
+                } else {
+                    (v / 2.0).floor().max(1.0)
+                }
+            }
+            Some(Param::TargetEvery) => {
+                if up {
+                    (v * 1.25).round().max(v + 1.0)
+                } else {
+                    (v / 1.25).round().min(v - 1.0).max(1.0)
+                }
+            }
+            Some(param) => {
+                let (lo, hi) = param.range();
+                let x = if up {
+                    if v <= 0.0 { 0.01 } else { v * 1.25 }
+                } else {
+                    v / 1.25
+                };
+                ((x * 1e6).round() / 1e6).clamp(lo.max(0.0), hi)
+            }
+        };
+        self.set(self.selected, next)
+    }
+}
