@@ -440,6 +440,8 @@ impl Trainer {
 
     fn run<E: Env>(&mut self, env: &mut E) -> Result<Summary> {
         let _ = self.events.send(Event::Started(Box::new(self.info())));
+        // The state, the budget and the pace are on screen before the first episode ends.
+        self.send_progress(true);
         if self.resumed {
             self.record("resume", "episode", "", &self.episodes.to_string())?;
             self.rebuild_curve()?;

@@ -116,9 +116,10 @@ impl Trainer {
             }
         }
         self.resume_clock();
-        // A slow pace reports every step, not every 40 ms.
+        // A watching pace reports every step (its steps and clocks), not only finished
+        // episodes.
         if self.pacer.pace().shows_training() {
-            self.send_progress(false);
+            self.send_progress(true);
         }
         Ok(())
     }

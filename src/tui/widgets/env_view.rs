@@ -28,7 +28,7 @@ fn heading(app: &App) -> Vec<(u8, String)> {
         ];
         match live.explored {
             Some(true) => out.push((8, "explored".into())),
-            Some(false) => out.push((8, "greedy".into())),
+            Some(false) => out.push((8, "greedy move".into())),
             None => {}
         }
         out.push((5, format!("return {}", fmt::value(live.ret))));
