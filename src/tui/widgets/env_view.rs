@@ -74,7 +74,10 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
         return;
     };
     match view {
-        View::Grid(g) => f.render_widget(Paragraph::new(grid_lines(g)).block(block), area),
+        View::Grid(g) => {
+            let inner = block.inner(area);
+            f.render_widget(Paragraph::new(grid_lines(g, inner)).block(block), area)
+        }
         View::Taxi(t) => f.render_widget(Paragraph::new(taxi_lines(t)).block(block), area),
         View::CartPole {
             x,
@@ -196,31 +199,46 @@ fn tile_style(t: u8, maze: bool) -> (char, Style) {
     }
 }
 
-fn grid_lines(g: &GridView) -> Vec<Line<'static>> {
+/// A grid world as large as the panel allows: each cell `cw` characters wide and `ch` rows
+/// tall, its mark in the middle.
+fn grid_lines(g: &GridView, area: Rect) -> Vec<Line<'static>> {
     let maze = g.tiles.contains(&b'W');
-    (0..g.rows)
-        .map(|r| {
-            Line::from(
-                (0..g.cols)
-                    .map(|c| {
-                        let (ch, style) = if (r, c) == g.agent {
-                            (
-                                '●',
-                                Style::default()
-                                    .fg(Color::Yellow)
-                                    .add_modifier(Modifier::BOLD),
-                            )
-                        } else if g.collected.contains(&(r, c)) {
-                            ('✓', Style::default().fg(Color::Green))
-                        } else {
-                            tile_style(g.tile(r, c), maze)
-                        };
-                        Span::styled(format!("{ch} "), style)
-                    })
-                    .collect::<Vec<_>>(),
-            )
-        })
-        .collect()
+    let cw = (area.width as usize / g.cols.max(1)).clamp(2, 8);
+    let ch = (area.height as usize / g.rows.max(1)).clamp(1, 4);
+    let mut lines = Vec::with_capacity(g.rows * ch);
+    for r in 0..g.rows {
+        for sub in 0..ch {
+            let middle = sub == ch / 2;
+            let spans: Vec<Span> = (0..g.cols)
+                .map(|c| {
+                    let (mark, style) = if (r, c) == g.agent {
+                        (
+                            '●',
+                            Style::default()
+                                .fg(Color::Yellow)
+                                .add_modifier(Modifier::BOLD),
+                        )
+                    } else if g.collected.contains(&(r, c)) {
+                        ('✓', Style::default().fg(Color::Green))
+                    } else {
+                        tile_style(g.tile(r, c), maze)
+                    };
+                    // Walls fill their cell; anything else shows its mark once, centred.
+                    let text = if g.tile(r, c) == b'W' && (r, c) != g.agent {
+                        "█".repeat(cw)
+                    } else if middle {
+                        let left = (cw - 1) / 2;
+                        format!("{}{mark}{}", " ".repeat(left), " ".repeat(cw - 1 - left))
+                    } else {
+                        " ".repeat(cw)
+                    };
+                    Span::styled(text, style)
+                })
+                .collect();
+            lines.push(Line::from(spans));
+        }
+    }
+    lines
 }
 
 fn taxi_lines(t: &TaxiView) -> Vec<Line<'static>> {
