@@ -30,7 +30,10 @@ macro_rules! say {
 fn main() -> ExitCode {
     rltui::train::panics::install();
     rltui::signals::survive_file_size_limit();
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return command_line_error(e),
+    };
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
@@ -41,6 +44,31 @@ fn main() -> ExitCode {
             }
         }
     }
+}
+
+/// Help and the version as clap prints them; a wrong command line as one line, exit 2.
+fn command_line_error(e: clap::Error) -> ExitCode {
+    use clap::error::ErrorKind;
+    if matches!(
+        e.kind(),
+        ErrorKind::DisplayHelp
+            | ErrorKind::DisplayVersion
+            | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+    ) {
+        let _ = e.print();
+        return ExitCode::SUCCESS;
+    }
+    let text = e.render().to_string();
+    let first = text.lines().next().unwrap_or_default();
+    let first = first.strip_prefix("error: ").unwrap_or(first);
+    // clap's suggestion ("a similar argument exists: '--preset'") is kept on the line.
+    let tip = text
+        .lines()
+        .find_map(|l| l.trim().strip_prefix("tip: "))
+        .map(|t| format!(" ({t})"))
+        .unwrap_or_default();
+    say!("rltui: {first}{tip}; see `rltui --help`");
+    ExitCode::from(2)
 }
 
 fn run(cli: Cli) -> Result<()> {

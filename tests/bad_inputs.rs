@@ -659,3 +659,29 @@ fn merging_two_of_three_shards_names_the_missing_one_and_writes_nothing() {
     );
     assert!(!partial.exists(), "nothing written for a refused merge");
 }
+
+#[test]
+fn a_pace_that_is_not_one_is_refused_in_one_line() {
+    refused(
+        &["--preset", "taxi_q", "--pace", "fast"],
+        &["the pace `fast` is not `max`", "8steps"],
+    );
+    refused(
+        &["--preset", "taxi_q", "--pace", "0"],
+        &["the pace `0` is not"],
+    );
+    refused(
+        &["--preset", "taxi_q", "--headless", "--pace", "10"],
+        &["'--headless' cannot be used with '--pace"],
+    );
+    refused(
+        &["--preset", "taxi_q", "--headless", "--set", "tui.pace=-5"],
+        &["`tui.pace`", "the pace `-5` is not"],
+    );
+    refused(
+        &["--preset", "taxi_q", "--headless", "--set", "tui.pace=true"],
+        &["`tui.pace` must be \"max\""],
+    );
+    // Any wrong command line is one line, with clap's suggestion on it.
+    refused(&["--prest", "taxi_q"], &["'--prest'", "'--preset'"]);
+}

@@ -164,3 +164,28 @@ where
     }
     Ok(app)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::{Overrides, Source, load};
+
+    #[test]
+    fn the_start_pace_is_the_flag_then_the_config_then_the_budget_in_30_seconds() {
+        let mut config = load(Source::Preset("mountaincar_q"), &Overrides::default()).unwrap();
+        let budget = Budget::of(&config);
+        assert_eq!(start_pace(None, &config, budget), Pace::EpisodesPerS(200.0));
+        config.tui.pace = Some(crate::pace::PaceSetting(Pace::StepsPerS(8.0)));
+        assert_eq!(start_pace(None, &config, budget), Pace::StepsPerS(8.0));
+        assert_eq!(start_pace(Some(Pace::Max), &config, budget), Pace::Max);
+        assert_eq!(
+            start_pace(
+                None,
+                &load(Source::Preset("maze_vi"), &Overrides::default()).unwrap(),
+                Budget::None
+            ),
+            Pace::Max,
+            "a planner has nothing to pace"
+        );
+    }
+}
