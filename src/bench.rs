@@ -153,24 +153,14 @@ pub fn format_table(results: &[BenchResult]) -> String {
         out.push_str(&format!(
             "{:<18} {:>14} {:>14} {:>14} {:>10.1} {:>12}\n",
             r.env,
-            human(r.steps_per_s_median),
-            human(r.steps_per_s_min),
-            human(r.steps_per_s_max),
+            crate::fmt::human(r.steps_per_s_median),
+            crate::fmt::human(r.steps_per_s_min),
+            crate::fmt::human(r.steps_per_s_max),
             1e9 / r.steps_per_s_median,
-            human(r.episodes_per_s),
+            crate::fmt::human(r.episodes_per_s),
         ));
     }
     out
-}
-
-/// `123456789.0` as `123.5M`.
-pub fn human(x: f64) -> String {
-    match x {
-        x if x >= 1e9 => format!("{:.2}G", x / 1e9),
-        x if x >= 1e6 => format!("{:.1}M", x / 1e6),
-        x if x >= 1e3 => format!("{:.1}k", x / 1e3),
-        x => format!("{x:.0}"),
-    }
 }
 
 #[cfg(test)]
@@ -189,7 +179,7 @@ mod tests {
             assert!(r.steps >= 10_000 && r.steps_per_s_median > 0.0, "{r:?}");
         }
         assert!(bench_env("Pong-v5", &opts).is_err());
-        assert_eq!(human(2.5e7), "25.0M");
+        assert_eq!(crate::fmt::human(2.5e7), "25.0M");
     }
 }
 
@@ -276,11 +266,11 @@ pub fn format_train_table(results: &[TrainBench]) -> String {
             r.env,
             r.episodes,
             r.steps,
-            human(r.train_steps_per_s_median),
-            human(r.train_steps_per_s_min),
-            human(r.raw_steps_per_s),
+            crate::fmt::human(r.train_steps_per_s_median),
+            crate::fmt::human(r.train_steps_per_s_min),
+            crate::fmt::human(r.raw_steps_per_s),
             r.ratio_to_raw,
-            human(r.with_eval_steps_per_s_median),
+            crate::fmt::human(r.with_eval_steps_per_s_median),
         ));
     }
     out

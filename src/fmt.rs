@@ -75,6 +75,30 @@ pub fn duration(secs: f64) -> String {
     }
 }
 
+/// The tables' form of a rate (one decimal kept, for columns): `123.5M`, `1.2k`, `812`.
+pub fn human(x: f64) -> String {
+    match x {
+        x if x >= 1e9 => format!("{:.2}G", x / 1e9),
+        x if x >= 1e6 => format!("{:.1}M", x / 1e6),
+        x if x >= 1e3 => format!("{:.1}k", x / 1e3),
+        x => format!("{x:.0}"),
+    }
+}
+
+/// A number short enough for a label: `-143.2`, `1.2e6`.
+pub fn short(v: f64) -> String {
+    let a = v.abs();
+    if a != 0.0 && !(1e-3..1e5).contains(&a) {
+        format!("{v:.1e}")
+    } else if a >= 100.0 {
+        format!("{v:.0}")
+    } else if a >= 1.0 {
+        format!("{v:.1}")
+    } else {
+        format!("{v:.3}")
+    }
+}
+
 /// `12.0k` → `12k`, `1.50M` → `1.5M`: no trailing zeros after the point.
 fn trim(s: String) -> String {
     let split = s.find(|c: char| c.is_ascii_alphabetic()).unwrap_or(s.len());

@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::Result;
 
-use crate::bench::human;
+use crate::fmt::human;
 use crate::train::{Budget, Event, Handle, Progress, Summary};
 
 /// How often a line is printed when stderr is not a terminal.

@@ -132,8 +132,8 @@ fn run_tui_bench(args: BenchArgs) -> Result<()> {
                 "{:<16} {:>10} {:>12} {:>12} {:>7.2} {:>11.2} ms",
                 r.preset,
                 r.episodes,
-                bench::human(r.headless_steps_per_s),
-                bench::human(r.tui_steps_per_s),
+                rltui::fmt::human(r.headless_steps_per_s),
+                rltui::fmt::human(r.tui_steps_per_s),
                 r.ratio,
                 r.frame_ms_200x60
             );

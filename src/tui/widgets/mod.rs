@@ -22,19 +22,7 @@ pub fn panel(title: String) -> Block<'static> {
         .title(title)
 }
 
-/// A number short enough for a label: `-143.2`, `1.2e6`.
-pub fn short(v: f64) -> String {
-    let a = v.abs();
-    if a != 0.0 && !(1e-3..1e5).contains(&a) {
-        format!("{v:.1e}")
-    } else if a >= 100.0 {
-        format!("{v:.0}")
-    } else if a >= 1.0 {
-        format!("{v:.1}")
-    } else {
-        format!("{v:.3}")
-    }
-}
+pub use crate::fmt::short;
 
 /// Joins the pieces that fit in `width` columns with `sep`, in their order, dropping whole
 /// pieces with the lowest priority first (a higher number is kept longer): no number is ever
