@@ -38,17 +38,6 @@ fn curve_end(text: &str) -> Option<f64> {
     count(left_box.trim_end_matches('│').split_whitespace().last()?)
 }
 
-/// The numbers in `[lo, hi]` on the heatmap's title.
-fn printed_range(text: &str) -> (f64, f64) {
-    let title = text
-        .lines()
-        .find(|l| l.contains("max Q") && l.contains('['))
-        .unwrap_or_else(|| panic!("no range on the heatmap:\n{text}"));
-    let inside = &title[title.find('[').unwrap() + 1..title.find(']').unwrap()];
-    let (a, b) = inside.split_once(", ").unwrap();
-    (a.trim().parse().unwrap(), b.trim().parse().unwrap())
-}
-
 /// Min and max over states of max over actions of the saved table.
 fn saved_range(run: &Path) -> (f64, f64) {
     let t = rltui::io::table_file::read(&run.join("qtable.npy")).unwrap();
@@ -138,7 +127,7 @@ fn eval_matches(preset: &str, run: &Path, done: &str) {
 
 fn range_matches(preset: &str, run: &Path, done: &str) {
     let (lo, hi) = saved_range(run);
-    let (plo, phi) = printed_range(done);
+    let (plo, phi) = common::printed_range(done);
     assert!(
         as_printed(plo, lo) && as_printed(phi, hi),
         "{preset}: heatmap [{plo}, {phi}] vs qtable.npy [{lo}, {hi}]:\n{done}"

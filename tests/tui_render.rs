@@ -87,17 +87,6 @@ fn has_all(s: &str, needles: &[&str]) {
     }
 }
 
-/// A count as the screen abbreviates it: `812`, `26.7k`, `1.5M`.
-fn count(text: &str) -> Option<f64> {
-    let (num, mul) = match text.chars().last()? {
-        'k' => (&text[..text.len() - 1], 1e3),
-        'M' => (&text[..text.len() - 1], 1e6),
-        'G' => (&text[..text.len() - 1], 1e9),
-        _ => (text, 1.0),
-    };
-    num.parse::<f64>().ok().map(|v| v * mul)
-}
-
 /// No number or word is cut by a border or the screen's edge, the header's counts parse whole,
 /// and the key hints are on the last line.
 fn whole(s: &str, what: &str) {
@@ -127,7 +116,7 @@ fn whole(s: &str, what: &str) {
             let rest = &header[at + key.len()..];
             let token = rest.split_whitespace().next().unwrap_or("");
             if let Some((a, b)) = token.split_once('/') {
-                let (a, b) = (count(a), count(b));
+                let (a, b) = (common::tmux::count(a), common::tmux::count(b));
                 assert!(
                     a.is_some() && b.is_some() && a <= b,
                     "{what}: the header's `{token}` does not parse whole:\n{s}"
@@ -160,24 +149,13 @@ fn check_sizes(preset: &str, app: &App, halfway: &[String], needles: &[&str]) {
     }
 }
 
-/// The heatmap title's range: `[lo, hi]`.
-fn printed_range(s: &str) -> (f64, f64) {
-    let title = s
-        .lines()
-        .find(|l| l.contains("max Q") && l.contains('['))
-        .unwrap_or_else(|| panic!("no range on the heatmap:\n{s}"));
-    let inside = &title[title.find('[').unwrap() + 1..title.find(']').unwrap()];
-    let (a, b) = inside.split_once(", ").unwrap();
-    (a.parse().unwrap(), b.parse().unwrap())
-}
-
 /// The finished heatmap is of the final table: its range is the saved table's.
 fn range_is_the_tables(app: &App) {
     let q = app.q.as_ref().expect("a final table");
     let maxes: Vec<f64> = (0..q.n_states()).map(|s| q.max(s)).collect();
     let lo = maxes.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = maxes.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let (plo, phi) = printed_range(&screen(app, 120, 40));
+    let (plo, phi) = common::printed_range(&screen(app, 120, 40));
     let close = |a: f64, b: f64| (a - b).abs() <= 0.006 * b.abs().max(1.0);
     assert!(
         close(plo, lo) && close(phi, hi),

@@ -122,3 +122,15 @@ pub fn refused(args: &[&str], needles: &[&str]) {
     }
     assert!(!err.contains("panicked"), "{err}");
 }
+
+/// The numbers in `[lo, hi]` on the screen's heatmap title.
+#[allow(dead_code)]
+pub fn printed_range(text: &str) -> (f64, f64) {
+    let title = text
+        .lines()
+        .find(|l| l.contains("max Q") && l.contains('['))
+        .unwrap_or_else(|| panic!("no range on the heatmap:\n{text}"));
+    let inside = &title[title.find('[').unwrap() + 1..title.find(']').unwrap()];
+    let (a, b) = inside.split_once(", ").unwrap();
+    (a.trim().parse().unwrap(), b.trim().parse().unwrap())
+}
