@@ -209,3 +209,41 @@ fn a_lingering_worker_trains_on_when_the_budget_grows_after_the_end() {
         "{events}"
     );
 }
+
+/// A resumed run's curve starts at episode 1 and holds every episode, before and after the
+/// resume, at the same width of points.
+#[test]
+fn a_resumed_screen_run_draws_its_curve_from_episode_one() {
+    use rltui::train::checkpoint::Checkpoint;
+    use rltui::train::history::{CURVE_POINTS, History};
+    use rltui::train::{Budget, Pace, spawn_resumed};
+    let (h, dir) = start("resume_curve", "taxi_q", 3000);
+    for _ in rltui::train::polled(&h.events) {}
+    h.thread.join().unwrap().unwrap();
+
+    let ckp = Checkpoint::load(&dir).unwrap();
+    let run = RunDir::resume(&dir, &ckp.files).unwrap();
+    let h = spawn_resumed(ckp, run, Some(Budget::Episodes(5000)), Some(Pace::Max)).unwrap();
+    let mut curve = History::new(CURVE_POINTS, 1);
+    loop {
+        match h.events.recv_timeout(Duration::from_secs(30)).unwrap() {
+            Event::Progress(p) => {
+                if let Some(u) = p.curve {
+                    curve.apply(u);
+                }
+            }
+            Event::Finished(_) => break,
+            _ => {}
+        }
+    }
+    h.commands.send(Command::Quit).unwrap();
+    h.thread.join().unwrap().unwrap();
+    let pts = curve.points();
+    assert_eq!(pts.iter().map(|p| p.count).sum::<u64>(), 5000);
+    assert_eq!(
+        pts[0].episode, pts[0].count,
+        "the first point ends where it began: at 1"
+    );
+    assert_eq!(pts.last().unwrap().episode, 5000);
+    assert!(pts.len() >= 256, "{} points", pts.len());
+}

@@ -13,6 +13,7 @@ use crossbeam_channel::RecvTimeoutError;
 use super::{Episode, Trainer};
 use crate::env::Env;
 use crate::train::Learner;
+use crate::train::history::{CURVE_POINTS, History};
 use crate::train::protocol::{Command, Event, LiveStep, Pace, Replay};
 
 /// Time measured in stretches: a stopwatch that can be held and started again.
@@ -174,6 +175,9 @@ impl Trainer {
     /// Rebuilds the curve of a resumed run from its `metrics.csv` rows, so the screen draws it
     /// from episode 1.
     pub(super) fn rebuild_curve(&mut self) -> Result<()> {
+        // Points as wide as the folder's rows, so the episodes after the resume fill points
+        // of the same width.
+        self.curve = History::new(CURVE_POINTS, self.metrics_every);
         for w in self.past_windows()? {
             self.curve
                 .push(w.episode, &w.chunk, w.epsilon, w.alpha, w.loss);

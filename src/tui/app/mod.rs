@@ -236,6 +236,11 @@ impl App {
                 self.view_b = 1;
                 self.info = Some(*info);
                 self.selected = self.selected.min(self.panel_len() - 1);
+                if !self.watching && self.status.is_empty() {
+                    self.status = "training at a pace you can follow: < and > change it, m \
+                                   trains at full speed · ? lists every key"
+                        .into();
+                }
                 return vec![Command::Snapshot, Command::Replay];
             }
             Event::History(windows) => {
