@@ -1,6 +1,6 @@
 //! Every panel drawn for each kind of environment, on ratatui's TestBackend (no terminal),
-//! at the classic 80x24, at 120x40 and at 200x60: no number cut, the key hints visible, the
-//! finished screen showing the final table, policy and evaluation.
+//! at the classic 80x24, at 120x40, at 200x60 and at 250x80: no number cut, the key hints
+//! visible, the finished screen showing the final table, policy and evaluation.
 
 mod common;
 
@@ -14,7 +14,7 @@ use rltui::train::{Command, Event, Pace, spawn_paced};
 use rltui::tui::app::{App, Msg, update};
 use rltui::tui::ui;
 
-const SIZES: [(u16, u16); 3] = [(80, 24), (120, 40), (200, 60)];
+const SIZES: [(u16, u16); 4] = [(80, 24), (120, 40), (200, 60), (250, 80)];
 
 /// An App fed with every event of a short real run on the screen's worker (at max pace),
 /// asking for a table and a replay early and changing alpha; with the screens drawn at
