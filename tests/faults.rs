@@ -624,3 +624,68 @@ fn overflowing_values_pause_the_screen_with_the_parameter_on_it() {
     assert!(text.contains("EXIT=0"), "{text}");
     finite_table(&run.join("qtable.npy"));
 }
+
+/// The disk fills at every point in turn (while any streamed file, the checkpoint or the
+/// summary is written): each time the run stops with one line, every file left is whole,
+/// every streamed file keeps at least its header, and the message says so only then.
+#[test]
+fn a_disk_that_fills_anywhere_leaves_whole_files_with_their_headers() {
+    let Some(disk) = SmallDisk::mount("fault-disk-anywhere", 2048) else {
+        return;
+    };
+    // Pages left free after a filler, then the whole 2 MiB with a row per episode.
+    for free_kib in [4, 8, 12, 16, 24, 40, 2048] {
+        let run = disk.0.join(format!("run{free_kib}"));
+        let filler = disk.0.join("filler");
+        let _ = std::fs::remove_file(&filler);
+        if free_kib < 2048 {
+            use std::io::Write;
+            let mut f = std::fs::File::create(&filler).unwrap();
+            let block = vec![0u8; 4096];
+            while f.write_all(&block).is_ok() {}
+            drop(f);
+            // Room again for free_kib: the filler shrinks.
+            let len = std::fs::metadata(&filler).unwrap().len();
+            let f = std::fs::OpenOptions::new()
+                .write(true)
+                .open(&filler)
+                .unwrap();
+            f.set_len(len.saturating_sub(free_kib * 1024)).unwrap();
+        }
+        let out = rltui(&[
+            "--preset",
+            "taxi_q",
+            "--headless",
+            "--episodes",
+            "200000000",
+            "--out",
+            run.to_str().unwrap(),
+            "--set",
+            "output.metrics_every=1",
+        ]);
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(2), "{free_kib} KiB free: {err}");
+        let last = err.trim_end().lines().last().unwrap_or_default();
+        assert!(
+            last.contains("No space left on device"),
+            "{free_kib} KiB free: {err}"
+        );
+        assert!(!err.contains("panicked"), "{err}");
+        if run.exists() {
+            assert_whole(&run);
+            for (file, header) in [
+                ("metrics.csv", "episode,steps,"),
+                ("events.csv", "episode,steps,event,"),
+                ("eval.csv", "episode,steps,"),
+            ] {
+                if let Ok(text) = std::fs::read_to_string(run.join(file)) {
+                    assert!(
+                        text.starts_with(header),
+                        "{free_kib} KiB free: {file} lacks its header: {text:?}\n{err}"
+                    );
+                }
+            }
+        }
+        let _ = std::fs::remove_dir_all(&run);
+    }
+}

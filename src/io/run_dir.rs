@@ -97,8 +97,34 @@ impl RunDir {
                 path.display()
             );
         }
+        let existed = path.exists();
         fs::create_dir_all(path)
             .with_context(|| format!("cannot create the run folder {}", path.display()))?;
+        let opened = Self::open_streams(path);
+        if opened.is_err() {
+            // Nothing half made is left: the files this call created go, and the folder too
+            // if it made it.
+            for name in ["metrics.csv", "events.csv", "eval.csv"] {
+                let _ = fs::remove_file(path.join(name));
+            }
+            if !existed {
+                let _ = fs::remove_dir(path);
+            }
+        }
+        let (metrics, events, eval) = opened?;
+        Ok(RunDir {
+            metrics,
+            events,
+            eval,
+            path: path.to_path_buf(),
+            line: String::new(),
+            cells: Default::default(),
+        })
+    }
+
+    /// The three streamed files, each with its header already on disk: a file cut back after
+    /// a full disk keeps at least its header, and a disk full from the start fails here.
+    fn open_streams(path: &Path) -> Result<(BufWriter<File>, BufWriter<File>, BufWriter<File>)> {
         let open = |name: &str, header: &str| -> Result<BufWriter<File>> {
             let p = path.join(name);
             let mut w = BufWriter::with_capacity(
@@ -106,16 +132,15 @@ impl RunDir {
                 File::create(&p).with_context(|| format!("cannot create {}", p.display()))?,
             );
             writeln!(w, "{header}").with_context(|| format!("cannot write {}", p.display()))?;
+            w.flush()
+                .with_context(|| format!("cannot write {}", p.display()))?;
             Ok(w)
         };
-        Ok(RunDir {
-            metrics: open("metrics.csv", METRICS_HEADER)?,
-            events: open("events.csv", EVENTS_HEADER)?,
-            eval: open("eval.csv", EVAL_HEADER)?,
-            path: path.to_path_buf(),
-            line: String::new(),
-            cells: Default::default(),
-        })
+        Ok((
+            open("metrics.csv", METRICS_HEADER)?,
+            open("events.csv", EVENTS_HEADER)?,
+            open("eval.csv", EVAL_HEADER)?,
+        ))
     }
 
     /// Reopens a run folder to continue it: each streamed file is cut back to the length it
@@ -295,15 +320,29 @@ impl RunDir {
     /// each back to its last whole line, so a reader (or a resume) never meets half a row.
     /// Why drop the buffers: flushed later, on a disk still full, they would tear the file
     /// again.
-    pub fn cut_torn_tails(&mut self) {
-        for w in [&mut self.metrics, &mut self.events, &mut self.eval] {
-            let Ok(clone) = w.get_ref().try_clone() else {
-                continue;
-            };
-            let old = std::mem::replace(w, BufWriter::with_capacity(STREAM_BUFFER, clone));
-            let (file, _unwritten) = old.into_parts();
-            let _ = cut_to_last_line(&file);
+    /// An error names the file that could not be cut (the caller then does not say the
+    /// files are whole).
+    pub fn cut_torn_tails(&mut self) -> Result<()> {
+        let mut failed = None;
+        for (w, name) in [
+            (&mut self.metrics, "metrics.csv"),
+            (&mut self.events, "events.csv"),
+            (&mut self.eval, "eval.csv"),
+        ] {
+            let path = self.path.join(name);
+            let cut = w.get_ref().try_clone().and_then(|clone| {
+                let old = std::mem::replace(w, BufWriter::with_capacity(STREAM_BUFFER, clone));
+                let (file, _unwritten) = old.into_parts();
+                cut_to_last_line(&path, &file)
+            });
+            if let Err(e) = cut {
+                failed.get_or_insert(anyhow::anyhow!(
+                    "{} could not be cut back to its last whole line: {e}",
+                    path.display()
+                ));
+            }
         }
+        failed.map_or(Ok(()), Err)
     }
 
     pub fn write_summary(&self, json: &str) -> Result<()> {
@@ -311,17 +350,20 @@ impl RunDir {
     }
 }
 
-/// Truncates `file` after its last newline and leaves its offset at the new end.
-fn cut_to_last_line(mut file: &File) -> std::io::Result<()> {
+/// Truncates `file` (a write-only handle on `path`) after its last newline and leaves its
+/// offset at the new end. The tail is read through a read-only handle of its own: the
+/// writer's cannot read.
+fn cut_to_last_line(path: &Path, mut file: &File) -> std::io::Result<()> {
     use std::io::{Read, Seek, SeekFrom};
+    let mut reader = File::open(path)?;
     let len = file.metadata()?.len();
     let mut end = len;
     let mut buf = vec![0u8; 64 * 1024];
     while end > 0 {
         let start = end.saturating_sub(buf.len() as u64);
         let chunk = &mut buf[..(end - start) as usize];
-        file.seek(SeekFrom::Start(start))?;
-        file.read_exact(chunk)?;
+        reader.seek(SeekFrom::Start(start))?;
+        reader.read_exact(chunk)?;
         if let Some(i) = chunk.iter().rposition(|&b| b == b'\n') {
             end = start + i as u64 + 1;
             break;

@@ -17,7 +17,7 @@ impl Trainer {
     /// streamed files are cut back to whole lines, and a full disk is said as such, with the
     /// way back.
     pub(super) fn after_error(&mut self, e: anyhow::Error) -> anyhow::Error {
-        self.run.cut_torn_tails();
+        let cut = self.run.cut_torn_tails();
         let full = e.chain().any(|c| {
             c.downcast_ref::<std::io::Error>().is_some_and(|io| {
                 matches!(
@@ -44,9 +44,14 @@ impl Trainer {
         } else {
             "free some space and start the run again".to_string()
         };
+        // Whole only if every cut went through; otherwise which file is not.
+        let state = match cut {
+            Ok(()) => "every file there is whole".to_string(),
+            Err(c) => format!("{c:#}"),
+        };
         anyhow::anyhow!(
-            "{e:#}: the disk under {dir} is full; training stopped after episode {} and every \
-             file there is whole; {back}",
+            "{e:#}: the disk under {dir} is full; training stopped after episode {} and {state}; \
+             {back}",
             self.episodes
         )
     }
