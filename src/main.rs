@@ -228,7 +228,7 @@ fn run_resume(args: &TrainArgs, dir: &std::path::Path) -> Result<()> {
 
 /// The worker, with SIGTERM, SIGHUP and SIGINT turned into a clean stop of its run.
 fn armed(handle: train::Handle) -> Result<train::Handle> {
-    rltui::signals::arm(handle.commands.clone())?;
+    rltui::signals::arm(handle.quitter())?;
     Ok(handle)
 }
 

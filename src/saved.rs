@@ -120,6 +120,8 @@ pub fn eval(
         episodes,
         config.eval.max_steps,
         config.eval.seed_for(config.train.seed),
+        // No run to close: the default signal dispositions end the process.
+        &crate::train::StopFlag::never(),
     ))
 }
 
@@ -164,5 +166,6 @@ fn eval_model(config: &RunConfig, label: &str, file: &Path, episodes: u64) -> Re
         config.eval.max_steps,
         config.eval.seed_for(config.train.seed),
         config.eval.epsilon,
+        &crate::train::StopFlag::never(),
     ))
 }

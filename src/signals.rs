@@ -10,16 +10,15 @@
 use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
 
 use anyhow::{Context, Result};
-use crossbeam_channel::Sender;
 use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
 
-use crate::train::Command;
+use crate::train::Quitter;
 
 static RECEIVED: AtomicI32 = AtomicI32::new(0);
 static SCREEN: AtomicBool = AtomicBool::new(false);
 
-/// Starts listening for the run whose worker takes `commands`.
-pub fn arm(commands: Sender<Command>) -> Result<()> {
+/// Starts listening for the run `quitter` stops.
+pub fn arm(quitter: Quitter) -> Result<()> {
     let mut signals = signal_hook::iterator::Signals::new([SIGTERM, SIGHUP, SIGINT])
         .context("cannot listen for signals")?;
     std::thread::Builder::new()
@@ -38,7 +37,9 @@ pub fn arm(commands: Sender<Command>) -> Result<()> {
                     );
                     std::process::exit(128 + sig);
                 }
-                let _ = commands.send(Command::Quit);
+                // The flag too: an evaluation in progress notices it within a fraction of
+                // a second, where the Quit waits for the next look at the commands.
+                quitter.quit();
             }
         })
         .context("cannot start the signal thread")?;

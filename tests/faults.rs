@@ -689,3 +689,65 @@ fn a_disk_that_fills_anywhere_leaves_whole_files_with_their_headers() {
         let _ = std::fs::remove_dir_all(&run);
     }
 }
+
+/// A final evaluation that would run for hours (one endless test episode, or 300,000 of
+/// them) stops within a second of SIGTERM, and the folder is whole: the table (saved before
+/// the test), the summary (its evaluation marked as stopped, counting the episodes it
+/// finished) and the checkpoint.
+#[test]
+fn sigterm_stops_a_long_final_evaluation_and_leaves_the_folder_whole() {
+    for (name, sets) in [
+        (
+            "endless",
+            ["eval.max_steps=100000000000000", "eval.episodes=1"],
+        ),
+        ("many", ["eval.max_steps=1000", "eval.episodes=300000000"]),
+    ] {
+        let run = temp_dir(&format!("fault-eval-{name}")).join("run");
+        let child = std::process::Command::new(env!("CARGO_BIN_EXE_rltui"))
+            .args(["--preset", "taxi_q", "--episodes", "1", "--headless"])
+            .args(["--set", sets[0], "--set", sets[1]])
+            .args(["--out", run.to_str().unwrap()])
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        struct Reap(u32);
+        impl Drop for Reap {
+            fn drop(&mut self) {
+                let _ = std::process::Command::new("kill")
+                    .args(["-KILL", &self.0.to_string()])
+                    .output();
+            }
+        }
+        let _reap = Reap(child.id());
+        // Training (one episode) is over once the checkpoint is there: the test is running.
+        let started = std::time::Instant::now();
+        while !run.join("checkpoint.json").exists() && started.elapsed() < Duration::from_secs(20) {
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        std::thread::sleep(Duration::from_millis(500));
+        kill("-TERM", &run);
+        let signalled = std::time::Instant::now();
+        let mut child = child;
+        // Waited for with a limit: a stop that is not heard fails here instead of hanging.
+        while child.try_wait().unwrap().is_none() {
+            assert!(
+                signalled.elapsed() < Duration::from_secs(10),
+                "{name}: still evaluating 10 s after SIGTERM"
+            );
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        let took = signalled.elapsed();
+        let out = child.wait_with_output().unwrap();
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(143), "{name}: {err}");
+        assert!(took < Duration::from_secs(5), "{name}: {took:?} to stop");
+        assert!(err.contains("stopped by SIGTERM"), "{name}: {err}");
+        assert!(run.join("qtable.npy").exists(), "{name}: no table");
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap())
+                .unwrap();
+        assert_eq!(summary["eval"]["stopped"], true, "{name}: {summary}");
+        assert_whole(&run);
+    }
+}

@@ -5,6 +5,7 @@ use rand::{RngExt, SeedableRng};
 use serde::{Deserialize, Serialize};
 
 use super::StateMap;
+use super::stop::StopFlag;
 use crate::agent::{AgentKind, QTable};
 use crate::env::{Env, Obs, Rng};
 
@@ -23,6 +24,10 @@ pub struct EvalResult {
     pub penalties_per_episode: Option<f64>,
     /// Episodes cut at `eval.max_steps` (counted as failures).
     pub cut_at_max_steps: u64,
+    /// The evaluation was stopped (a quit, a signal) before its last episode: `episodes`
+    /// counts those it finished.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub stopped: bool,
 }
 
 /// How the evaluated policy acts.
@@ -46,6 +51,9 @@ impl Policy<'_> {
     }
 }
 
+/// Steps between two looks at the stop flag.
+const STOP_CHECK_STEPS: u64 = 1 << 12;
+
 /// Runs `episodes` evaluation episodes of a table policy, each at most `max_steps` long.
 pub fn evaluate<E: Env + ?Sized>(
     env: &mut E,
@@ -54,26 +62,34 @@ pub fn evaluate<E: Env + ?Sized>(
     episodes: u64,
     max_steps: u64,
     seed: u64,
+    stop: &StopFlag,
 ) -> EvalResult {
-    evaluate_with(env, episodes, max_steps, seed, |obs, rng| {
+    evaluate_with(env, episodes, max_steps, seed, stop, |obs, rng| {
         policy.act(map.index(obs), rng)
     })
 }
 
 /// Runs `episodes` evaluation episodes of any policy (`act` picks an action for an
-/// observation, drawing from the evaluation's own generator if it explores).
+/// observation, drawing from the evaluation's own generator if it explores). Memory does not
+/// grow with `episodes` (the mean and spread are kept running), and a raised `stop` ends it
+/// within a few thousand steps: the result then counts the episodes finished and says it
+/// was stopped.
 pub fn evaluate_with<E: Env + ?Sized>(
     env: &mut E,
     episodes: u64,
     max_steps: u64,
     seed: u64,
+    stop: &StopFlag,
     mut act: impl FnMut(&Obs, &mut Rng) -> usize,
 ) -> EvalResult {
     let spec = env.spec().clone();
     let mut rng = Rng::seed_from_u64(seed ^ 0x5eed_e7a1);
-    let mut returns = Vec::with_capacity(episodes as usize);
+    // The sum in episode order (the mean as a list's sum gives it, to the bit), and Welford's
+    // running mean and sum of squared deviations for the spread.
+    let (mut sum, mut mean, mut m2) = (0.0f64, 0.0f64, 0.0f64);
     let (mut len_sum, mut successes, mut penalties, mut cut) = (0u64, 0u64, 0u64, 0u64);
-    for e in 0..episodes {
+    let (mut done, mut since_look, mut stopped) = (0u64, 0u64, false);
+    'episodes: for e in 0..episodes {
         let mut obs = env.reset(Some(seed.wrapping_add(e)));
         let mut ret = 0.0;
         let mut len = 0u64;
@@ -81,6 +97,7 @@ pub fn evaluate_with<E: Env + ?Sized>(
             let step = env.step(act(&obs, &mut rng));
             ret += step.reward;
             len += 1;
+            since_look += 1;
             if Some(step.reward) == spec.penalty_reward {
                 penalties += 1;
             }
@@ -91,20 +108,34 @@ pub fn evaluate_with<E: Env + ?Sized>(
                 cut += 1;
                 break false;
             }
+            if since_look >= STOP_CHECK_STEPS {
+                since_look = 0;
+                if stop.raised() {
+                    stopped = true;
+                    break 'episodes;
+                }
+            }
             obs = step.obs;
         };
+        done += 1;
         successes += success as u64;
         len_sum += len;
-        returns.push(ret);
+        sum += ret;
+        let delta = ret - mean;
+        mean += delta / done as f64;
+        m2 += delta * (ret - mean);
+        if stop.raised() {
+            stopped = done < episodes;
+            break;
+        }
     }
-    let n = episodes.max(1) as f64;
-    let mean = returns.iter().sum::<f64>() / n;
-    let var = returns.iter().map(|r| (r - mean) * (r - mean)).sum::<f64>() / n;
+    let n = done.max(1) as f64;
     EvalResult {
-        episodes,
+        episodes: done,
+        stopped,
         steps: len_sum,
-        mean_return: mean,
-        std_return: var.sqrt(),
+        mean_return: sum / n,
+        std_return: (m2 / n).sqrt(),
         mean_length: len_sum as f64 / n,
         success_rate: successes as f64 / n,
         penalties_per_episode: spec.penalty_reward.map(|_| penalties as f64 / n),

@@ -13,6 +13,7 @@ mod poll;
 pub mod protocol;
 mod state_map;
 pub mod stats;
+pub mod stop;
 pub mod summary;
 mod worker;
 
@@ -24,5 +25,6 @@ pub use protocol::{
     RunInfo, RunState,
 };
 pub use state_map::StateMap;
+pub use stop::{Quitter, StopFlag};
 pub use summary::Summary;
 pub use worker::{Handle, spawn, spawn_paced, spawn_resumed, spawn_with};

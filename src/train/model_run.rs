@@ -165,10 +165,11 @@ pub fn evaluate_model(
     max_steps: u64,
     seed: u64,
     epsilon: f64,
+    stop: &crate::train::StopFlag,
 ) -> crate::train::EvalResult {
     let n = model.n_actions();
     let mut obs_buf = Vec::with_capacity(crate::env::MAX_OBS_DIM);
-    crate::train::eval::evaluate_with(env, episodes, max_steps, seed, |obs, rng| {
+    crate::train::eval::evaluate_with(env, episodes, max_steps, seed, stop, |obs, rng| {
         if epsilon > 0.0 && rng.random::<f64>() < epsilon {
             rng.random_range(0..n)
         } else {

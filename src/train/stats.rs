@@ -74,7 +74,8 @@ pub struct Rolling {
 impl Rolling {
     pub fn new(cap: usize) -> Self {
         Rolling {
-            values: VecDeque::with_capacity(cap.max(1)),
+            // Grown as values come, never sized by the window asked for (which may be huge).
+            values: VecDeque::with_capacity(cap.clamp(1, 4096)),
             cap: cap.max(1),
             sum: 0.0,
         }

@@ -47,7 +47,7 @@ pub fn run(config: RunConfig, run: RunDir, pace: Option<Pace>) -> Result<Summary
 pub fn watch(start: impl FnOnce() -> Result<train::Handle>) -> Result<Summary> {
     terminal::check()?;
     let handle = start()?;
-    crate::signals::arm(handle.commands.clone())?;
+    crate::signals::arm(handle.quitter())?;
     let mut terminal = match terminal::open() {
         Ok(t) => t,
         Err(e) => {
@@ -116,6 +116,10 @@ where
     let ticker = tick(Duration::from_millis(1000 / TICKS_PER_S));
     let send = |cmds: Vec<train::Command>| {
         for c in cmds {
+            if c == train::Command::Quit {
+                // Heard at once by an evaluation in progress, which takes no commands.
+                handle.stop.raise();
+            }
             // A finished worker no longer listens; that is fine.
             let _ = handle.commands.send(c);
         }

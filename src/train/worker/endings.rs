@@ -41,14 +41,16 @@ impl Trainer {
         if self.row_chunk.episodes > 0 {
             self.write_row()?;
         }
-        let eval_clock = Instant::now();
-        let eval =
-            (self.config.eval.episodes > 0).then(|| self.evaluate_now(self.config.eval.episodes));
-        let eval_wall_s = eval.as_ref().map(|_| eval_clock.elapsed().as_secs_f64());
+        // The table first: what was learned is on disk before the test of it, which a stop
+        // may cut short.
         // Weights that are no longer numbers are not saved: the last good model stays.
         if !self.poisoned {
             self.save_table()?;
         }
+        let eval_clock = Instant::now();
+        let eval =
+            (self.config.eval.episodes > 0).then(|| self.evaluate_now(self.config.eval.episodes));
+        let eval_wall_s = eval.as_ref().map(|_| eval_clock.elapsed().as_secs_f64());
         let secs = self.train_time.as_secs_f64();
         let summary = Summary {
             preset: self.config.preset.clone(),

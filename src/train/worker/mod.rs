@@ -35,6 +35,7 @@ use super::protocol::{
     Budget, Change, Command, EvalPoint, Event, Pace, Param, Progress, RunInfo, RunState,
 };
 use super::stats::{Chunk, Rolling};
+use super::stop::{Quitter, StopFlag};
 use super::summary::{PlanningSummary, Summary};
 use crate::agent::model::{Explore, Transition};
 use crate::agent::planning::{self, Plan};
@@ -72,9 +73,19 @@ pub struct Handle {
     pub commands: Sender<Command>,
     pub events: Receiver<Event>,
     pub thread: JoinHandle<Result<Summary>>,
+    /// Raised with every quit, for the work that does not look at the commands.
+    pub stop: StopFlag,
 }
 
 impl Handle {
+    /// What stops this run from another thread (a key, a signal).
+    pub fn quitter(&self) -> Quitter {
+        Quitter {
+            commands: self.commands.clone(),
+            stop: self.stop.clone(),
+        }
+    }
+
     /// Waits for the worker to end and gives the run's summary: the one a watcher received,
     /// else the thread's own result, else the failure the watcher saw.
     pub fn conclude(self, summary: Option<Summary>, failure: Option<String>) -> Result<Summary> {
@@ -134,7 +145,9 @@ fn spawn_inner(
 ) -> Result<Handle> {
     let (cmd_tx, cmd_rx) = unbounded();
     let (evt_tx, evt_rx) = bounded(1024);
+    let stop = StopFlag::default();
     let start = Start {
+        stop: stop.clone(),
         config,
         run,
         cmd: cmd_rx,
@@ -157,6 +170,7 @@ fn spawn_inner(
         commands: cmd_tx,
         events: evt_rx,
         thread,
+        stop,
     })
 }
 
@@ -174,6 +188,7 @@ struct Start {
     events: Sender<Event>,
     linger: bool,
     pace: Pace,
+    stop: StopFlag,
     resume: Option<Box<Checkpoint>>,
 }
 
@@ -187,6 +202,7 @@ impl EnvVisitor for Start {
         let mut t = Trainer::new(self.config, &env, self.run, self.cmd, self.events)?;
         t.linger = self.linger;
         t.pacer = Pacer::new(self.pace);
+        t.stop = self.stop;
         if let Some(ckp) = self.resume {
             t.restore(*ckp, &mut env)?;
         }
@@ -268,6 +284,8 @@ struct Trainer {
     /// Wall time less pauses and the time after the run ended: the screen's elapsed clock.
     running: Stopwatch,
     pacer: Pacer,
+    /// Raised with a quit: read by the stretches of work that do not take commands.
+    stop: StopFlag,
     /// Parameter changes asked for mid-episode, applied at its end.
     deferred: Vec<Command>,
     /// The return curve at the chart's resolution, from episode 1.
@@ -382,6 +400,7 @@ impl Trainer {
             clock_running: true,
             running: Stopwatch::started(),
             pacer: Pacer::new(Pace::Max),
+            stop: StopFlag::never(),
             deferred: Vec::new(),
             curve: History::new(CURVE_POINTS, 1),
             curve_loss: (0.0, 0),

@@ -25,6 +25,7 @@ impl Trainer {
                     episodes,
                     max_steps,
                     seed,
+                    &self.stop,
                 )
             }
             Learner::Model(m) => {
@@ -37,6 +38,7 @@ impl Trainer {
                     max_steps,
                     seed,
                     epsilon,
+                    &self.stop,
                 )
             }
         }
