@@ -751,3 +751,34 @@ fn sigterm_stops_a_long_final_evaluation_and_leaves_the_folder_whole() {
         assert_whole(&run);
     }
 }
+
+/// `q` on the screen while the final evaluation runs (an endless test episode) closes the run
+/// within a second or so, the folder whole, instead of "finishing the run folder..." for ever.
+#[test]
+fn q_on_the_screen_stops_a_long_final_evaluation() {
+    use common::tmux::{start, tmux, wait_for};
+    if common::tmux::missing() {
+        return;
+    }
+    let run = temp_dir("fault-eval-screen").join("run");
+    let s = start(
+        format!("rltui-eval-q-{}", std::process::id()),
+        &format!(
+            "--preset taxi_q --episodes 1 --pace max --set eval.max_steps=100000000000000 \
+             --set eval.episodes=1 --out {}",
+            run.display()
+        ),
+    );
+    let started = std::time::Instant::now();
+    while !run.join("qtable.npy").exists() && started.elapsed() < Duration::from_secs(30) {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    std::thread::sleep(Duration::from_millis(500));
+    tmux(&["send-keys", "-t", &s.0, "q"]);
+    let end = wait_for(&s, "EXIT=", 15);
+    assert!(end.contains("EXIT=0"), "{end}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["eval"]["stopped"], true, "{summary}");
+    assert_whole(&run);
+}
