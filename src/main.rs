@@ -27,6 +27,39 @@ macro_rules! say {
     }};
 }
 
+/// `println!` that returns its failure instead of panicking: a closed pipe (`| head`) as
+/// [`ClosedStdout`], which ends the program quietly, anything else (a full disk) as a
+/// one-line error.
+macro_rules! out {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let mut o = std::io::stdout().lock();
+        writeln!(o, $($t)*).and_then(|_| o.flush()).map_err(stdout_error)
+    }};
+}
+
+/// [`out!`] without the newline.
+macro_rules! out_raw {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let mut o = std::io::stdout().lock();
+        write!(o, $($t)*).and_then(|_| o.flush()).map_err(stdout_error)
+    }};
+}
+
+/// Whoever read stdout has gone (`rltui presets | head -1`): nothing is wrong, nothing is said.
+#[derive(Debug, thiserror::Error)]
+#[error("stdout was closed")]
+struct ClosedStdout;
+
+fn stdout_error(e: std::io::Error) -> anyhow::Error {
+    if e.kind() == std::io::ErrorKind::BrokenPipe {
+        ClosedStdout.into()
+    } else {
+        anyhow::anyhow!("cannot write to stdout: {e}")
+    }
+}
+
 fn main() -> ExitCode {
     rltui::train::panics::install();
     rltui::signals::survive_file_size_limit();
@@ -36,6 +69,7 @@ fn main() -> ExitCode {
     };
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.downcast_ref::<ClosedStdout>().is_some() => ExitCode::SUCCESS,
         Err(e) => {
             say!("rltui: {e:#}");
             match e.downcast_ref::<rltui::signals::Interrupted>() {
@@ -77,10 +111,10 @@ fn run(cli: Cli) -> Result<()> {
         Some(Command::Train(args)) => run_train(args),
         Some(Command::Presets) => {
             for name in presets::names() {
-                println!("{name:<26} {}", presets::description(name));
+                out!("{name:<26} {}", presets::description(name))?;
             }
             for name in presets::sweep_names() {
-                println!("{name:<26} {}", presets::description(name));
+                out!("{name:<26} {}", presets::description(name))?;
             }
             Ok(())
         }
@@ -91,7 +125,7 @@ fn run(cli: Cli) -> Result<()> {
         Some(Command::Eval(args)) => run_eval(args),
         Some(Command::Envs) => {
             for id in env::known_ids() {
-                println!("{id}");
+                out!("{id}")?;
             }
             Ok(())
         }
@@ -121,14 +155,14 @@ fn run_tui_bench(args: BenchArgs) -> Result<()> {
         results.push(bench::bench_tui(p, args.episodes, repeats)?);
     }
     if args.json {
-        println!("{}", serde_json::to_string(&results)?);
+        out!("{}", serde_json::to_string(&results)?)?;
     } else {
-        println!(
+        out!(
             "{:<16} {:>10} {:>12} {:>12} {:>7} {:>14}",
             "preset", "episodes", "headless/s", "screen/s", "ratio", "frame 200x60"
-        );
+        )?;
         for r in &results {
-            println!(
+            out!(
                 "{:<16} {:>10} {:>12} {:>12} {:>7.2} {:>11.2} ms",
                 r.preset,
                 r.episodes,
@@ -136,7 +170,7 @@ fn run_tui_bench(args: BenchArgs) -> Result<()> {
                 rltui::fmt::human(r.tui_steps_per_s),
                 r.ratio,
                 r.frame_ms_200x60
-            );
+            )?;
         }
     }
     Ok(())
@@ -162,10 +196,10 @@ fn run_train_bench(args: BenchArgs) -> Result<()> {
         results.push(bench::bench_training(p, args.repeats as usize)?);
     }
     if args.json {
-        println!("{}", serde_json::to_string(&results)?);
+        out!("{}", serde_json::to_string(&results)?)?;
     } else {
         eprint!("{:40}\r", "");
-        print!("{}", bench::format_train_table(&results));
+        out_raw!("{}", bench::format_train_table(&results))?;
     }
     Ok(())
 }
@@ -218,7 +252,7 @@ fn run_resume(args: &TrainArgs, dir: &std::path::Path) -> Result<()> {
     };
     say!("{}", headless::describe(&summary));
     if args.json {
-        println!("{}", serde_json::to_string(&summary)?);
+        out!("{}", serde_json::to_string(&summary)?)?;
     }
     if let Some(sig) = rltui::signals::received() {
         return Err(rltui::signals::interrupted(sig, &summary.run_dir).into());
@@ -269,7 +303,7 @@ fn run_train(args: TrainArgs) -> Result<()> {
     };
     say!("{}", headless::describe(&summary));
     if args.json {
-        println!("{}", serde_json::to_string(&summary)?);
+        out!("{}", serde_json::to_string(&summary)?)?;
     }
     if let Some(sig) = rltui::signals::received() {
         return Err(rltui::signals::interrupted(sig, &summary.run_dir).into());
@@ -396,7 +430,7 @@ fn run_sweep(args: SweepArgs) -> Result<()> {
     };
     say!("{}", sweep::report::describe(&finished));
     if args.json {
-        println!("{}", sweep::report::json(&finished, &spec));
+        out!("{}", sweep::report::json(&finished, &spec))?;
     }
     Ok(())
 }
@@ -459,7 +493,7 @@ fn run_merge(args: MergeArgs) -> Result<()> {
     let spec = Manifest::read(&args.out)?.sweep;
     say!("{}", sweep::report::describe(&finished));
     if args.json {
-        println!("{}", sweep::report::json(&finished, &spec));
+        out!("{}", sweep::report::json(&finished, &spec))?;
     }
     Ok(())
 }
@@ -503,7 +537,7 @@ fn run_eval(args: EvalArgs) -> Result<()> {
             .unwrap_or_default()
     );
     if args.json {
-        println!("{}", serde_json::to_string(&result)?);
+        out!("{}", serde_json::to_string(&result)?)?;
     }
     Ok(())
 }
@@ -513,12 +547,12 @@ fn run_bench(args: BenchArgs) -> Result<()> {
         let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
         let r = bench::bench_sweep(name, cores.max(2), (args.repeats as usize).clamp(1, 5))?;
         if args.json {
-            println!("{}", serde_json::to_string(&r)?);
+            out!("{}", serde_json::to_string(&r)?)?;
         } else {
-            println!(
+            out!(
                 "sweep {}: {} runs · 1 job {:.2} s · {} jobs {:.2} s · speed-up {:.2}x (medians of {})",
                 r.sweep, r.runs, r.one_job_s, r.jobs, r.many_jobs_s, r.speedup, r.repeats
-            );
+            )?;
         }
         return Ok(());
     }
@@ -554,10 +588,10 @@ fn run_bench(args: BenchArgs) -> Result<()> {
             .iter()
             .map(|r| (r.env.clone(), serde_json::json!(r.steps_per_s_median)))
             .collect();
-        println!("{}", serde_json::Value::Object(map));
+        out!("{}", serde_json::Value::Object(map))?;
     } else {
         eprint!("{:40}\r", "");
-        print!("{}", bench::format_table(&results));
+        out_raw!("{}", bench::format_table(&results))?;
     }
     Ok(())
 }

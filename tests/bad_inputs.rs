@@ -685,3 +685,45 @@ fn a_pace_that_is_not_one_is_refused_in_one_line() {
     // Any wrong command line is one line, with clap's suggestion on it.
     refused(&["--prest", "taxi_q"], &["'--prest'", "'--preset'"]);
 }
+
+/// A reader that goes away (`rltui presets | head -1`) ends the program quietly; a stdout that
+/// cannot be written (a full disk) is one line and exit 2; neither panics.
+#[test]
+fn a_closed_or_full_stdout_never_panics() {
+    use std::process::{Command, Stdio};
+    let bin = env!("CARGO_BIN_EXE_rltui");
+    for args in [&["presets"][..], &["envs"][..]] {
+        let mut child = Command::new(bin)
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        // The reader leaves before reading a byte.
+        drop(child.stdout.take());
+        let out = child.wait_with_output().unwrap();
+        let err = stderr(&out);
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        assert_eq!(out.status.code(), Some(0), "{args:?}: {err}");
+        assert!(err.is_empty(), "{args:?}: {err}");
+    }
+    if std::path::Path::new("/dev/full").exists() {
+        let dir = temp_dir("stdout_full");
+        let full = std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap();
+        let out = Command::new(bin)
+            .args(["--preset", "taxi_q", "--episodes", "10", "--headless", "--json"])
+            .args(["--out", dir.join("run").to_str().unwrap()])
+            .stdout(full)
+            .output()
+            .unwrap();
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        let last = err.trim_end().lines().last().unwrap_or_default();
+        assert!(
+            last.contains("cannot write to stdout") && last.contains("No space left"),
+            "{err}"
+        );
+        assert!(!err.contains("panicked"), "{err}");
+        assert!(dir.join("run/summary.json").exists(), "the run itself is whole");
+    }
+}
