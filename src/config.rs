@@ -701,6 +701,17 @@ fn check_leaf(path: &str, ty: Ty, v: &mut Value) -> Result<(), ConfigError> {
             Value::Integer(i) => {
                 return err(format!("`{path}` must be zero or more, got {i}"));
             }
+            // `1e3` is a whole number written as a float: taken as 1000 (exactly, below 2^53).
+            Value::Float(f) if f.fract() == 0.0 && (0.0..=9_007_199_254_740_992.0).contains(f) => {
+                *v = Value::Integer(*f as i64);
+            }
+            Value::Float(f) if f.is_finite() && f.fract() == 0.0 && *f > 0.0 => {
+                return err(format!(
+                    "`{path}` is {f:e}, too large to be a whole number exactly; give it as an \
+                     integer below {}",
+                    i64::MAX
+                ));
+            }
             other => return wrong("a whole number", other),
         },
         Ty::Str => {
@@ -1012,15 +1023,25 @@ pub fn load(source: Source, overrides: &Overrides) -> Result<RunConfig, ConfigEr
     for s in &overrides.sets {
         apply_set(&mut doc, s)?;
     }
+    // A config holds whole numbers as TOML's 64-bit signed integers: a flag's value past
+    // that is said to be too large, never wrapped into a negative one.
+    let whole = |flag: &str, n: u64| -> Result<Value, ConfigError> {
+        i64::try_from(n).map(Value::Integer).or_else(|_| {
+            err(format!(
+                "{flag} {n} is too large; the largest a run takes is {}",
+                i64::MAX
+            ))
+        })
+    };
     if let Some(seed) = overrides.seed {
-        doc_set(&mut doc, "train", "seed", Value::Integer(seed as i64));
+        doc_set(&mut doc, "train", "seed", whole("--seed", seed)?);
     }
     if let Some(episodes) = overrides.episodes {
         doc_set(
             &mut doc,
             "train",
             "episodes",
-            Value::Integer(episodes as i64),
+            whole("--episodes", episodes)?,
         );
     }
     if let Some(out) = &overrides.out {

@@ -159,7 +159,12 @@ fn run_tui_bench(args: BenchArgs) -> Result<()> {
     } else {
         out!(
             "{:<16} {:>10} {:>12} {:>12} {:>7} {:>14}",
-            "preset", "episodes", "headless/s", "screen/s", "ratio", "frame 200x60"
+            "preset",
+            "episodes",
+            "headless/s",
+            "screen/s",
+            "ratio",
+            "frame 200x60"
         )?;
         for r in &results {
             out!(
@@ -551,7 +556,13 @@ fn run_bench(args: BenchArgs) -> Result<()> {
         } else {
             out!(
                 "sweep {}: {} runs · 1 job {:.2} s · {} jobs {:.2} s · speed-up {:.2}x (medians of {})",
-                r.sweep, r.runs, r.one_job_s, r.jobs, r.many_jobs_s, r.speedup, r.repeats
+                r.sweep,
+                r.runs,
+                r.one_job_s,
+                r.jobs,
+                r.many_jobs_s,
+                r.speedup,
+                r.repeats
             )?;
         }
         return Ok(());

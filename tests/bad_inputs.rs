@@ -709,9 +709,19 @@ fn a_closed_or_full_stdout_never_panics() {
     }
     if std::path::Path::new("/dev/full").exists() {
         let dir = temp_dir("stdout_full");
-        let full = std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap();
+        let full = std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap();
         let out = Command::new(bin)
-            .args(["--preset", "taxi_q", "--episodes", "10", "--headless", "--json"])
+            .args([
+                "--preset",
+                "taxi_q",
+                "--episodes",
+                "10",
+                "--headless",
+                "--json",
+            ])
             .args(["--out", dir.join("run").to_str().unwrap()])
             .stdout(full)
             .output()
@@ -724,6 +734,63 @@ fn a_closed_or_full_stdout_never_panics() {
             "{err}"
         );
         assert!(!err.contains("panicked"), "{err}");
-        assert!(dir.join("run/summary.json").exists(), "the run itself is whole");
+        assert!(
+            dir.join("run/summary.json").exists(),
+            "the run itself is whole"
+        );
     }
+}
+
+/// Whole numbers at or past 2^63 are said to be too large, never wrapped to negative ones;
+/// a whole number written as a float (`1e3`) is taken as one.
+#[test]
+fn numbers_past_two_to_the_63_are_too_large_not_negative() {
+    refused(
+        &[
+            "--preset",
+            "taxi_q",
+            "--headless",
+            "--episodes",
+            "9223372036854775808",
+        ],
+        &[
+            "--episodes 9223372036854775808 is too large",
+            "9223372036854775807",
+        ],
+    );
+    refused(
+        &[
+            "--preset",
+            "taxi_q",
+            "--headless",
+            "--seed",
+            "18446744073709551615",
+        ],
+        &["--seed 18446744073709551615 is too large"],
+    );
+    refused(
+        &[
+            "--preset",
+            "taxi_q",
+            "--headless",
+            "--set",
+            "train.seed=1e300",
+        ],
+        &["`train.seed` is 1e300, too large to be a whole number exactly"],
+    );
+    let dir = temp_dir("whole_float");
+    let out = rltui(&[
+        "--preset",
+        "taxi_q",
+        "--headless",
+        "--episodes",
+        "10",
+        "--set",
+        "train.seed=1e3",
+        "--out",
+        dir.join("run").to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let config = std::fs::read_to_string(dir.join("run/config.toml")).unwrap();
+    assert!(config.contains("seed = 1000"), "{config}");
 }
