@@ -782,3 +782,44 @@ fn q_on_the_screen_stops_a_long_final_evaluation() {
     assert_eq!(summary["eval"]["stopped"], true, "{summary}");
     assert_whole(&run);
 }
+
+/// A run whose returns reach ±1e308 plots in moments (the axis once searched an infinite span
+/// for ticks for ever), with its labels as powers of ten.
+#[test]
+fn a_plot_of_returns_near_the_largest_float_finishes() {
+    let dir = temp_dir("fault-plot-huge");
+    let run = dir.join("run");
+    let out = rltui(&[
+        "--preset",
+        "frozenlake_q",
+        "--headless",
+        "--episodes",
+        "300",
+        "--set",
+        "env.kwargs.reward_schedule=[1e308,-1e308,0.0]",
+        "--out",
+        run.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let svg = dir.join("huge.svg");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_rltui"))
+        .args(["plot", run.to_str().unwrap(), "-o", svg.to_str().unwrap()])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let started = std::time::Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if started.elapsed() > Duration::from_secs(60) {
+            let _ = child.kill();
+            panic!("the plot still runs after 60 s");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(
+        text.contains("e307") || text.contains("e306"),
+        "labels as powers of ten"
+    );
+}

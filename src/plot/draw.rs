@@ -41,6 +41,10 @@ fn range(curves: &[&Curve]) -> (f64, f64, f64, f64) {
     if x1 <= x0 {
         x1 = x0 + 1.0;
     }
+    // Returns near ±f64::MAX would make the span infinite, and the axis's tick search then
+    // never ends: the range is held to where its span and padding stay finite.
+    const LIMIT: f64 = f64::MAX / 8.0;
+    (y0, y1) = (y0.clamp(-LIMIT, LIMIT), y1.clamp(-LIMIT, LIMIT));
     if y1 <= y0 {
         (y0, y1) = (y0 - 1.0, y0 + 1.0);
     }
@@ -78,7 +82,14 @@ where
     chart
         .configure_mesh()
         .x_label_formatter(&|x| format!("{x:.0}"))
-        .y_label_formatter(&|y| format!("{y:.*}", y_decimals))
+        .y_label_formatter(&|y| {
+            // Huge returns as powers of ten, not three hundred digits.
+            if y.abs() >= 1e6 {
+                format!("{y:.1e}")
+            } else {
+                format!("{y:.*}", y_decimals)
+            }
+        })
         .x_desc("episode")
         .y_desc("return")
         .label_style(("sans-serif", 16))
