@@ -658,6 +658,22 @@ fn merging_two_of_three_shards_names_the_missing_one_and_writes_nothing() {
         &["are missing (shards 2/3)"],
     );
     assert!(!partial.exists(), "nothing written for a refused merge");
+    // An output inside a shard would copy the shard into itself, level after level.
+    let second = shard(2);
+    let inside = first.join("runs").join("merged");
+    refused(
+        &[
+            "sweep",
+            "merge",
+            first.to_str().unwrap(),
+            second.to_str().unwrap(),
+            third.to_str().unwrap(),
+            "--out",
+            inside.to_str().unwrap(),
+        ],
+        &["is inside the shard", "choose a folder outside every shard"],
+    );
+    assert!(!inside.exists(), "nothing written into the shard");
 }
 
 #[test]

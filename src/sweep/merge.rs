@@ -1,7 +1,7 @@
 //! `rltui sweep merge`: shard folders of one sweep joined into one sweep folder, as if it had
 //! run in one place.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 
@@ -36,6 +36,23 @@ pub fn merge(dirs: &[&Path], out: &Path) -> Result<super::Finished> {
     let started = std::time::Instant::now();
     if dirs.is_empty() {
         bail!("give the shard folders to merge: rltui sweep merge DIR... --out DIR");
+    }
+    // An output inside a shard (or a shard inside the output) would be copied into itself.
+    let absolute = |p: &Path| -> PathBuf {
+        let p = std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
+        p.canonicalize().unwrap_or(p)
+    };
+    let out_abs = absolute(out);
+    for d in dirs {
+        let d_abs = absolute(d);
+        if out_abs.starts_with(&d_abs) || d_abs.starts_with(&out_abs) {
+            bail!(
+                "--out {} is inside the shard {} (or holds it): the merge would copy itself; \
+                 choose a folder outside every shard",
+                out.display(),
+                d.display()
+            );
+        }
     }
     let manifests: Vec<Manifest> = dirs
         .iter()
