@@ -238,3 +238,37 @@ fn with_stdout_redirected_the_screen_draws_on_the_terminal_and_the_file_gets_the
         serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
     assert_eq!(json, summary);
 }
+
+/// `rltui watch` on a finished run whose means overflowed (summary.json holds `null` for
+/// them) shows it DONE, not RUNNING for ever.
+#[test]
+fn watch_shows_a_run_with_overflowed_means_as_done() {
+    if common::tmux::missing() {
+        return;
+    }
+    let run = common::temp_dir("tmux_watch_null").join("run");
+    let out = Command::new(env!("CARGO_BIN_EXE_rltui"))
+        .args([
+            "--preset",
+            "frozenlake_q",
+            "--headless",
+            "--episodes",
+            "300",
+            "--set",
+            "env.kwargs.reward_schedule=[1e308,-1e308,0.0]",
+            "--out",
+            run.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let summary = std::fs::read_to_string(run.join("summary.json")).unwrap();
+    assert!(summary.contains("null"), "{summary}");
+    let s = start(
+        format!("rltui-watch-null-{}", std::process::id()),
+        &format!("watch {}", run.display()),
+    );
+    wait_for(&s, "DONE", 20);
+    tmux(&["send-keys", "-t", &s.0, "q"]);
+    wait_for(&s, "EXIT=0", 10);
+}

@@ -15,9 +15,13 @@ pub struct EvalResult {
     pub episodes: u64,
     /// Environment steps over all evaluation episodes.
     pub steps: u64,
+    #[serde(deserialize_with = "super::summary::nan_if_null")]
     pub mean_return: f64,
+    #[serde(deserialize_with = "super::summary::nan_if_null")]
     pub std_return: f64,
+    #[serde(deserialize_with = "super::summary::nan_if_null")]
     pub mean_length: f64,
+    #[serde(deserialize_with = "super::summary::nan_if_null")]
     pub success_rate: f64,
     /// Taxi: illegal pickups and drop-offs per episode.
     #[serde(skip_serializing_if = "Option::is_none")]

@@ -4,6 +4,12 @@ use serde::{Deserialize, Serialize};
 
 use super::eval::EvalResult;
 
+/// A number JSON could not hold (serde_json writes an infinite or NaN mean as `null`), read
+/// back as NaN: a summary of a run whose returns overflowed is still a summary.
+pub fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Option::<f64>::deserialize(d).map(|v| v.unwrap_or(f64::NAN))
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
     pub preset: Option<String>,
@@ -15,7 +21,9 @@ pub struct Summary {
     /// Training environment steps.
     pub steps: u64,
     /// Training wall time (evaluations and checkpoint writes excluded).
+    #[serde(deserialize_with = "nan_if_null")]
     pub wall_s: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub steps_per_s: f64,
     pub train_mean_return_last100: Option<f64>,
     /// Why training ended: `budget`, `stop_mean`, `stop_eval`, `quit`, `planned` or
@@ -38,6 +46,7 @@ pub struct Summary {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PlanningSummary {
     /// V at the start, averaged over the reset distribution.
+    #[serde(deserialize_with = "nan_if_null")]
     pub v_start: f64,
     pub iterations: u64,
     pub sweeps: u64,
