@@ -810,3 +810,115 @@ fn numbers_past_two_to_the_63_are_too_large_not_negative() {
     let config = std::fs::read_to_string(dir.join("run/config.toml")).unwrap();
     assert!(config.contains("seed = 1000"), "{config}");
 }
+
+/// rltui writes only into a new or empty folder and never through a link: a folder of the
+/// user's files, a dangling `metrics.csv` link, a sweep folder for a run and a run folder for
+/// a sweep are refused with nothing touched; a resume refuses a streamed file that is a link.
+#[test]
+fn only_new_or_empty_folders_are_written_and_never_through_a_link() {
+    use std::os::unix::fs::symlink;
+    let dir = temp_dir("guard");
+    let mine = dir.join("mine");
+    std::fs::create_dir_all(&mine).unwrap();
+    std::fs::write(mine.join("qtable.npy"), b"my own table").unwrap();
+    refused(
+        &[
+            "--preset",
+            "taxi_q",
+            "--headless",
+            "--out",
+            mine.to_str().unwrap(),
+        ],
+        &[
+            "is not empty (it holds qtable.npy)",
+            "choose another --out folder",
+        ],
+    );
+    assert_eq!(
+        std::fs::read(mine.join("qtable.npy")).unwrap(),
+        b"my own table"
+    );
+
+    let dangling = dir.join("dangling");
+    std::fs::create_dir_all(&dangling).unwrap();
+    symlink(dir.join("nowhere.csv"), dangling.join("metrics.csv")).unwrap();
+    refused(
+        &[
+            "--preset",
+            "taxi_q",
+            "--headless",
+            "--out",
+            dangling.to_str().unwrap(),
+        ],
+        &["already holds a run"],
+    );
+
+    // A run folder is not a sweep's, nor a sweep folder a run's.
+    let run = dir.join("run");
+    let out = rltui(&[
+        "--preset",
+        "taxi_q",
+        "--headless",
+        "--episodes",
+        "20",
+        "--out",
+        run.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    refused(
+        &[
+            "sweep",
+            "--preset",
+            "cartpole_epsilon",
+            "--seeds",
+            "1",
+            "--episodes",
+            "5",
+            "--headless",
+            "--out",
+            run.to_str().unwrap(),
+        ],
+        &["is not empty"],
+    );
+    let sweep = dir.join("sweep");
+    let out = rltui(&[
+        "sweep",
+        "--preset",
+        "cartpole_epsilon",
+        "--seeds",
+        "1",
+        "--episodes",
+        "5",
+        "--headless",
+        "--out",
+        sweep.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    refused(
+        &[
+            "--preset",
+            "taxi_q",
+            "--headless",
+            "--out",
+            sweep.to_str().unwrap(),
+        ],
+        &["is not empty"],
+    );
+
+    // A resume does not write through a link planted in the folder.
+    let victim = dir.join("victim.txt");
+    std::fs::write(&victim, b"precious").unwrap();
+    std::fs::remove_file(run.join("events.csv")).unwrap();
+    symlink(&victim, run.join("events.csv")).unwrap();
+    refused(
+        &[
+            "--resume",
+            run.to_str().unwrap(),
+            "--headless",
+            "--episodes",
+            "40",
+        ],
+        &["is not a plain file"],
+    );
+    assert_eq!(std::fs::read(&victim).unwrap(), b"precious");
+}

@@ -10,6 +10,6 @@ mod timestamp;
 
 pub use atomic::write_atomic;
 pub use run_dir::{
-    FileLengths, METRICS_HEADER, MetricsRow, RunDir, parse_metrics_line, read_metrics,
+    FileLengths, METRICS_HEADER, MetricsRow, RunDir, claim_empty, parse_metrics_line, read_metrics,
 };
 pub use timestamp::utc_stamp;

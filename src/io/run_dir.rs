@@ -91,12 +91,14 @@ impl RunDir {
     /// Creates the folder and its streamed files. A folder that already holds a run is
     /// refused rather than overwritten.
     pub fn create(path: &Path) -> Result<RunDir> {
-        if path.join("metrics.csv").exists() {
+        // A dangling link counts: `symlink_metadata` sees the link, `exists` would not.
+        if fs::symlink_metadata(path.join("metrics.csv")).is_ok() {
             bail!(
                 "{} already holds a run; choose another --out folder or remove that one",
                 path.display()
             );
         }
+        claim_empty(path, "--out")?;
         let existed = path.exists();
         fs::create_dir_all(path)
             .with_context(|| format!("cannot create the run folder {}", path.display()))?;
@@ -158,6 +160,16 @@ impl RunDir {
         }
         let open = |name: &str, len: u64| -> Result<BufWriter<File>> {
             let p = path.join(name);
+            // Never written through a link: it could point at any file of the user's.
+            let meta = fs::symlink_metadata(&p)
+                .with_context(|| format!("cannot reopen {}", p.display()))?;
+            if !meta.file_type().is_file() {
+                bail!(
+                    "{} is not a plain file (a link or a folder); a run folder's files are its \
+                     own, so this one cannot be resumed",
+                    p.display()
+                );
+            }
             let f = fs::OpenOptions::new()
                 .write(true)
                 .open(&p)
@@ -348,6 +360,24 @@ impl RunDir {
     pub fn write_summary(&self, json: &str) -> Result<()> {
         write_atomic(&self.path.join("summary.json"), json.as_bytes())
     }
+}
+
+/// Refuses a folder that exists and holds anything: rltui writes only into a new or empty
+/// folder, so no file of the user's is overwritten and no link inside is written through.
+pub fn claim_empty(path: &Path, flag: &str) -> Result<()> {
+    let Ok(mut entries) = fs::read_dir(path) else {
+        // Not there yet (or not a folder, which creating it will say).
+        return Ok(());
+    };
+    if let Some(Ok(first)) = entries.next() {
+        bail!(
+            "{} is not empty (it holds {}); rltui writes only into a new or empty folder: \
+             choose another {flag} folder or empty that one",
+            path.display(),
+            first.file_name().to_string_lossy()
+        );
+    }
+    Ok(())
 }
 
 /// Truncates `file` (a write-only handle on `path`) after its last newline and leaves its

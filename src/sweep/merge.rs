@@ -37,6 +37,10 @@ pub fn merge(dirs: &[&Path], out: &Path) -> Result<super::Finished> {
     if dirs.is_empty() {
         bail!("give the shard folders to merge: rltui sweep merge DIR... --out DIR");
     }
+    let manifests: Vec<Manifest> = dirs
+        .iter()
+        .map(|d| Manifest::read(d))
+        .collect::<Result<_>>()?;
     // An output inside a shard (or a shard inside the output) would be copied into itself.
     let absolute = |p: &Path| -> PathBuf {
         let p = std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
@@ -54,10 +58,6 @@ pub fn merge(dirs: &[&Path], out: &Path) -> Result<super::Finished> {
             );
         }
     }
-    let manifests: Vec<Manifest> = dirs
-        .iter()
-        .map(|d| Manifest::read(d))
-        .collect::<Result<_>>()?;
     let spec = manifests[0].sweep.clone();
     for (m, d) in manifests.iter().zip(dirs) {
         if m.sweep != spec {

@@ -81,6 +81,7 @@ pub fn prepare(manifest: &Manifest, dir: &Path) -> Result<()> {
             dir.display()
         );
     }
+    crate::io::claim_empty(dir, "--out")?;
     std::fs::create_dir_all(dir)
         .with_context(|| format!("cannot create the sweep folder {}", dir.display()))?;
     manifest.write(dir)
