@@ -934,6 +934,14 @@ pub fn apply_set(doc: &mut toml::Table, assignment: &str) -> Result<(), ConfigEr
         ));
     };
     let key = key.trim();
+    // One key a --set: what followed a line break was dropped once, silently.
+    if assignment.contains(['\n', '\r']) {
+        return err(format!(
+            "--set `{}` holds a line break; give each key its own --set, for example --set \
+             agent.alpha=0.2 --set agent.gamma=0.5",
+            assignment.escape_debug()
+        ));
+    }
     let parts: Vec<&str> = key.split('.').collect();
     if parts.iter().any(|p| p.is_empty()) {
         return err(format!(

@@ -922,3 +922,18 @@ fn only_new_or_empty_folders_are_written_and_never_through_a_link() {
     );
     assert_eq!(std::fs::read(&victim).unwrap(), b"precious");
 }
+
+/// A --set holding a line break is refused (what followed it was dropped, silently).
+#[test]
+fn a_set_with_a_line_break_is_refused() {
+    refused(
+        &[
+            "--preset",
+            "taxi_q",
+            "--headless",
+            "--set",
+            "agent.alpha=0.2\nagent.gamma=0.5",
+        ],
+        &["holds a line break", "give each key its own --set"],
+    );
+}

@@ -20,7 +20,10 @@ const SIZES: [(u16, u16); 4] = [(80, 24), (120, 40), (200, 60), (250, 80)];
 /// asking for a table and a replay early and changing alpha; with the screens drawn at
 /// `SIZES` halfway through.
 fn app_after(preset: &str, sets: &[&str]) -> (App, Vec<String>) {
-    let dir = common::temp_dir(&format!("render_{preset}")).join("run");
+    // A folder of its own per call: tests running at once may draw the same preset.
+    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let dir = common::temp_dir(&format!("render_{preset}_{n}")).join("run");
     let overrides = Overrides {
         sets: sets.iter().map(|s| s.to_string()).collect(),
         ..Default::default()
