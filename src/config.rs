@@ -512,6 +512,8 @@ enum Ty {
     Changes,
     /// `"max"`, a positive number, or `"<n>steps"`.
     Pace,
+    /// One number for every dimension, or a list of one per dimension.
+    Floats,
     Choice(&'static [&'static str]),
 }
 
@@ -539,9 +541,9 @@ const SCHEMA: &[(&str, Ty)] = &[
     ("discretize.mode", Ty::Choice(&["bins", "edges", "round"])),
     ("discretize.bins", Ty::Counts),
     ("discretize.edges", Ty::Counts),
-    ("discretize.low", Ty::FloatList),
-    ("discretize.high", Ty::FloatList),
-    ("discretize.step", Ty::FloatList),
+    ("discretize.low", Ty::Floats),
+    ("discretize.high", Ty::Floats),
+    ("discretize.step", Ty::Floats),
     ("agent.kind", Ty::Choice(AGENT_KINDS)),
     ("agent.alpha", Ty::Schedule),
     ("agent.gamma", Ty::Float),
@@ -730,6 +732,26 @@ fn check_leaf(path: &str, ty: Ty, v: &mut Value) -> Result<(), ConfigError> {
                 }
             }
             other => return wrong("a list of numbers such as [-1.2, 0.6]", other),
+        },
+        Ty::Floats => match v {
+            Value::Integer(i) => *v = Value::Array(vec![Value::Float(*i as f64)]),
+            Value::Float(f) => *v = Value::Array(vec![Value::Float(*f)]),
+            Value::Array(items) => {
+                for item in items.iter_mut() {
+                    match item {
+                        Value::Integer(i) => *item = Value::Float(*i as f64),
+                        Value::Float(_) => {}
+                        other => return wrong("a list of numbers", &other.clone()),
+                    }
+                }
+            }
+            other => {
+                return wrong(
+                    "a number for every dimension or a list of one per dimension, such as \
+                     [0.1, 0.01]",
+                    other,
+                );
+            }
         },
         Ty::Counts => match v {
             Value::Integer(_) => {}
@@ -1157,6 +1179,8 @@ impl RunConfig {
         };
         let bounds = |given: &Option<Vec<f64>>, space: &[f32], name: &str| {
             let v: Vec<f64> = match given {
+                // One value stands for every dimension.
+                Some(v) if v.len() == 1 => vec![v[0]; dims],
                 Some(v) => v.clone(),
                 None => space.iter().map(|x| *x as f64).collect(),
             };
@@ -1211,6 +1235,11 @@ impl RunConfig {
                     return err(
                         "`discretize.step` is missing for mode \"round\": give one step per dimension, such as step = [0.1, 0.01]",
                     );
+                };
+                let step = if step.len() == 1 {
+                    &vec![step[0]; dims]
+                } else {
+                    step
                 };
                 if step.len() != dims {
                     return err(format!(

@@ -937,3 +937,37 @@ fn a_set_with_a_line_break_is_refused() {
         &["holds a line break", "give each key its own --set"],
     );
 }
+
+/// `discretize.step` (and `low`, `high`) take one value for every dimension, as the README
+/// says; a value that is no number is refused with an example that is a valid step.
+#[test]
+fn one_discretize_step_stands_for_every_dimension() {
+    let dir = temp_dir("one_step");
+    let out = rltui(&[
+        "--preset",
+        "mountaincar_q_round",
+        "--headless",
+        "--episodes",
+        "10",
+        "--set",
+        "discretize.step=0.1",
+        "--out",
+        dir.join("run").to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let config = std::fs::read_to_string(dir.join("run/config.toml")).unwrap();
+    assert!(config.contains("step = [0.1]"), "{config}");
+    refused(
+        &[
+            "--preset",
+            "mountaincar_q_round",
+            "--headless",
+            "--set",
+            "discretize.step=\"x\"",
+        ],
+        &[
+            "a number for every dimension or a list of one per dimension",
+            "[0.1, 0.01]",
+        ],
+    );
+}
