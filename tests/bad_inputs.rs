@@ -54,8 +54,8 @@ fn wrong_types_name_the_key() {
         &["`train.episodes` must be a whole number"],
     );
     refused(
-        &with(&["--set", "discretize.low=3"]),
-        &["`discretize.low` must be a list of numbers"],
+        &with(&["--set", "discretize.low=true"]),
+        &["`discretize.low` must be a number for every dimension or a list"],
     );
 }
 

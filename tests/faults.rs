@@ -214,6 +214,18 @@ fn sighup_in_the_screen_gives_the_terminal_back_and_closes_the_run() {
     signal_in_the_screen("-HUP", 129, "SIGHUP");
 }
 
+/// Kills the process `self.0` when dropped: whatever fails in a test, an endless run it
+/// started does not outlive it.
+struct Reap(u32);
+
+impl Drop for Reap {
+    fn drop(&mut self) {
+        let _ = std::process::Command::new("kill")
+            .args(["-KILL", &self.0.to_string()])
+            .output();
+    }
+}
+
 /// A headless run stopped by `signal` closes cleanly and exits with `code`.
 fn signal_to_a_headless_run(signal: &str, code: i32, name: &str) {
     let run = temp_dir(&format!("fault-{name}-headless")).join("run");
@@ -230,14 +242,6 @@ fn signal_to_a_headless_run(signal: &str, code: i32, name: &str) {
         .spawn()
         .unwrap();
     // Whatever fails below, the endless run does not outlive the test.
-    struct Reap(u32);
-    impl Drop for Reap {
-        fn drop(&mut self) {
-            let _ = std::process::Command::new("kill")
-                .args(["-KILL", &self.0.to_string()])
-                .output();
-        }
-    }
     let _reap = Reap(child.id());
     let started = std::time::Instant::now();
     while !run.join("metrics.csv").exists() && started.elapsed() < Duration::from_secs(20) {
@@ -711,14 +715,6 @@ fn sigterm_stops_a_long_final_evaluation_and_leaves_the_folder_whole() {
             .stderr(std::process::Stdio::piped())
             .spawn()
             .unwrap();
-        struct Reap(u32);
-        impl Drop for Reap {
-            fn drop(&mut self) {
-                let _ = std::process::Command::new("kill")
-                    .args(["-KILL", &self.0.to_string()])
-                    .output();
-            }
-        }
         let _reap = Reap(child.id());
         // Training (one episode) is over once the checkpoint is there: the test is running.
         let started = std::time::Instant::now();
