@@ -733,26 +733,20 @@ fn check_leaf(path: &str, ty: Ty, v: &mut Value) -> Result<(), ConfigError> {
             }
             other => return wrong("a list of numbers such as [-1.2, 0.6]", other),
         },
-        Ty::Floats => match v {
-            Value::Integer(i) => *v = Value::Array(vec![Value::Float(*i as f64)]),
-            Value::Float(f) => *v = Value::Array(vec![Value::Float(*f)]),
-            Value::Array(items) => {
-                for item in items.iter_mut() {
-                    match item {
-                        Value::Integer(i) => *item = Value::Float(*i as f64),
-                        Value::Float(_) => {}
-                        other => return wrong("a list of numbers", &other.clone()),
-                    }
-                }
+        // One number stands for every dimension: a list of one, checked as a list.
+        Ty::Floats => {
+            if v.is_integer() || v.is_float() {
+                *v = Value::Array(vec![v.clone()]);
             }
-            other => {
+            if !v.is_array() {
                 return wrong(
                     "a number for every dimension or a list of one per dimension, such as \
                      [0.1, 0.01]",
-                    other,
+                    v,
                 );
             }
-        },
+            return check_leaf(path, Ty::FloatList, v);
+        }
         Ty::Counts => match v {
             Value::Integer(_) => {}
             Value::Array(items) if items.iter().all(Value::is_integer) => {}

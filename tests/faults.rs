@@ -785,18 +785,7 @@ fn q_on_the_screen_stops_a_long_final_evaluation() {
 fn a_plot_of_returns_near_the_largest_float_finishes() {
     let dir = temp_dir("fault-plot-huge");
     let run = dir.join("run");
-    let out = rltui(&[
-        "--preset",
-        "frozenlake_q",
-        "--headless",
-        "--episodes",
-        "300",
-        "--set",
-        "env.kwargs.reward_schedule=[1e308,-1e308,0.0]",
-        "--out",
-        run.to_str().unwrap(),
-    ]);
-    assert!(out.status.success(), "{}", stderr(&out));
+    common::overflowing_run(&run);
     let svg = dir.join("huge.svg");
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_rltui"))
         .args(["plot", run.to_str().unwrap(), "-o", svg.to_str().unwrap()])

@@ -247,21 +247,7 @@ fn watch_shows_a_run_with_overflowed_means_as_done() {
         return;
     }
     let run = common::temp_dir("tmux_watch_null").join("run");
-    let out = Command::new(env!("CARGO_BIN_EXE_rltui"))
-        .args([
-            "--preset",
-            "frozenlake_q",
-            "--headless",
-            "--episodes",
-            "300",
-            "--set",
-            "env.kwargs.reward_schedule=[1e308,-1e308,0.0]",
-            "--out",
-            run.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    assert!(out.status.success());
+    common::overflowing_run(&run);
     let summary = std::fs::read_to_string(run.join("summary.json")).unwrap();
     assert!(summary.contains("null"), "{summary}");
     let s = start(

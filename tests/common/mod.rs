@@ -3,7 +3,7 @@
 
 pub mod tmux;
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 pub fn rltui(args: &[&str]) -> Output {
@@ -133,4 +133,22 @@ pub fn printed_range(text: &str) -> (f64, f64) {
     let inside = &title[title.find('[').unwrap() + 1..title.find(']').unwrap()];
     let (a, b) = inside.split_once(", ").unwrap();
     (a.trim().parse().unwrap(), b.trim().parse().unwrap())
+}
+
+/// A finished headless FrozenLake run whose returns reach ±1e308 (its means overflow), in
+/// `run`.
+#[allow(dead_code)]
+pub fn overflowing_run(run: &Path) {
+    let out = rltui(&[
+        "--preset",
+        "frozenlake_q",
+        "--headless",
+        "--episodes",
+        "300",
+        "--set",
+        "env.kwargs.reward_schedule=[1e308,-1e308,0.0]",
+        "--out",
+        run.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
 }

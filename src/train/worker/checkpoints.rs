@@ -170,13 +170,11 @@ impl Trainer {
         self.next_eval = ckp.next_eval;
         self.next_change = ckp.next_change;
         self.last_success = ckp.last_success;
-        self.train_time = Duration::from_secs_f64(ckp.train_s.max(0.0));
+        self.train_clock.set(ckp.train_s);
         let now = Instant::now();
         self.started = now
             .checked_sub(Duration::from_secs_f64(ckp.wall_s.max(0.0)))
             .unwrap_or(now);
-        self.segment = now;
-        self.clock_running = true;
         self.running.set(ckp.train_s);
         let mut ep = Episode::default();
         if let Some(e) = ckp.episode {

@@ -51,7 +51,7 @@ impl Trainer {
         let eval =
             (self.config.eval.episodes > 0).then(|| self.evaluate_now(self.config.eval.episodes));
         let eval_wall_s = eval.as_ref().map(|_| eval_clock.elapsed().as_secs_f64());
-        let secs = self.train_time.as_secs_f64();
+        let secs = self.train_seconds();
         let summary = Summary {
             preset: self.config.preset.clone(),
             env: self.spec.id.clone(),

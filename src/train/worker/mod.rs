@@ -276,11 +276,9 @@ struct Trainer {
     /// A progress event that did not fit in the channel, merged until it does.
     unsent: Option<Progress>,
     started: Instant,
-    train_time: Duration,
-    segment: Instant,
-    /// Whether the training clock runs (not during waits, evaluations, checkpoints, or after
-    /// the run ended).
-    clock_running: bool,
+    /// Time spent training: held during waits, pauses, evaluations, checkpoints and after
+    /// the run ended.
+    train_clock: Stopwatch,
     /// Wall time less pauses and the time after the run ended: the screen's elapsed clock.
     running: Stopwatch,
     pacer: Pacer,
@@ -395,9 +393,7 @@ impl Trainer {
             events,
             unsent: None,
             started: now,
-            train_time: Duration::ZERO,
-            segment: now,
-            clock_running: true,
+            train_clock: Stopwatch::started(),
             running: Stopwatch::started(),
             pacer: Pacer::new(Pace::Max),
             stop: StopFlag::never(),

@@ -26,26 +26,15 @@ impl Trainer {
     }
 
     pub(super) fn pause_clock(&mut self) {
-        if self.clock_running {
-            self.train_time += self.segment.elapsed();
-        }
-        self.clock_running = false;
+        self.train_clock.hold();
     }
 
     pub(super) fn resume_clock(&mut self) {
-        if !self.clock_running {
-            self.segment = Instant::now();
-            self.clock_running = true;
-        }
+        self.train_clock.start();
     }
 
     pub(super) fn train_seconds(&self) -> f64 {
-        let open = if self.clock_running {
-            self.segment.elapsed()
-        } else {
-            Duration::ZERO
-        };
-        (self.train_time + open).as_secs_f64()
+        self.train_clock.seconds()
     }
 
     pub(super) fn progress(&self, chunk: Chunk) -> Progress {
