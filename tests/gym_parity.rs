@@ -1,7 +1,7 @@
 //! Replays every Gymnasium fixture bit for bit: trajectories (`*.traj.jsonl`) step by step and
 //! transition tables (`*.P.json`) entry by entry. The folder is `$RLTUI_FIXTURES`, by default
-//! `../shared/fixtures`, searched recursively. A fixture for an env id or kwargs rltui does not
-//! know is a failure, never a skip.
+//! `tests/fixtures/gym` (recorded from the real Gymnasium 1.4.0), searched recursively. A
+//! fixture for an env id or kwargs rltui does not know is a failure, never a skip.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -21,7 +21,7 @@ struct Counts {
 fn fixtures_dir() -> PathBuf {
     std::env::var_os("RLTUI_FIXTURES")
         .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures"))
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/gym"))
 }
 
 fn collect(dir: &Path, out: &mut Vec<PathBuf>) {
