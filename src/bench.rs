@@ -414,9 +414,10 @@ pub fn bench_sweep(name: &str, jobs: usize, repeats: usize) -> anyhow::Result<Sw
         for r in 0..repeats {
             for (slot, j) in [1, jobs].into_iter().enumerate() {
                 let dir = base.join(format!("{r}-{j}"));
-                crate::sweep::prepare(&manifest, &dir)?;
+                let _lock = crate::sweep::prepare(&manifest, &dir)?;
                 let started = Instant::now();
-                let f = crate::sweep::run_sweep(&manifest, &dir, j, &|_, _| {})?;
+                let stop = crate::sweep::SweepStop::default();
+                let f = crate::sweep::run_sweep(&manifest, &dir, j, &|_, _| {}, &stop)?;
                 times[slot].push(started.elapsed().as_secs_f64());
                 runs = f.rows.len();
                 let _ = std::fs::remove_dir_all(&dir);

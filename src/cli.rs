@@ -86,6 +86,9 @@ pub struct SweepArgs {
     /// The sweep folder (default runs/<sweep>-<timestamp>)
     #[arg(long, value_name = "DIR")]
     pub out: Option<std::path::PathBuf>,
+    /// Finish the interrupted sweep in DIR: finished runs are kept, a stopped one resumes
+    #[arg(long, value_name = "DIR")]
+    pub resume: Option<std::path::PathBuf>,
     /// Print the summary table to stdout as one JSON object
     #[arg(long)]
     pub json: bool,

@@ -1108,7 +1108,7 @@ fn doc_set(doc: &mut toml::Table, section: &str, key: &str, value: Value) {
 
 // ---------------------------------------------------------------------------------- checks
 
-fn check_schedule_range(
+pub(crate) fn check_schedule_range(
     key: &str,
     spec: &ScheduleSpec,
     ok: impl Fn(f64) -> bool,

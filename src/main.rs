@@ -211,6 +211,9 @@ fn run_train_bench(args: BenchArgs) -> Result<()> {
 
 fn run_resume(args: &TrainArgs, dir: &std::path::Path) -> Result<()> {
     use rltui::train::{Budget, checkpoint::Checkpoint};
+    // The folder's owner first: a checkpoint read before another resume took it would be
+    // out of date by the time this one wrote.
+    let lock = rltui::io::FolderLock::existing(dir)?;
     let ckp = Checkpoint::load(dir)?;
     let done = ckp.episodes;
     let budget = match (args.episodes, ckp.budget) {
@@ -243,7 +246,7 @@ fn run_resume(args: &TrainArgs, dir: &std::path::Path) -> Result<()> {
     if !args.headless {
         tui::terminal::check()?;
     }
-    let run = RunDir::resume(dir, &ckp.files)?;
+    let run = RunDir::resume(dir, &ckp.files, lock)?;
     let summary = if args.headless {
         headless::follow(armed(train::spawn_resumed(ckp, run, budget, None)?)?)?
     } else {
@@ -342,6 +345,9 @@ fn run_sweep(args: SweepArgs) -> Result<()> {
     if let Some(SweepCommand::Merge(m)) = args.command {
         return run_merge(m);
     }
+    if let Some(dir) = &args.resume {
+        return resume_sweep(&args, dir);
+    }
     let mut spec = match (&args.run.preset, &args.run.config) {
         (Some(name), None) => match sweep::from_preset(name) {
             Some(spec) => spec?,
@@ -409,33 +415,79 @@ fn run_sweep(args: SweepArgs) -> Result<()> {
         sweep: spec.clone(),
         shard,
     };
-    let jobs = args.jobs.map_or_else(
-        || std::thread::available_parallelism().map_or(1, |n| n.get()),
-        |j| j as usize,
-    );
-    let total = manifest.runs().len();
-    if total == 0 {
+    if manifest.runs().is_empty() {
         anyhow::bail!(
             "shard {} has no runs: the grid has only {} (use fewer shards)",
             args.shard.as_deref().unwrap_or_default(),
             spec.run_count()
         );
     }
-    sweep::prepare(&manifest, &dir)?;
+    let lock = sweep::prepare(&manifest, &dir)?;
+    sweep_in(&args, &manifest, &dir, lock)
+}
+
+/// `rltui sweep --resume DIR`: the sweep DIR holds, finished.
+fn resume_sweep(args: &SweepArgs, dir: &std::path::Path) -> Result<()> {
+    let given = args.run.preset.is_some()
+        || args.run.config.is_some()
+        || !args.run.sets.is_empty()
+        || !args.vary.is_empty()
+        || args.seeds.is_some()
+        || args.seed.is_some()
+        || args.episodes.is_some()
+        || args.shard.is_some()
+        || args.out.is_some();
+    if given {
+        anyhow::bail!(
+            "--resume takes the sweep as its folder holds it; give only --resume DIR (with \
+             --jobs, --json or --headless)"
+        );
+    }
+    let (manifest, lock) = sweep::reopen(dir)?;
+    sweep_in(args, &manifest, dir, lock)
+}
+
+/// Runs (or finishes) the sweep of `manifest` in `dir`, which `_lock` holds; a signal closes
+/// every run in progress and leaves the sweep to be finished.
+fn sweep_in(
+    args: &SweepArgs,
+    manifest: &Manifest,
+    dir: &std::path::Path,
+    _lock: rltui::io::FolderLock,
+) -> Result<()> {
+    let spec = &manifest.sweep;
+    let jobs = args.jobs.map_or_else(
+        || std::thread::available_parallelism().map_or(1, |n| n.get()),
+        |j| j as usize,
+    );
+    let total = manifest.runs().len();
+    let stop = sweep::SweepStop::default();
+    let on_signal = stop.clone();
+    rltui::signals::arm_with(move || on_signal.stop())?;
     say!(
         "rltui: sweep {} · {total} runs on {jobs} threads → {}",
         spec.name,
         dir.display()
     );
     let finished = if args.headless || !std::io::stdout().is_terminal() {
-        let progress = sweep::report::Progress::new(&spec, total);
-        sweep::run_sweep(&manifest, &dir, jobs, &|row, n| progress.done(row, n))?
+        let progress = sweep::report::Progress::new(spec, total);
+        sweep::run_sweep(manifest, dir, jobs, &|row, n| progress.done(row, n), &stop)
     } else {
-        sweep_on_screen(&manifest, &dir, jobs)?
+        sweep_on_screen(manifest, dir, jobs, &stop)
+    };
+    let finished = match (finished, rltui::signals::received()) {
+        (Err(e), Some(sig)) if e.downcast_ref::<sweep::Stopped>().is_some() => {
+            return Err(rltui::signals::Interrupted {
+                code: (128 + sig).clamp(0, 255) as u8,
+                message: format!("stopped by {}; {e}", rltui::signals::name(sig)),
+            }
+            .into());
+        }
+        (result, _) => result?,
     };
     say!("{}", sweep::report::describe(&finished));
     if args.json {
-        out!("{}", sweep::report::json(&finished, &spec))?;
+        out!("{}", sweep::report::json(&finished, spec))?;
     }
     Ok(())
 }
@@ -457,19 +509,27 @@ fn sweep_on_screen(
     manifest: &Manifest,
     dir: &std::path::Path,
     jobs: usize,
+    stop: &sweep::SweepStop,
 ) -> Result<sweep::Finished> {
     let (tx, rx) = crossbeam_channel::unbounded();
     let (m, d) = (manifest.clone(), dir.to_path_buf());
     let total = manifest.runs().len();
     let left = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     let left_in_thread = left.clone();
+    let stop = stop.clone();
     let sweeper = std::thread::spawn(move || {
         let progress = sweep::report::Progress::new(&m.sweep, total);
-        let result = sweep::run_sweep(&m, &d, jobs, &|row, n| {
-            if left_in_thread.load(std::sync::atomic::Ordering::Relaxed) {
-                progress.done(row, n);
-            }
-        });
+        let result = sweep::run_sweep(
+            &m,
+            &d,
+            jobs,
+            &|row, n| {
+                if left_in_thread.load(std::sync::atomic::Ordering::Relaxed) {
+                    progress.done(row, n);
+                }
+            },
+            &stop,
+        );
         let _ = tx.send(match &result {
             Ok(f) => format!(
                 "finished: {} runs in {:.1} s · q leaves",

@@ -19,6 +19,12 @@ static SCREEN: AtomicBool = AtomicBool::new(false);
 
 /// Starts listening for the run `quitter` stops.
 pub fn arm(quitter: Quitter) -> Result<()> {
+    arm_with(move || quitter.quit())
+}
+
+/// Starts listening, with `stop` run on the first signal (a sweep stops every run it has
+/// going, and starts no more).
+pub fn arm_with(stop: impl Fn() + Send + 'static) -> Result<()> {
     let mut signals = signal_hook::iterator::Signals::new([SIGTERM, SIGHUP, SIGINT])
         .context("cannot listen for signals")?;
     std::thread::Builder::new()
@@ -39,7 +45,7 @@ pub fn arm(quitter: Quitter) -> Result<()> {
                 }
                 // The flag too: an evaluation in progress notices it within a fraction of
                 // a second, where the Quit waits for the next look at the commands.
-                quitter.quit();
+                stop();
             }
         })
         .context("cannot start the signal thread")?;

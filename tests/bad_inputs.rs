@@ -971,3 +971,141 @@ fn one_discretize_step_stands_for_every_dimension() {
         ],
     );
 }
+
+/// A checkpoint edited so that its parts disagree is refused as strictly as a config or a
+/// table: a key written twice, a generator that cannot have been seeded, values outside
+/// their ranges, counters that contradict each other or the rows on disk. Nothing in the
+/// folder changes.
+#[test]
+fn a_checkpoint_edited_to_disagree_with_itself_is_refused() {
+    let dir = temp_dir("bad-resume-edited").join("run");
+    let first = rltui(&[
+        "--headless",
+        "--preset",
+        "frozenlake_q",
+        "--episodes",
+        "300",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(first.status.success(), "{}", stderr(&first));
+    let path = dir.join("checkpoint.json");
+    let good = std::fs::read_to_string(&path).unwrap();
+    let value: serde_json::Value = serde_json::from_str(&good).unwrap();
+    let edit = |f: &dyn Fn(&mut serde_json::Value)| {
+        let mut v = value.clone();
+        f(&mut v);
+        serde_json::to_string(&v).unwrap()
+    };
+    let metrics = std::fs::read(dir.join("metrics.csv")).unwrap();
+    let cases: Vec<(String, &str)> = vec![
+        (
+            // The last `episodes` is what serde_json would believe.
+            good.trim_end().strip_suffix('}').unwrap().to_string() + ",\"episodes\":6}",
+            "`episodes` is written twice",
+        ),
+        (
+            edit(&|v| v["rng"]["s"] = serde_json::json!([0, 0, 0, 0])),
+            "`rng` state is all zeros",
+        ),
+        (
+            edit(&|v| v["env_rng"]["s"] = serde_json::json!([0, 0, 0, 0])),
+            "`env_rng` state",
+        ),
+        (
+            edit(&|v| v["epsilon"]["current"] = 5.into()),
+            "`epsilon.current` is 5",
+        ),
+        (
+            edit(&|v| v["epsilon"]["spec"]["start"] = 3.into()),
+            "`epsilon.start` is 3",
+        ),
+        (
+            edit(&|v| v["alpha"]["spec"]["value"] = 0.into()),
+            "`alpha` is 0",
+        ),
+        (edit(&|v| v["agent"]["gamma"] = 7.into()), "`gamma` is 7"),
+        (edit(&|v| v["steps"] = 1.into()), "`steps` (1) is fewer"),
+        (
+            edit(&|v| v["row_chunk"]["episodes"] = 301.into()),
+            "more than the 300 trained",
+        ),
+        (
+            edit(&|v| v["episodes"] = 250.into()),
+            "last row is episode 300",
+        ),
+    ];
+    for (bad, needle) in cases {
+        std::fs::write(&path, &bad).unwrap();
+        let out = rltui(&[
+            "--resume",
+            dir.to_str().unwrap(),
+            "--headless",
+            "--episodes",
+            "600",
+        ]);
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(2), "{needle}: {err}");
+        assert!(err.contains(needle), "{needle}: {err}");
+        assert!(err.contains("not a valid checkpoint"), "{err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+        assert_eq!(
+            std::fs::read(dir.join("metrics.csv")).unwrap(),
+            metrics,
+            "{needle}"
+        );
+    }
+    // The file as it was resumes.
+    std::fs::write(&path, &good).unwrap();
+    let out = rltui(&[
+        "--resume",
+        dir.to_str().unwrap(),
+        "--headless",
+        "--episodes",
+        "600",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+}
+
+/// A resume goes on with the run's own settings and writes them back to `config.toml`, so an
+/// edit made there since would be undone without a word: it is refused, naming the key.
+#[test]
+fn a_resume_refuses_a_config_toml_edited_since_the_checkpoint() {
+    let dir = temp_dir("bad-resume-config").join("run");
+    let d = dir.to_str().unwrap();
+    let first = rltui(&[
+        "--headless",
+        "--preset",
+        "frozenlake_q",
+        "--episodes",
+        "300",
+        "--out",
+        d,
+    ]);
+    assert!(first.status.success(), "{}", stderr(&first));
+    let path = dir.join("config.toml");
+    let good = std::fs::read_to_string(&path).unwrap();
+    assert!(good.contains("gamma = 0.99"), "{good}");
+    std::fs::write(&path, good.replace("gamma = 0.99", "gamma = 0.5")).unwrap();
+    let metrics = std::fs::read(dir.join("metrics.csv")).unwrap();
+    let out = rltui(&["--resume", d, "--headless", "--episodes", "600"]);
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(
+        err.contains("was edited after the checkpoint (agent.gamma)"),
+        "{err}"
+    );
+    assert!(err.contains("--config"), "{err}");
+    assert_eq!(std::fs::read(dir.join("metrics.csv")).unwrap(), metrics);
+    assert!(
+        std::fs::read_to_string(&path)
+            .unwrap()
+            .contains("gamma = 0.5"),
+        "the edit stays"
+    );
+    // A comment or a reformatting is no edit.
+    std::fs::write(&path, format!("# my notes\n{good}")).unwrap();
+    let out = rltui(&["--resume", d, "--headless", "--episodes", "600"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+}

@@ -6,7 +6,7 @@ mod common;
 use std::path::Path;
 use std::time::Duration;
 
-use common::{rltui, stderr, temp_dir};
+use common::{assert_whole, rltui, stderr, temp_dir};
 
 /// `rltui --resume run --headless --episodes N` succeeds: the run goes on from what was left.
 fn resumes(run: &Path, episodes: impl std::fmt::Display) {
@@ -389,34 +389,6 @@ impl Drop for SmallDisk {
     }
 }
 
-/// No temporary file of an atomic write is left, and every streamed file ends on a whole
-/// line with as many fields as its header.
-fn assert_whole(run: &Path) {
-    for e in std::fs::read_dir(run).unwrap() {
-        let name = e.unwrap().file_name().to_string_lossy().to_string();
-        assert!(!name.contains(".tmp-"), "a temporary file is left: {name}");
-    }
-    for file in ["metrics.csv", "events.csv", "eval.csv"] {
-        let Ok(text) = std::fs::read_to_string(run.join(file)) else {
-            continue;
-        };
-        assert!(
-            text.is_empty() || text.ends_with('\n'),
-            "{file} ends mid-line"
-        );
-        let mut lines = text.lines();
-        if let Some(header) = lines.next() {
-            let fields = header.split(',').count();
-            for l in lines.filter(|l| !l.contains('"')) {
-                assert_eq!(l.split(',').count(), fields, "{file}: torn row {l:?}");
-            }
-        }
-    }
-    if let Ok(text) = std::fs::read_to_string(run.join("checkpoint.json")) {
-        serde_json::from_str::<serde_json::Value>(&text).expect("a whole checkpoint");
-    }
-}
-
 #[test]
 fn a_full_disk_at_the_start_is_one_line_and_nothing_half_written() {
     let Some(disk) = SmallDisk::mount("fault-disk-start", 64) else {
@@ -544,7 +516,7 @@ fn a_folder_that_cannot_be_made_is_one_line() {
             "--out",
             run.to_str().unwrap(),
         ],
-        &["cannot create the run folder"],
+        &["cannot create the folder"],
     );
 }
 

@@ -221,8 +221,9 @@ fn a_resumed_screen_run_draws_its_curve_from_episode_one() {
     for _ in rltui::train::polled(&h.events) {}
     h.thread.join().unwrap().unwrap();
 
+    let lock = rltui::io::FolderLock::existing(&dir).unwrap();
     let ckp = Checkpoint::load(&dir).unwrap();
-    let run = RunDir::resume(&dir, &ckp.files).unwrap();
+    let run = RunDir::resume(&dir, &ckp.files, lock).unwrap();
     let h = spawn_resumed(ckp, run, Some(Budget::Episodes(5000)), Some(Pace::Max)).unwrap();
     let mut curve = History::new(CURVE_POINTS, 1);
     loop {

@@ -3,13 +3,17 @@
 
 mod atomic;
 mod float_cells;
+mod lock;
 pub mod npy;
 mod run_dir;
+mod strict_json;
 pub mod table_file;
 mod timestamp;
 
 pub use atomic::write_atomic;
+pub use lock::{FolderLock, LOCK_FILE};
 pub use run_dir::{
     FileLengths, METRICS_HEADER, MetricsRow, RunDir, claim_empty, parse_metrics_line, read_metrics,
 };
+pub use strict_json::check_no_duplicate_keys;
 pub use timestamp::utc_stamp;

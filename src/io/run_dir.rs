@@ -55,6 +55,8 @@ pub struct FileLengths {
 
 pub struct RunDir {
     path: PathBuf,
+    /// Held for as long as the run writes here: a second process is refused, not mixed in.
+    _lock: super::FolderLock,
     /// A metrics line being built, kept to reuse its allocation.
     line: String,
     cells: super::float_cells::FloatCells,
@@ -91,33 +93,37 @@ impl RunDir {
     /// Creates the folder and its streamed files. A folder that already holds a run is
     /// refused rather than overwritten.
     pub fn create(path: &Path) -> Result<RunDir> {
+        let lock = super::FolderLock::take(path)?;
         // A dangling link counts: `symlink_metadata` sees the link, `exists` would not.
-        if fs::symlink_metadata(path.join("metrics.csv")).is_ok() {
-            bail!(
+        let claimed = if fs::symlink_metadata(path.join("metrics.csv")).is_ok() {
+            Err(anyhow::anyhow!(
                 "{} already holds a run; choose another --out folder or remove that one",
                 path.display()
-            );
+            ))
+        } else {
+            claim_empty(path, "--out")
+        };
+        if let Err(e) = claimed {
+            lock.abandon();
+            return Err(e);
         }
-        claim_empty(path, "--out")?;
-        let existed = path.exists();
-        fs::create_dir_all(path)
-            .with_context(|| format!("cannot create the run folder {}", path.display()))?;
-        let opened = Self::open_streams(path);
-        if opened.is_err() {
-            // Nothing half made is left: the files this call created go, and the folder too
-            // if it made it.
-            for name in ["metrics.csv", "events.csv", "eval.csv"] {
-                let _ = fs::remove_file(path.join(name));
+        let (metrics, events, eval) = match Self::open_streams(path) {
+            Ok(files) => files,
+            Err(e) => {
+                // Nothing half made is left: the folder was empty, so the files there are
+                // this call's; the folder goes too if this call made it.
+                for name in ["metrics.csv", "events.csv", "eval.csv"] {
+                    let _ = fs::remove_file(path.join(name));
+                }
+                lock.abandon();
+                return Err(e);
             }
-            if !existed {
-                let _ = fs::remove_dir(path);
-            }
-        }
-        let (metrics, events, eval) = opened?;
+        };
         Ok(RunDir {
             metrics,
             events,
             eval,
+            _lock: lock,
             path: path.to_path_buf(),
             line: String::new(),
             cells: Default::default(),
@@ -148,7 +154,9 @@ impl RunDir {
     /// Reopens a run folder to continue it: each streamed file is cut back to the length it
     /// had at the checkpoint (rows written after it by a run that was then stopped go) and
     /// appended to from there.
-    pub fn resume(path: &Path, lengths: &FileLengths) -> Result<RunDir> {
+    /// `lock` is the folder's, taken before its checkpoint was read: a second resume waits
+    /// for nothing, it is refused.
+    pub fn resume(path: &Path, lengths: &FileLengths, lock: super::FolderLock) -> Result<RunDir> {
         // Temporary files of writes a kill interrupted: never renamed into place, never read.
         if let Ok(entries) = fs::read_dir(path) {
             for e in entries.flatten() {
@@ -196,6 +204,7 @@ impl RunDir {
             metrics: open("metrics.csv", lengths.metrics)?,
             events: open("events.csv", lengths.events)?,
             eval: open("eval.csv", lengths.eval)?,
+            _lock: lock,
             path: path.to_path_buf(),
             line: String::new(),
             cells: Default::default(),
@@ -365,11 +374,15 @@ impl RunDir {
 /// Refuses a folder that exists and holds anything: rltui writes only into a new or empty
 /// folder, so no file of the user's is overwritten and no link inside is written through.
 pub fn claim_empty(path: &Path, flag: &str) -> Result<()> {
-    let Ok(mut entries) = fs::read_dir(path) else {
+    let Ok(entries) = fs::read_dir(path) else {
         // Not there yet (or not a folder, which creating it will say).
         return Ok(());
     };
-    if let Some(Ok(first)) = entries.next() {
+    // The lock of the process claiming it is no content.
+    let mut entries = entries
+        .flatten()
+        .filter(|e| e.file_name() != super::LOCK_FILE);
+    if let Some(first) = entries.next() {
         bail!(
             "{} is not empty (it holds {}); rltui writes only into a new or empty folder: \
              choose another {flag} folder or empty that one",

@@ -14,6 +14,9 @@ fn copy_dir(from: &Path, to: &Path) -> Result<()> {
         std::fs::read_dir(from).with_context(|| format!("cannot read {}", from.display()))?
     {
         let entry = entry?;
+        if entry.file_name() == crate::io::LOCK_FILE {
+            continue;
+        }
         let target = to.join(entry.file_name());
         if entry.file_type()?.is_dir() {
             copy_dir(&entry.path(), &target)?;
@@ -110,7 +113,7 @@ pub fn merge(dirs: &[&Path], out: &Path) -> Result<super::Finished> {
         sweep: spec.clone(),
         shard: None,
     };
-    prepare(&manifest, out)?;
+    let _lock = prepare(&manifest, out)?;
     for d in dirs {
         let runs = d.join("runs");
         if runs.is_dir() {

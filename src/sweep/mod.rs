@@ -13,12 +13,12 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 
-pub use exec::{run_all, run_one};
+pub use exec::{Outcome, SweepStop, run_all, run_one};
 pub use merge::merge;
 pub use spec::{Axis, Base, RunSpec, Shard, SweepSpec, parse_vary};
 pub use table::{PointRow, RunRow};
 
-use crate::io::write_atomic;
+use crate::io::{FolderLock, write_atomic};
 
 /// `sweep.toml`: the sweep a folder holds (all of it, or one shard).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -73,18 +73,25 @@ pub struct Finished {
     pub wall_s: f64,
 }
 
-/// Creates the sweep folder (refusing one that already holds a sweep) and writes the manifest.
-pub fn prepare(manifest: &Manifest, dir: &Path) -> Result<()> {
-    if dir.join(MANIFEST).exists() || dir.join(RUNS_CSV).exists() {
-        bail!(
-            "{} already holds a sweep; choose another --out folder or remove that one",
+/// Creates the sweep folder (refusing one that already holds anything) and writes the
+/// manifest; the lock it gives is held for as long as the sweep writes there.
+pub fn prepare(manifest: &Manifest, dir: &Path) -> Result<FolderLock> {
+    let lock = FolderLock::take(dir)?;
+    let claimed = if dir.join(MANIFEST).exists() || dir.join(RUNS_CSV).exists() {
+        Err(anyhow::anyhow!(
+            "{} already holds a sweep; choose another --out folder, remove that one, or finish \
+             it with `rltui sweep --resume {}`",
+            dir.display(),
             dir.display()
-        );
+        ))
+    } else {
+        crate::io::claim_empty(dir, "--out")
+    };
+    if let Err(e) = claimed.and_then(|()| manifest.write(dir)) {
+        lock.abandon();
+        return Err(e);
     }
-    crate::io::claim_empty(dir, "--out")?;
-    std::fs::create_dir_all(dir)
-        .with_context(|| format!("cannot create the sweep folder {}", dir.display()))?;
-    manifest.write(dir)
+    Ok(lock)
 }
 
 /// Writes `sweep.csv` and `sweep_summary.csv` for the rows of a finished sweep (or shard).
@@ -95,16 +102,46 @@ pub fn write_tables(spec: &SweepSpec, dir: &Path, rows: &[RunRow]) -> Result<Vec
     Ok(points)
 }
 
-/// Runs every run of `manifest` into `dir` on `jobs` threads and writes the tables.
+/// A sweep a stop ended before every run finished: its folder holds what it did, and
+/// `rltui sweep --resume` finishes it.
+#[derive(Debug, thiserror::Error)]
+#[error(
+    "{finished} of {total} runs finished; the sweep is saved in {dir} (finish it with `rltui sweep --resume {dir}`)"
+)]
+pub struct Stopped {
+    pub finished: usize,
+    pub total: usize,
+    pub dir: String,
+}
+
+/// Runs every run of `manifest` into `dir` on `jobs` threads and writes the tables; runs that
+/// an interrupted sweep finished already are read back, and one it stopped is resumed. A
+/// `stop` before the end gives [`Stopped`].
 pub fn run_sweep(
     manifest: &Manifest,
     dir: &Path,
     jobs: usize,
     done: &(dyn Fn(&RunRow, usize) + Sync),
+    stop: &SweepStop,
 ) -> Result<Finished> {
     let started = std::time::Instant::now();
     let runs = manifest.runs();
-    let rows = run_all(&manifest.sweep, &runs, dir, jobs, done)?;
+    let outcomes = run_all(&manifest.sweep, &runs, dir, jobs, done, stop)?;
+    let rows: Vec<RunRow> = outcomes
+        .into_iter()
+        .filter_map(|o| match o {
+            Outcome::Done(row) => Some(*row),
+            Outcome::Unfinished => None,
+        })
+        .collect();
+    if rows.len() < runs.len() {
+        return Err(Stopped {
+            finished: rows.len(),
+            total: runs.len(),
+            dir: dir.display().to_string(),
+        }
+        .into());
+    }
     let points = write_tables(&manifest.sweep, dir, &rows)?;
     Ok(Finished {
         dir: dir.to_path_buf(),
@@ -112,6 +149,20 @@ pub fn run_sweep(
         points,
         wall_s: started.elapsed().as_secs_f64(),
     })
+}
+
+/// Takes up a sweep folder to finish it: its manifest, and its lock (a second process is
+/// refused). A sweep that finished already is refused.
+pub fn reopen(dir: &Path) -> Result<(Manifest, FolderLock)> {
+    let lock = FolderLock::existing(dir)?;
+    let manifest = Manifest::read(dir)?;
+    if dir.join(RUNS_CSV).exists() {
+        bail!(
+            "{} is a finished sweep (it has {RUNS_CSV}); there is nothing to resume",
+            dir.display()
+        );
+    }
+    Ok((manifest, lock))
 }
 
 /// A sweep preset: `[sweep]` with the base `preset`, `seeds` and the `[sweep.vary]` table.

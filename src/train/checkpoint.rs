@@ -102,7 +102,86 @@ impl Checkpoint {
                 dir.display()
             )
         })?;
-        Checkpoint::decode(&bytes, &path)
+        let ckp = Checkpoint::decode(&bytes, &path)?;
+        ckp.fits_its_files(dir)
+            .map_err(|e| anyhow::anyhow!("{} is not a valid checkpoint: {e}", path.display()))?;
+        ckp.config_unedited(dir)?;
+        Ok(ckp)
+    }
+
+    /// A resume goes on with the checkpoint's settings and writes them back to
+    /// `config.toml`; an edit made to that file since would be undone without a word, so it
+    /// is refused, naming the keys that differ.
+    fn config_unedited(&self, dir: &Path) -> Result<()> {
+        let file = dir.join("config.toml");
+        let Ok(text) = std::fs::read_to_string(&file) else {
+            return Ok(());
+        };
+        let on_disk: toml::Table = toml::from_str(&text).map_err(|e| {
+            anyhow::anyhow!(
+                "{} is damaged ({}); put back the file the run wrote to resume it",
+                file.display(),
+                e.message()
+            )
+        })?;
+        let ours: toml::Table = toml::from_str(&self.config.to_toml())
+            .context("cannot read the checkpoint's config")?;
+        let mut keys = Vec::new();
+        differing(&on_disk, &ours, "", &mut keys);
+        if keys.is_empty() {
+            return Ok(());
+        }
+        let shown = keys.iter().take(3).cloned().collect::<Vec<_>>().join(", ");
+        let more = if keys.len() > 3 { ", ..." } else { "" };
+        bail!(
+            "{} was edited after the checkpoint ({shown}{more}); a resume goes on with the \
+             run's own settings and would undo that: put the file back, or start a new run \
+             with --config {}",
+            file.display(),
+            file.display()
+        )
+    }
+
+    /// The last row of `metrics.csv` the checkpoint kept must be where its counters say
+    /// training was: a checkpoint edited by hand (or taken from another run) is refused, not
+    /// continued from the wrong place.
+    fn fits_its_files(&self, dir: &Path) -> Result<()> {
+        use std::io::{Read, Seek, SeekFrom};
+        let Ok(mut file) = std::fs::File::open(dir.join("metrics.csv")) else {
+            // A missing file: the resume names it.
+            return Ok(());
+        };
+        let end = self.files.metrics;
+        if file.metadata()?.len() < end || end == 0 {
+            return Ok(());
+        }
+        let start = end.saturating_sub(64 * 1024);
+        let mut tail = vec![0u8; (end - start) as usize];
+        file.seek(SeekFrom::Start(start))?;
+        file.read_exact(&mut tail)?;
+        let tail = String::from_utf8_lossy(&tail);
+        if !tail.ends_with('\n') {
+            bail!("metrics.csv does not end a row at the {end} bytes it records");
+        }
+        let last = tail
+            .trim_end_matches('\n')
+            .rsplit('\n')
+            .next()
+            .unwrap_or_default();
+        let rowed = self.episodes - self.row_chunk.episodes;
+        match crate::io::parse_metrics_line(last) {
+            Some(row) if row.episode != rowed || row.steps > self.steps => bail!(
+                "metrics.csv's last row is episode {} after {} steps, but the checkpoint is at \
+                 episode {rowed} (and {} steps)",
+                row.episode,
+                row.steps,
+                self.steps
+            ),
+            None if rowed > 0 => bail!(
+                "metrics.csv holds no row where the checkpoint says episode {rowed} was written"
+            ),
+            _ => Ok(()),
+        }
     }
 
     /// A checkpoint from the bytes of `path`, refused unless every part fits the others and
@@ -114,6 +193,9 @@ impl Checkpoint {
                 path.display()
             )
         })?;
+        // Whole JSON (just read): only a key written twice can fail here.
+        crate::io::check_no_duplicate_keys(bytes)
+            .map_err(|e| anyhow::anyhow!("{} is not a valid checkpoint: {e}", path.display()))?;
         match value.get("format").and_then(|f| f.as_u64()) {
             Some(f) if f == FORMAT as u64 => {}
             Some(f) => bail!(
@@ -142,6 +224,33 @@ impl Checkpoint {
         Ok(ckp)
     }
 
+    /// Counters that must agree: every episode takes at least one step, and the windows and
+    /// the row being filled hold no more episodes than were trained.
+    fn counters_fit(&self) -> Result<()> {
+        let in_progress = self.episode.as_ref().map_or(0, |e| e.len);
+        if self.steps < self.episodes || self.steps < in_progress {
+            bail!(
+                "its `steps` ({}) is fewer than its episodes ({}) take",
+                self.steps,
+                self.episodes
+            );
+        }
+        let counts = [
+            ("row_chunk.episodes", self.row_chunk.episodes),
+            ("last100", self.last100.len() as u64),
+            ("stop_window", self.stop_window.len() as u64),
+        ];
+        for (name, n) in counts {
+            if n > self.episodes {
+                bail!(
+                    "its `{name}` holds {n} episodes, more than the {} trained",
+                    self.episodes
+                );
+            }
+        }
+        Ok(())
+    }
+
     /// The checks a resume relies on beyond the parts' own shapes: times it can turn into
     /// durations, windows it can push to, and an episode in progress that its environment can
     /// take up (a state it accepts, a table row and an action that exist).
@@ -153,6 +262,42 @@ impl Checkpoint {
         }
         if !self.last100.fits() || !self.stop_window.fits() {
             bail!("its rolling windows hold more than they can");
+        }
+        self.counters_fit()?;
+        for (name, rng) in [("rng", &self.rng), ("env_rng", &self.env_rng)] {
+            use rand::Rng as _;
+            let mut probe = rng.clone();
+            if (0..4).all(|_| probe.next_u64() == 0) {
+                bail!("its `{name}` state is all zeros, which no seeded generator reaches");
+            }
+        }
+        let range = |v: f64, lo_open: bool| v <= 1.0 && if lo_open { v > 0.0 } else { v >= 0.0 };
+        for (name, schedule, lo_open, shown) in [
+            ("alpha", &self.alpha, true, "(0, 1]"),
+            ("epsilon", &self.epsilon, false, "[0, 1]"),
+        ] {
+            crate::config::check_schedule_range(
+                name,
+                schedule.spec(),
+                |v| range(v, lo_open),
+                shown,
+            )
+            .map_err(|e| anyhow::anyhow!("its schedule: {e}"))?;
+            let top = schedule
+                .spec()
+                .extremes()
+                .iter()
+                .fold(0f64, |m, (_, v)| m.max(*v));
+            let now = schedule.value();
+            if !(now >= 0.0 && now <= top) {
+                bail!(
+                    "its `{name}.current` is {now}, outside what its schedule gives (0 to {top})"
+                );
+            }
+        }
+        let gamma = self.agent.gamma();
+        if !(0.0..=1.0).contains(&gamma) {
+            bail!("its agent's `gamma` is {gamma}, outside [0, 1]");
         }
         let Some(e) = &self.episode else {
             return Ok(());
@@ -176,6 +321,21 @@ impl Checkpoint {
             );
         }
         Ok(())
+    }
+}
+
+/// The dotted keys where two TOML tables differ (a key in one only counts).
+fn differing(a: &toml::Table, b: &toml::Table, prefix: &str, out: &mut Vec<String>) {
+    let keys: std::collections::BTreeSet<&String> = a.keys().chain(b.keys()).collect();
+    for k in keys {
+        let name = format!("{prefix}{k}");
+        match (a.get(k), b.get(k)) {
+            (Some(toml::Value::Table(x)), Some(toml::Value::Table(y))) => {
+                differing(x, y, &format!("{name}."), out)
+            }
+            (x, y) if x != y => out.push(name),
+            _ => {}
+        }
     }
 }
 

@@ -43,6 +43,14 @@ pub struct Summary {
     pub run_dir: String,
 }
 
+impl Summary {
+    /// Whether a stop (a quit, a signal) cut the run short, in training or in its final
+    /// evaluation: a resume has something left to do.
+    pub fn cut_short(&self) -> bool {
+        self.stopped == "quit" || self.eval.as_ref().is_some_and(|e| e.stopped)
+    }
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PlanningSummary {
     /// V at the start, averaged over the reset distribution.

@@ -152,3 +152,47 @@ pub fn overflowing_run(run: &Path) {
     ]);
     assert!(out.status.success(), "{}", stderr(&out));
 }
+
+/// No temporary file of an atomic write is left, and every streamed file ends on a whole
+/// line with as many fields as its header.
+pub fn assert_whole(run: &Path) {
+    for e in std::fs::read_dir(run).unwrap() {
+        let name = e.unwrap().file_name().to_string_lossy().to_string();
+        assert!(!name.contains(".tmp-"), "a temporary file is left: {name}");
+    }
+    for file in ["metrics.csv", "events.csv", "eval.csv"] {
+        let Ok(text) = std::fs::read_to_string(run.join(file)) else {
+            continue;
+        };
+        assert!(
+            text.is_empty() || text.ends_with('\n'),
+            "{file} ends mid-line"
+        );
+        let mut lines = text.lines();
+        if let Some(header) = lines.next() {
+            let fields = header.split(',').count();
+            for l in lines.filter(|l| !l.contains('"')) {
+                assert_eq!(l.split(',').count(), fields, "{file}: torn row {l:?}");
+            }
+        }
+    }
+    if let Ok(text) = std::fs::read_to_string(run.join("checkpoint.json")) {
+        serde_json::from_str::<serde_json::Value>(&text).expect("a whole checkpoint");
+    }
+}
+
+/// A number in `[0, 1)` that differs from call to call and test run to test run: the moment
+/// a signal is sent at.
+pub fn jitter() -> f64 {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static STATE: AtomicU64 = AtomicU64::new(0);
+    let seed = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(7, |d| d.as_nanos() as u64)
+        ^ u64::from(std::process::id());
+    let mut x = STATE.fetch_add(0x9E37_79B9_7F4A_7C15, Ordering::Relaxed) ^ seed;
+    x ^= x >> 33;
+    x = x.wrapping_mul(0xff51_afd7_ed55_8ccd);
+    x ^= x >> 33;
+    (x >> 11) as f64 / (1u64 << 53) as f64
+}
