@@ -48,6 +48,40 @@ pub struct RunConfig {
     /// The screen's settings (nothing here changes what a run learns).
     #[serde(default, skip_serializing_if = "TuiConfig::is_default")]
     pub tui: TuiConfig,
+    /// How much memory and disk a run may take (checked before it starts).
+    #[serde(default, skip_serializing_if = "LimitsConfig::is_default")]
+    pub limits: LimitsConfig,
+}
+
+/// The most a run may take, in GiB: a run estimated beyond either is refused before it
+/// starts, with the estimate. Why defaults this low: every preset takes a few MB, and a
+/// setting one digit too long (`bins = 99` on four dimensions) otherwise takes the machine.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LimitsConfig {
+    #[serde(default = "default_limit_gib")]
+    pub memory_gib: f64,
+    #[serde(default = "default_limit_gib")]
+    pub files_gib: f64,
+}
+
+fn default_limit_gib() -> f64 {
+    2.0
+}
+
+impl Default for LimitsConfig {
+    fn default() -> Self {
+        LimitsConfig {
+            memory_gib: default_limit_gib(),
+            files_gib: default_limit_gib(),
+        }
+    }
+}
+
+impl LimitsConfig {
+    fn is_default(&self) -> bool {
+        *self == LimitsConfig::default()
+    }
 }
 
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -586,6 +620,8 @@ const SCHEMA: &[(&str, Ty)] = &[
     ("output.dir", Ty::Str),
     ("output.metrics_every", Ty::Int),
     ("tui.pace", Ty::Pace),
+    ("limits.memory_gib", Ty::Float),
+    ("limits.files_gib", Ty::Float),
 ];
 
 /// The keys of a schedule table, with their types.
@@ -1094,6 +1130,9 @@ pub fn load(source: Source, overrides: &Overrides) -> Result<RunConfig, ConfigEr
     }
     config.train.changes.sort_by_key(|c| c.episode);
     config.validate()?;
+    // What the settings add up to, before anything is made of them.
+    let env = config.make_env()?;
+    crate::footprint::check(&config, env.spec())?;
     Ok(config)
 }
 
@@ -1467,6 +1506,16 @@ impl RunConfig {
                 "`agent.theta` must be a small positive number, got {}",
                 a.theta
             ));
+        }
+        for (key, v) in [
+            ("limits.memory_gib", self.limits.memory_gib),
+            ("limits.files_gib", self.limits.files_gib),
+        ] {
+            if !(v > 0.0 && v.is_finite()) {
+                return err(format!(
+                    "`{key}` is {v}; give the most the run may take in GiB, such as 8"
+                ));
+            }
         }
         if !(0.0..=1.0).contains(&self.eval.epsilon) {
             return err(format!(

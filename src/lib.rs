@@ -8,6 +8,7 @@ pub mod discretize;
 pub mod env;
 pub mod features;
 pub mod fmt;
+pub mod footprint;
 pub mod headless;
 pub mod io;
 pub mod pace;

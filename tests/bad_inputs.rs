@@ -1109,3 +1109,74 @@ fn a_resume_refuses_a_config_toml_edited_since_the_checkpoint() {
     let out = rltui(&["--resume", d, "--headless", "--episodes", "600"]);
     assert!(out.status.success(), "{}", stderr(&out));
 }
+
+/// Settings each within its bounds whose product takes the machine (a table of 96 million
+/// states, 100 million RBF features, a DQN at every maximum, a window of a billion returns)
+/// are refused before anything starts, with the estimate and the key that raises the limit.
+#[test]
+fn runs_whose_sizes_add_up_past_the_limits_are_refused_before_they_start() {
+    let gammas = format!("features.gammas=[{}]", vec!["1.0"; 1000].join(","));
+    let dir = temp_dir("bad-footprint").join("run");
+    let out = dir.to_str().unwrap();
+    for (preset, sets, part) in [
+        (
+            "cartpole_q",
+            vec!["discretize.bins=99"],
+            "the Q-table (96059601 states x 2 actions)",
+        ),
+        (
+            "mountaincar_q",
+            vec!["discretize.bins=[10000,10000]"],
+            "100000000 states x 3 actions",
+        ),
+        (
+            "acrobot_rbf_q",
+            vec![gammas.as_str(), "features.components=100000"],
+            "100000000 RBF features",
+        ),
+        (
+            "cartpole_dqn",
+            vec![
+                "dqn.hidden=[4096,4096,4096,4096,4096,4096,4096,4096]",
+                "dqn.batch=65536",
+                "dqn.replay=10000000",
+            ],
+            "the network (117497858 weights)",
+        ),
+        (
+            "taxi_q",
+            vec!["train.stop_window=10000000000", "train.episodes=1000000000"],
+            "the stop window (1000000000 returns)",
+        ),
+        (
+            "taxi_q",
+            vec!["limits.memory_gib=0.00001"],
+            "`limits.memory_gib` = 0.00001",
+        ),
+        ("taxi_q", vec!["limits.files_gib=0.00001"], "in saved files"),
+    ] {
+        let mut args = vec!["--headless", "--preset", preset, "--out", out];
+        for s in &sets {
+            args.extend(["--set", s]);
+        }
+        common::refused(
+            &args,
+            &[
+                "would take up to about",
+                part,
+                "raise the limit with --set limits.",
+            ],
+        );
+        assert!(!dir.exists(), "{preset} {sets:?}: a folder was made");
+    }
+    common::refused(
+        &[
+            "--headless",
+            "--preset",
+            "taxi_q",
+            "--set",
+            "limits.memory_gib=-1",
+        ],
+        &["`limits.memory_gib` is -1"],
+    );
+}
