@@ -734,24 +734,39 @@ fn check_leaf(path: &str, ty: Ty, v: &mut Value) -> Result<(), ConfigError> {
                 return wrong("true or false", v);
             }
         }
-        Ty::Int => match v {
-            Value::Integer(i) if *i >= 0 => {}
-            Value::Integer(i) => {
-                return err(format!("`{path}` must be zero or more, got {i}"));
-            }
-            // `1e3` is a whole number written as a float: taken as 1000 (exactly, below 2^53).
-            Value::Float(f) if f.fract() == 0.0 && (0.0..=9_007_199_254_740_992.0).contains(f) => {
-                *v = Value::Integer(*f as i64);
-            }
-            Value::Float(f) if f.is_finite() && f.fract() == 0.0 && *f > 0.0 => {
-                return err(format!(
-                    "`{path}` is {f:e}, too large to be a whole number exactly; give it as an \
+        Ty::Int => {
+            match v {
+                Value::Integer(i) if *i >= 0 => {}
+                Value::Integer(i) => {
+                    return err(format!("`{path}` must be zero or more, got {i}"));
+                }
+                // `1e3` is a whole number written as a float: taken as 1000 (exactly, below 2^53).
+                Value::Float(f)
+                    if f.fract() == 0.0 && (0.0..=9_007_199_254_740_992.0).contains(f) =>
+                {
+                    *v = Value::Integer(*f as i64);
+                }
+                Value::Float(f) if f.is_finite() && f.fract() == 0.0 && *f > 0.0 => {
+                    return err(format!(
+                        "`{path}` is {f:e}, too large to be a whole number exactly; give it as an \
                      integer below {}",
-                    i64::MAX
+                        i64::MAX
+                    ));
+                }
+                other => return wrong("a whole number", other),
+            }
+            // Time limits are counted in 32 bits (Gymnasium's are small numbers).
+            if let Some(i) = v.as_integer()
+                && path.ends_with("max_episode_steps")
+                && i > i64::from(u32::MAX)
+            {
+                return err(format!(
+                    "`{path}` is {i}, more steps than an episode can count; give a limit up \
+                     to {}, or 0 for none",
+                    u32::MAX
                 ));
             }
-            other => return wrong("a whole number", other),
-        },
+        }
         Ty::Str => {
             if !v.is_str() {
                 return wrong("a string (in quotes)", v);

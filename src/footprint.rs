@@ -81,6 +81,9 @@ pub fn estimate(config: &RunConfig, spec: &EnvSpec) -> Result<Footprint, ConfigE
             AgentKind::Dqn => dqn(&mut f, config, dims, actions),
             _ => rbf(&mut f, config, dims, actions),
         }
+        if kind == AgentKind::Reinforce {
+            reinforce_episode(&mut f, config, spec);
+        }
         return Ok(f);
     }
     let states = match config.discretizer(spec)? {
@@ -125,6 +128,31 @@ fn rbf(f: &mut Footprint, config: &RunConfig, dims: u64, actions: u64) {
         format!("the features ({features} RBF features x {actions} actions)"),
         mul(&[numbers, 8]).saturating_add(mul(&[numbers, JSON_NUMBER])),
         mul(&[numbers, 2, JSON_NUMBER]),
+    );
+}
+
+/// REINFORCE keeps every decision of an episode until its end (its features, action and
+/// reward), in memory and in a checkpoint taken mid-episode: the time limit bounds it. An
+/// episode without a limit cannot be estimated and is not counted.
+fn reinforce_episode(f: &mut Footprint, config: &RunConfig, spec: &EnvSpec) {
+    let limit = match config.env.max_episode_steps {
+        Some(0) => None,
+        Some(n) => Some(u64::from(n)),
+        None => spec.max_episode_steps.map(u64::from),
+    };
+    let Some(limit) = limit else {
+        return;
+    };
+    let hold = config
+        .reinforce
+        .as_ref()
+        .map_or(1, |r| r.hold.max(1) as u64);
+    let decisions = limit.div_ceil(hold);
+    let each = feature_count(config).saturating_add(3);
+    f.add(
+        format!("an episode's decisions (up to {decisions}, env.max_episode_steps = {limit})"),
+        mul(&[decisions, each, 8]),
+        mul(&[decisions, each, JSON_NUMBER]),
     );
 }
 

@@ -18,6 +18,8 @@ pub struct Plan {
     /// Value-update passes over all states (policy iteration: all evaluation sweeps).
     pub sweeps: u64,
     pub converged: bool,
+    /// A stop (a quit, a signal) cut it short: the plan is the last sweep's.
+    pub stopped: bool,
     pub wall_s: f64,
 }
 
@@ -46,15 +48,27 @@ fn backup(model: &TabularModel, v: &[f64], gamma: f64, s: usize, a: usize) -> f6
 }
 
 /// Synchronous value iteration: `V <- max_a backup(V)` until the largest change is below
-/// `theta`, or `max_sweeps`.
-pub fn value_iteration(model: &TabularModel, gamma: f64, theta: f64, max_sweeps: u64) -> Plan {
+/// `theta`, or `max_sweeps`, or `stop()` says so (asked once a sweep: a sweep of the largest
+/// model takes well under a millisecond, and `max_sweeps` may be hours of them).
+pub fn value_iteration(
+    model: &TabularModel,
+    gamma: f64,
+    theta: f64,
+    max_sweeps: u64,
+    stop: &dyn Fn() -> bool,
+) -> Plan {
     let start = Instant::now();
     let (ns, na) = (model.n_states(), model.n_actions());
     let mut v = vec![0.0; ns];
     let mut next = vec![0.0; ns];
     let mut sweeps = 0;
     let mut converged = false;
+    let mut stopped = false;
     while sweeps < max_sweeps {
+        if stop() {
+            stopped = true;
+            break;
+        }
         sweeps += 1;
         let mut delta = 0.0f64;
         for s in 0..ns {
@@ -79,13 +93,21 @@ pub fn value_iteration(model: &TabularModel, gamma: f64, theta: f64, max_sweeps:
         iterations: sweeps,
         sweeps,
         converged,
+        stopped,
         wall_s: start.elapsed().as_secs_f64(),
     }
 }
 
 /// Policy iteration: evaluate the policy (sweeps to `theta`), improve it greedily (ties to
-/// the lowest action), until it no longer changes or `max_iterations` improvements.
-pub fn policy_iteration(model: &TabularModel, gamma: f64, theta: f64, max_iterations: u64) -> Plan {
+/// the lowest action), until it no longer changes or `max_iterations` improvements, or
+/// `stop()` says so (asked before every evaluation sweep).
+pub fn policy_iteration(
+    model: &TabularModel,
+    gamma: f64,
+    theta: f64,
+    max_iterations: u64,
+    stop: &dyn Fn() -> bool,
+) -> Plan {
     let start = Instant::now();
     let (ns, na) = (model.n_states(), model.n_actions());
     let mut v = vec![0.0; ns];
@@ -95,9 +117,14 @@ pub fn policy_iteration(model: &TabularModel, gamma: f64, theta: f64, max_iterat
     let mut converged = false;
     // An evaluation that cannot converge (gamma 1 with a loop) is cut here.
     let max_eval_sweeps = 100_000;
-    while iterations < max_iterations {
+    let mut stopped = false;
+    'improve: while iterations < max_iterations {
         iterations += 1;
         for _ in 0..max_eval_sweeps {
+            if stop() {
+                stopped = true;
+                break 'improve;
+            }
             sweeps += 1;
             let mut delta = 0.0f64;
             for s in 0..ns {
@@ -133,6 +160,7 @@ pub fn policy_iteration(model: &TabularModel, gamma: f64, theta: f64, max_iterat
         iterations,
         sweeps,
         converged,
+        stopped,
         wall_s: start.elapsed().as_secs_f64(),
     }
 }
@@ -151,8 +179,8 @@ mod tests {
     fn both_planners_find_the_mazes_optimum() {
         let env = make("Maze", &Kwargs::new()).unwrap();
         let m = env.model().unwrap();
-        let vi = value_iteration(m, 0.9, 1e-12, 100_000);
-        let pi = policy_iteration(m, 0.9, 1e-12, 1000);
+        let vi = value_iteration(m, 0.9, 1e-12, 100_000, &|| false);
+        let pi = policy_iteration(m, 0.9, 1e-12, 1000, &|| false);
         assert!(vi.converged && pi.converged);
         assert!((start_value(m, &vi.v) - 0.52919).abs() < 1e-5);
         assert!((start_value(m, &pi.v) - 0.52919).abs() < 1e-5);
@@ -165,7 +193,7 @@ mod tests {
     fn frozen_lake_8x8_value_is_the_known_optimum() {
         let env = make("FrozenLake8x8-v1", &Kwargs::new()).unwrap();
         let m = env.model().unwrap();
-        let vi = value_iteration(m, 1.0, 1e-10, 100_000);
+        let vi = value_iteration(m, 1.0, 1e-10, 100_000, &|| false);
         // Gymnasium's registry notes the optimum success rate is about 0.91 (undiscounted).
         let v0 = start_value(m, &vi.v);
         assert!(v0 > 0.95 && v0 <= 1.0, "{v0}");

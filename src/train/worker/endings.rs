@@ -11,11 +11,13 @@ impl Trainer {
             .context("this environment has no transition model")?
             .clone();
         let a = self.config.agent.clone();
+        let stop = self.stop.clone();
+        let stop = move || stop.raised();
         let plan: Plan = match a.kind {
             AgentKind::PolicyIteration => {
-                planning::policy_iteration(&model, a.gamma, a.theta, a.max_iterations)
+                planning::policy_iteration(&model, a.gamma, a.theta, a.max_iterations, &stop)
             }
-            _ => planning::value_iteration(&model, a.gamma, a.theta, a.max_iterations),
+            _ => planning::value_iteration(&model, a.gamma, a.theta, a.max_iterations, &stop),
         };
         let v_start = planning::start_value(&model, &plan.v);
         self.record(
@@ -25,7 +27,7 @@ impl Trainer {
             &format!("{} iterations, V(start) {v_start}", plan.iterations),
         )?;
         self.learner = Learner::Table(TdAgent::from_table(a.kind, plan.q.clone(), a.gamma));
-        self.stopped = Some("planned");
+        self.stopped = Some(if plan.stopped { "quit" } else { "planned" });
         let planning = PlanningSummary {
             v_start,
             iterations: plan.iterations,

@@ -65,8 +65,16 @@ impl Trainer {
         if self.q_star.is_none()
             && let Some(model) = self.eval_env.model()
         {
-            let plan = planning::value_iteration(model, self.learner.gamma(), 1e-10, 100_000);
-            self.q_star = Some(plan.q);
+            let stop = self.stop.clone();
+            let plan = planning::value_iteration(
+                model,
+                self.learner.gamma(),
+                1e-10,
+                100_000,
+                &move || stop.raised(),
+            );
+            // A plan a stop cut short is no Q*: the RMSE against it would mean nothing.
+            self.q_star = (!plan.stopped).then_some(plan.q);
         }
         let q_rmse = match (&self.q_star, self.learner.q_table()) {
             (Some(q_star), Some(q)) => Some(rmse(&q, q_star)),

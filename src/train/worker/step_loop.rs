@@ -166,7 +166,9 @@ pub(super) fn advance_model<E: Env>(
             t.last_success = t.spec.success.judge(&step);
             break true;
         }
-        if n >= max_steps {
+        // A model's step takes microseconds (a DQN's, with its updates, far more), so a
+        // stretch of steps can take many seconds: a stop is looked for at every one.
+        if n >= max_steps || t.stop.raised() {
             break false;
         }
     };
