@@ -979,16 +979,7 @@ fn one_discretize_step_stands_for_every_dimension() {
 #[test]
 fn a_checkpoint_edited_to_disagree_with_itself_is_refused() {
     let dir = temp_dir("bad-resume-edited").join("run");
-    let first = rltui(&[
-        "--headless",
-        "--preset",
-        "frozenlake_q",
-        "--episodes",
-        "300",
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
-    assert!(first.status.success(), "{}", stderr(&first));
+    common::trained_run(&dir, "frozenlake_q", 300, &[]);
     let path = dir.join("checkpoint.json");
     let good = std::fs::read_to_string(&path).unwrap();
     let value: serde_json::Value = serde_json::from_str(&good).unwrap();
@@ -1073,16 +1064,7 @@ fn a_checkpoint_edited_to_disagree_with_itself_is_refused() {
 fn a_resume_refuses_a_config_toml_edited_since_the_checkpoint() {
     let dir = temp_dir("bad-resume-config").join("run");
     let d = dir.to_str().unwrap();
-    let first = rltui(&[
-        "--headless",
-        "--preset",
-        "frozenlake_q",
-        "--episodes",
-        "300",
-        "--out",
-        d,
-    ]);
-    assert!(first.status.success(), "{}", stderr(&first));
+    common::trained_run(&dir, "frozenlake_q", 300, &[]);
     let path = dir.join("config.toml");
     let good = std::fs::read_to_string(&path).unwrap();
     assert!(good.contains("gamma = 0.99"), "{good}");

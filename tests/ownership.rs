@@ -121,18 +121,7 @@ fn fifty_pairs_of_resumes_started_together_leave_one_of_them_training() {
     for i in 0..50 {
         let dir = root.join(format!("cc{i}"));
         let d = dir.to_str().unwrap();
-        let first = rltui(&[
-            "--headless",
-            "--preset",
-            "frozenlake_q",
-            "--episodes",
-            "1000",
-            "--seed",
-            "3",
-            "--out",
-            d,
-        ]);
-        assert!(first.status.success(), "{}", stderr(&first));
+        common::trained_run(&dir, "frozenlake_q", 1000, &["--seed", "3"]);
         let resume = ["--headless", "--resume", d, "--episodes", "3000"];
         let outs = pair(&resume, &resume);
         one_owner(

@@ -68,6 +68,23 @@ pub fn metrics_but_wall(dir: &std::path::Path) -> Vec<String> {
         .collect()
 }
 
+/// Trains `preset` headless for `episodes` into the folder `run` (which must end whole).
+pub fn trained_run(run: &Path, preset: &str, episodes: u64, extra: &[&str]) {
+    let episodes = episodes.to_string();
+    let mut args = vec![
+        "--headless",
+        "--preset",
+        preset,
+        "--episodes",
+        &episodes,
+        "--out",
+        run.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    let out = rltui(&args);
+    assert!(out.status.success(), "rltui {args:?}: {}", stderr(&out));
+}
+
 /// Trains `preset` briefly into `dir/run` and returns the saved `qtable.npy`.
 pub fn trained_table(dir: &std::path::Path, preset: &str, extra: &[&str]) -> PathBuf {
     let run = dir.join("run");
