@@ -30,9 +30,21 @@ fn status(p: &Progress) -> String {
         .mean_last100
         .map(|m| format!("mean(100) {m:.2}"))
         .unwrap_or_else(|| "mean(100) -".into());
+    // As tqdm does: how long so far, how fast, and how long to go at that speed.
+    let mut clock = format!("{} elapsed", crate::fmt::duration(p.running_s));
+    if let Some(f) = fraction(p).filter(|f| *f > 0.0 && *f < 1.0) {
+        let left = p.running_s * (1.0 - f) / f;
+        clock.push_str(&format!(", ~{} left", crate::fmt::duration(left)));
+    }
+    let episodes_per_s = if p.train_s > 0.0 {
+        p.episodes as f64 / p.train_s
+    } else {
+        0.0
+    };
     format!(
-        "{of} | {mean} | eps {:.3} | {} steps/s",
+        "{of} | {mean} | eps {:.3} | {} ep/s, {} steps/s | {clock}",
         p.epsilon,
+        human(episodes_per_s),
         human(p.steps_per_s)
     )
 }

@@ -110,11 +110,14 @@ fn run(cli: Cli) -> Result<()> {
         Some(Command::Bench(args)) => run_bench(args),
         Some(Command::Train(args)) => run_train(args),
         Some(Command::Presets) => {
-            for name in presets::names() {
-                out!("{name:<26} {}", presets::description(name))?;
-            }
-            for name in presets::sweep_names() {
-                out!("{name:<26} {}", presets::description(name))?;
+            // Wrapped to a terminal's width; one line each for a pipe (grep, cut).
+            let width = std::io::stdout()
+                .is_terminal()
+                .then(|| ratatui::crossterm::terminal::size().ok())
+                .flatten()
+                .map(|(w, _)| w as usize);
+            for name in presets::names().into_iter().chain(presets::sweep_names()) {
+                out_raw!("{}", presets::listing(name, width))?;
             }
             Ok(())
         }
@@ -129,10 +132,9 @@ fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
-        None if cli.train.run.preset.is_none()
-            && cli.train.run.config.is_none()
-            && cli.train.resume.is_none() =>
-        {
+        // `rltui` alone shows the help; any flag without a run (`rltui --headless`) is an
+        // error naming what is missing.
+        None if std::env::args_os().len() <= 1 => {
             Cli::command().print_help()?;
             Ok(())
         }
@@ -565,9 +567,9 @@ fn run_merge(args: MergeArgs) -> Result<()> {
 
 fn run_export(args: ExportArgs) -> Result<()> {
     let to = rltui::io::table_file::Format::parse(&args.to)?;
-    let run = load_run(&args.run, Overrides::default())?;
+    let (file, run) = table_and_run(&args.file, &args.run, Overrides::default())?;
     let out = saved::export(
-        &args.file,
+        &file,
         to,
         args.out.as_deref(),
         run.as_ref().map(|(c, l)| (c, l.as_str())),
@@ -576,17 +578,56 @@ fn run_export(args: ExportArgs) -> Result<()> {
     Ok(())
 }
 
+/// The table `path` names and the run it is for: the one `--preset`/`--config` gives, else
+/// the run folder it is (or sits in), else none (a `.json` table says itself).
+fn table_and_run(
+    path: &std::path::Path,
+    run: &RunChoice,
+    overrides: Overrides,
+) -> Result<(std::path::PathBuf, Option<(config::RunConfig, String)>)> {
+    let beside = saved::run_beside(path);
+    let file = match (&beside, path.is_dir()) {
+        (Some((table, _)), _) => table.clone(),
+        (None, true) => anyhow::bail!(
+            "{} holds no qtable.npy or model.json with its config.toml; give a run folder or a \
+             table file",
+            path.display()
+        ),
+        (None, false) => path.to_path_buf(),
+    };
+    if let Some(given) = load_run(run, overrides.clone())? {
+        return Ok((file, Some(given)));
+    }
+    let Some((_, config_file)) = beside else {
+        return Ok((file, None));
+    };
+    let config = config::load(Source::File(&config_file), &overrides)?;
+    Ok((
+        file,
+        Some((config, format!("the run in {}", config_file.display()))),
+    ))
+}
+
 fn run_eval(args: EvalArgs) -> Result<()> {
     let overrides = Overrides {
         seed: args.seed,
         ..Default::default()
     };
-    let Some((config, label)) = load_run(&args.run, overrides)? else {
-        anyhow::bail!(
-            "say which run the table is for: --preset NAME (see `rltui presets`) or --config FILE"
-        );
+    let (file, run) = table_and_run(&args.load, &args.run, overrides)?;
+    let (config, label) = match (run, saved::meta_of(&file)) {
+        (Some(run), _) => run,
+        (None, Some(meta)) => {
+            let mut config = saved::config_of_meta(&meta, &file)?;
+            config.train.seed = args.seed.unwrap_or(config.train.seed);
+            (config, format!("{} (as {} says)", meta.env, file.display()))
+        }
+        (None, None) => anyhow::bail!(
+            "{} does not say which run it is for (no config.toml beside it); add --preset NAME \
+             (see `rltui presets`) or --config FILE",
+            file.display()
+        ),
     };
-    let result = saved::eval(&config, &label, &args.load, args.episodes)?;
+    let result = saved::eval(&config, &label, &file, args.episodes)?;
     say!(
         "eval of {} on {}: {} episodes, mean return {:.3} ± {:.3}, mean length {:.1}, success {:.3}{}",
         args.load.display(),

@@ -165,3 +165,51 @@ mod tests {
         }
     }
 }
+
+/// `NAME  description` for `rltui presets`: on one line, or wrapped under its description
+/// column to `width` characters.
+pub fn listing(name: &str, width: Option<usize>) -> String {
+    const COLUMN: usize = 27;
+    let text = description(name);
+    let Some(width) = width.filter(|w| *w > COLUMN + 20) else {
+        return format!("{name:<26} {text}\n");
+    };
+    let mut out = format!("{name:<26}");
+    if name.len() >= COLUMN {
+        out.push('\n');
+        out.push_str(&" ".repeat(COLUMN - 1));
+    }
+    let mut col = COLUMN - 1;
+    for word in text.split_whitespace() {
+        if col + 1 + word.chars().count() > width && col > COLUMN - 1 {
+            out.push('\n');
+            out.push_str(&" ".repeat(COLUMN - 1));
+            col = COLUMN - 1;
+        }
+        out.push(' ');
+        out.push_str(word);
+        col += 1 + word.chars().count();
+    }
+    out.push('\n');
+    out
+}
+
+#[cfg(test)]
+mod listing_tests {
+    #[test]
+    fn a_listing_wraps_under_its_column_and_stays_one_line_without_a_width() {
+        let one = super::listing("cartpole_dqn", None);
+        assert_eq!(one.lines().count(), 1);
+        let wrapped = super::listing("cartpole_dqn", Some(80));
+        assert!(wrapped.lines().count() > 2, "{wrapped}");
+        for l in wrapped.lines() {
+            assert!(l.chars().count() <= 80, "{l}");
+        }
+        assert!(
+            wrapped
+                .lines()
+                .skip(1)
+                .all(|l| l.starts_with(&" ".repeat(27)))
+        );
+    }
+}

@@ -37,6 +37,83 @@ fn context_of_meta(meta: &TableMeta, file: &Path) -> Result<TableContext> {
     Ok(map.table_context(env.spec(), &format!("{}'s own metadata", file.display())))
 }
 
+/// The table a path names and the run it belongs to, when no `--preset` or `--config` says:
+/// a run folder (its `qtable.npy`, or `model.json`, and its `config.toml`), or a table with
+/// its run's `config.toml` beside it. `None`: neither (a bare table).
+pub fn run_beside(path: &Path) -> Option<(PathBuf, PathBuf)> {
+    let (table, dir) = if path.is_dir() {
+        let table = ["qtable.npy", crate::train::MODEL_FILE]
+            .iter()
+            .map(|name| path.join(name))
+            .find(|p| p.is_file())?;
+        (table, path.to_path_buf())
+    } else {
+        let dir = path
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        (path.to_path_buf(), dir.to_path_buf())
+    };
+    let config = dir.join("config.toml");
+    config.is_file().then_some((table, config))
+}
+
+/// A run to evaluate a `.json` table in, made from what the table says it is for: its
+/// environment, kwargs and bins, with every other setting at its default.
+pub fn config_of_meta(meta: &TableMeta, file: &Path) -> Result<RunConfig> {
+    use crate::discretize::Mode;
+    let mut doc = toml::Table::new();
+    let mut env = toml::Table::new();
+    env.insert("id".into(), meta.env.clone().into());
+    let kwargs: toml::Table = toml::Table::try_from(&meta.kwargs)
+        .with_context(|| format!("{}: its kwargs cannot be a config", file.display()))?;
+    env.insert("kwargs".into(), kwargs.into());
+    doc.insert("env".into(), env.into());
+    let mut agent = toml::Table::new();
+    agent.insert("kind".into(), "q_learning".into());
+    doc.insert("agent".into(), agent.into());
+    // A config needs a budget; this one only evaluates.
+    let mut train = toml::Table::new();
+    train.insert("episodes".into(), 1.into());
+    doc.insert("train".into(), train.into());
+    if let Some(d) = &meta.discretize {
+        let mut t = toml::Table::new();
+        let floats = |v: &[f64]| toml::Value::Array(v.iter().map(|x| (*x).into()).collect());
+        let counts = toml::Value::Array(d.counts.iter().map(|c| (*c as i64).into()).collect());
+        let mode = match d.mode {
+            Mode::Bins => "bins",
+            Mode::Edges => "edges",
+            Mode::Round => "round",
+        };
+        t.insert("mode".into(), mode.into());
+        match d.mode {
+            Mode::Bins => drop(t.insert("bins".into(), counts)),
+            Mode::Edges => drop(t.insert("edges".into(), counts)),
+            Mode::Round => drop(t.insert("step".into(), floats(&d.step))),
+        }
+        t.insert("low".into(), floats(&d.low));
+        t.insert("high".into(), floats(&d.high));
+        doc.insert("discretize".into(), t.into());
+    }
+    let text = toml::to_string(&doc).context("cannot describe the table's run")?;
+    let origin = format!("{}'s own metadata", file.display());
+    Ok(crate::config::load(
+        crate::config::Source::Text {
+            text: &text,
+            origin: &origin,
+        },
+        &crate::config::Overrides::default(),
+    )?)
+}
+
+/// What a `.json` table says of itself, if `file` is one.
+pub fn meta_of(file: &Path) -> Option<TableMeta> {
+    if Format::of_path(file).ok() != Some(Format::Json) {
+        return None;
+    }
+    table_file::read(file).ok()?.meta
+}
+
 /// Reads `file` and checks it against `ctx`.
 fn load_for(file: &Path, ctx: &TableContext) -> Result<QTable> {
     let loaded = table_file::read(file)?;

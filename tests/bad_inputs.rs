@@ -434,6 +434,9 @@ fn foreign_damaged_and_misfit_tables_are_refused_without_touching_disk() {
         let file = file.display().to_string();
         ["export", &file, "--to", to].map(String::from).to_vec()
     };
+    // A .npy away from its run's config.toml says nothing of what it is for.
+    let lone = dir.join("lone.npy");
+    std::fs::copy(&npy, &lone).unwrap();
     let cases: Vec<(Vec<String>, &str)> = vec![
         (eval("taxi_q", &png), "magic"),
         (eval("taxi_q", &cut), "truncated"),
@@ -441,11 +444,11 @@ fn foreign_damaged_and_misfit_tables_are_refused_without_touching_disk() {
         (eval("taxi_q", &nan_csv), "finite"),
         (eval("cartpole_q", &npy), "expects [6, 6, 6, 6, 2]"),
         (eval("frozenlake_q", &json), "does not fit"),
-        (export_to(&npy, "csv"), "add --preset"),
+        (export_to(&lone, "csv"), "add --preset"),
         (export_to(&npy, "png"), "not a table format"),
         (export_to(&json, "json"), "overwrite its own input"),
         (
-            vec!["eval".into(), "--load".into(), npy.display().to_string()],
+            vec!["eval".into(), "--load".into(), lone.display().to_string()],
             "--preset NAME",
         ),
     ];

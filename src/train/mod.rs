@@ -27,4 +27,4 @@ pub use protocol::{
 pub use state_map::StateMap;
 pub use stop::{Quitter, StopFlag};
 pub use summary::Summary;
-pub use worker::{Handle, spawn, spawn_paced, spawn_resumed, spawn_with};
+pub use worker::{Handle, MODEL_FILE, spawn, spawn_paced, spawn_resumed, spawn_with};

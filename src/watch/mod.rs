@@ -61,10 +61,19 @@ impl Screen for RunWatch {
             Err(e) => self.app.status = format!("{e:#}"),
         }
         if self.follower.status() == Status::Waiting {
-            self.app.status = format!(
-                "waiting for a run in {} (no config.toml yet) · q leaves",
-                self.follower.dir().display()
-            );
+            let dir = self.follower.dir();
+            self.app.status = if dir.exists() {
+                format!(
+                    "waiting for a run in {} (no config.toml yet) · q leaves",
+                    dir.display()
+                )
+            } else {
+                format!(
+                    "waiting for {} to appear (no such folder yet: a run started with --out \
+                     there shows here) · q leaves",
+                    dir.display()
+                )
+            };
         }
     }
     fn on_key(&mut self, key: KeyEvent) {

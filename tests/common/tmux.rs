@@ -12,22 +12,26 @@ pub fn missing() -> bool {
     missing
 }
 
-/// The tests' own tmux server (`tmux -L`), apart from any a person runs on this machine.
-pub const SOCKET: &str = "rltui-tests";
+/// The tests' own tmux server (`tmux -L`), one per test process: apart from any a person
+/// runs on this machine, and from another checkout's tests running at the same time (which
+/// would otherwise share session names and kill each other's sessions).
+pub fn socket() -> String {
+    format!("rltui-tests-{}", std::process::id())
+}
 
 pub struct Session(pub String);
 
 impl Drop for Session {
     fn drop(&mut self) {
         let _ = Command::new("tmux")
-            .args(["-L", SOCKET, "kill-session", "-t", &self.0])
+            .args(["-L", &socket(), "kill-session", "-t", &self.0])
             .output();
     }
 }
 
 pub fn tmux(args: &[&str]) -> String {
     let out = Command::new("tmux")
-        .args(["-L", SOCKET])
+        .args(["-L", &socket()])
         .args(args)
         .output()
         .expect("tmux runs");

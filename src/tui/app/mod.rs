@@ -325,7 +325,8 @@ impl App {
                 return match text.trim().parse::<f64>() {
                     Ok(v) => self.set(self.selected, v),
                     Err(_) => {
-                        self.status = format!("`{text}` is not a number");
+                        self.status =
+                            format!("`{text}` is not a number; type one such as 0.05, then Enter");
                         vec![]
                     }
                 };
@@ -333,10 +334,8 @@ impl App {
             KeyCode::Backspace => {
                 buf.pop();
             }
-            KeyCode::Char(c)
-                if (c.is_ascii_digit() || matches!(c, '.' | '-' | 'e' | 'E' | '+'))
-                    && buf.len() < 24 =>
-            {
+            // Whatever is typed is kept, so a value that is no number is quoted back as typed.
+            KeyCode::Char(c) if !c.is_control() && buf.chars().count() < 24 => {
                 buf.push(c);
             }
             _ => {}
@@ -372,9 +371,12 @@ impl App {
                 | Action::PaceMax
         );
         if self.watching && steers {
-            self.status =
+            self.status = if self.state() == RunState::Done {
+                "watching: this run has finished, so keys that steer it do nothing here".into()
+            } else {
                 "watching: another process trains this run, so keys that steer it do nothing here"
-                    .into();
+                    .into()
+            };
             return vec![];
         }
         match act {

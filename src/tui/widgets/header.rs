@@ -17,8 +17,17 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
         .info
         .as_ref()
         .map(|i| (i.name.clone(), i.agent.clone(), i.spec.id.clone()))
-        .unwrap_or_else(|| ("starting".into(), String::new(), String::new()));
+        .unwrap_or_else(|| {
+            let what = if app.watching {
+                "no run yet"
+            } else {
+                "starting"
+            };
+            (what.into(), String::new(), String::new())
+        });
     let (state, color) = match app.state() {
+        // A watch that has not found its run yet: nothing is running that it knows of.
+        _ if app.watching && app.info.is_none() => ("WAITING", Color::Yellow),
         RunState::Running => ("RUNNING", Color::Green),
         RunState::Paused => ("PAUSED", Color::Yellow),
         RunState::Done => ("DONE", Color::Cyan),
