@@ -1,4 +1,4 @@
-//! The numba loop of `../shared/bench/python/b_cartpole_numba.py` written in plain Rust: its own
+//! The numba loop of `benches/python/b_cartpole_numba.py` written in plain Rust: its own
 //! CartPole dynamics in f64, six bins a dimension, Q-learning with the same schedule, and
 //! nothing of the engine. It shows what "above numba" asks of `rltui bench --train --preset
 //! cartpole_q`: the speed of a loop with no abstraction at all.

@@ -79,7 +79,7 @@ def train_main(args):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--python", default=sys.executable, help="a Python with gymnasium 1.4.0")
-    ap.add_argument("--bench-dir", default=os.path.join(ROOT, "..", "shared", "bench", "python"))
+    ap.add_argument("--bench-dir", default=os.path.join(ROOT, "benches", "python"))
     ap.add_argument("--rltui", default=os.path.join(ROOT, "target", "release", "rltui"))
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--envs", nargs="*", default=list(TARGETS))

@@ -1,5 +1,5 @@
 //! `rltui bench`: raw environment stepping with pre-drawn random actions, the counterpart of
-//! `../shared/bench/python/a_stepping.py` (`gym.make` + pre-generated actions, resets included).
+//! `benches/python/a_stepping.py` (`gym.make` + pre-generated actions, resets included).
 //!
 //! Each environment's loop is compiled for its concrete type (through [`make_with`]), as the
 //! training loop is, so the figure is what the engine can actually reach.

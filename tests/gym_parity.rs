@@ -1,7 +1,9 @@
 //! Replays every Gymnasium fixture bit for bit: trajectories (`*.traj.jsonl`) step by step and
-//! transition tables (`*.P.json`) entry by entry. The folder is `$RLTUI_FIXTURES`, by default
-//! `tests/fixtures/gym` (recorded from the real Gymnasium 1.4.0), searched recursively. A
-//! fixture for an env id or kwargs rltui does not know is a failure, never a skip.
+//! transition tables (`*.P.json`) entry by entry. The folders are the repository's
+//! `tests/fixtures/gymnasium` (recorded from the real Gymnasium 1.4.0; `scripts/
+//! gymnasium_fixtures.py` makes them again) and `tests/fixtures/maze`, plus any listed in
+//! `$RLTUI_FIXTURES` (separated by `:`), each searched recursively. A fixture for an env id or
+//! kwargs rltui does not know is a failure, never a skip.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -18,10 +20,14 @@ struct Counts {
     entries: usize,
 }
 
-fn fixtures_dir() -> PathBuf {
-    std::env::var_os("RLTUI_FIXTURES")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/gym"))
+/// The repository's fixtures, and the folders `$RLTUI_FIXTURES` adds to them.
+fn fixture_dirs() -> Vec<PathBuf> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures");
+    let mut dirs = vec![root.join("gymnasium"), root.join("maze")];
+    if let Some(extra) = std::env::var_os("RLTUI_FIXTURES") {
+        dirs.extend(std::env::split_paths(&extra).filter(|p| !p.as_os_str().is_empty()));
+    }
+    dirs
 }
 
 fn collect(dir: &Path, out: &mut Vec<PathBuf>) {
@@ -221,11 +227,14 @@ fn check_table(text: &str, counts: &mut BTreeMap<String, Counts>) -> Result<(), 
 
 #[test]
 fn every_fixture_replays_bit_for_bit() {
-    let dir = fixtures_dir();
+    let dirs = fixture_dirs();
     let mut files = Vec::new();
-    collect(&dir, &mut files);
+    for dir in &dirs {
+        collect(dir, &mut files);
+    }
     files.sort();
-    assert!(!files.is_empty(), "no fixtures under {}", dir.display());
+    files.dedup();
+    assert!(!files.is_empty(), "no fixtures under {dirs:?}");
 
     let mut counts = BTreeMap::new();
     let mut failures = Vec::new();
@@ -247,7 +256,7 @@ fn every_fixture_replays_bit_for_bit() {
         }
     }
 
-    println!("fixtures under {} ({} files):", dir.display(), files.len());
+    println!("fixtures under {dirs:?} ({} files):", files.len());
     println!(
         "{:<26} {:>12} {:>8} {:>7} {:>9}",
         "env", "trajectories", "steps", "tables", "entries"

@@ -1,4 +1,110 @@
-//! Acrobot-v1 (ENVIRONMENTS.md §4): the "book" dynamics, one classic RK4 step of 0.2 s, angles
+//! # Acrobot-v1
+//!
+//! Two links chained from a fixed pivot, with torque applied only at the middle
+//! joint. The goal is to swing the tip above a line one link length above the
+//! pivot.
+//!
+//! **Action space** `Discrete(3)`: torque = `[-1.0, 0.0, +1.0][action]`.
+//!
+//! **State** (f64 after the first step): `[θ1, θ2, ω1, ω2]`. θ1 is the angle of
+//! link 1 from straight down. θ2 is the angle of link 2 relative to link 1. Both
+//! are kept in [−π, π].
+//!
+//! **Observation** `Box(6,) float32`:
+//! `[cos θ1, sin θ1, cos θ2, sin θ2, ω1, ω2]`, each computed in f64 and then
+//! rounded to f32. Bounds (float32): high = `[1, 1, 1, 1, 4π, 9π]` =
+//! `[1,1,1,1,12.566371,28.274334]`, low = −high.
+//!
+//! **Constants**: dt = 0.2; link lengths l1 = l2 = 1.0; masses m1 = m2 = 1.0;
+//! centre-of-mass positions lc1 = lc2 = 0.5; moments of inertia I1 = I2 = 1.0;
+//! g = 9.8; MAX_VEL_1 = 4·π = 12.566370614359172; MAX_VEL_2 = 9·π =
+//! 28.274333882308138. The model is **"book"** (Sutton & Barto / Java variant),
+//! not "nips". `torque_noise_max` = 0.0, so no noise is ever drawn.
+//!
+//! **Derivative function** `f(y)` for `y = [θ1, θ2, ω1, ω2, a]` (`a` = torque).
+//! All values are f64. Folding in the unit masses and lengths only removes
+//! multiplications by exactly 1.0, which change nothing. The remaining constants
+//! are exactly the ones shown, with the grouping shown:
+//!
+//! ```text
+//! c2   = cos(θ2);  s2 = sin(θ2)
+//! d1   = ((0.25 + (1.25 + c2)) + 1.0) + 1.0
+//! d2   = (0.25 + 0.5 * c2) + 1.0
+//! phi2 = 4.9 * cos((θ1 + θ2) - PI_2)                 # PI_2 = π/2 = 1.5707963267948966
+//! phi1 = (((-0.5 * POW2(ω2)) * s2) - ((ω2 * ω1) * s2))
+//!        + 14.700000000000001 * cos(θ1 - PI_2)
+//!        + phi2                                       # left to right: ((A - B) + C) + phi2
+//! ddθ2 = (((a + (d2 / d1) * phi1) - (0.5 * POW2(ω1)) * s2) - phi2)
+//!        / (1.25 - POW2(d2) / d1)
+//! ddθ1 = (-(d2 * ddθ2 + phi1)) / d1
+//! f(y) = [ω1, ω2, ddθ1, ddθ2, 0.0]
+//! ```
+//!
+//! * `14.700000000000001` is `(m1·lc1 + m2·l1)·g = 1.5 * 9.8` evaluated in f64
+//!   (bits 0x402D666666666667). It is **not** the literal 14.7. `4.9` is
+//!   `0.5 * 9.8`, which does equal the literal 4.9.
+//! * The gravity terms use `cos(angle − π/2)`, with the subtraction rounded
+//!   first. Do not replace them with `sin(angle)`.
+//! * **POW2(v) must be the C library `pow(v, 2.0)`, not `v*v`.** Gymnasium writes
+//!   `dtheta1**2`, `dtheta2**2` and `d2**2` on numpy float64 scalars, and numpy
+//!   evaluates a scalar `**` by calling C `pow`. glibc's `pow(v, 2.0)` differs
+//!   from the correctly rounded `v*v` for roughly 1 in 1,200 inputs, and those
+//!   1-ulp differences grow over a 500-step episode (see the gotchas in the `env` module documentation). The other squares
+//!   (lc1², l1², lc2²) are of exact constants and fold to 0.25 / 1.0 / 1.25 as
+//!   shown.
+//!
+//! **Integration.** Gymnasium calls its `rk4(derivs, y0, [0, dt])` with the
+//! 5-vector `y0 = [θ1, θ2, ω1, ω2, torque]` and keeps only the final row's first
+//! four entries. With times `[0, 0.2]` this is exactly one classic RK4 step of
+//! size `dt = 0.2 - 0 = 0.2`:
+//!
+//! ```text
+//! h  = dt / 2.0                          # 0.1
+//! k1 = f(y0)
+//! k2 = f(y0 + h * k1)                    # element-wise: y0[i] + (h * k1[i])
+//! k3 = f(y0 + h * k2)
+//! k4 = f(y0 + dt * k3)
+//! y1[i] = y0[i] + (dt / 6.0) * (((k1[i] + 2.0*k2[i]) + 2.0*k3[i]) + k4[i])
+//! ```
+//!
+//! `dt / 6.0` is the f64 quotient 0.03333333333333333, computed once. The
+//! torque entry has derivative 0.0, so it stays exactly equal to the torque in
+//! every stage. After the step:
+//!
+//! ```text
+//! θ1' = wrap(y1[0]);  θ2' = wrap(y1[1])
+//! ω1' = bound(y1[2], -4π, 4π);  ω2' = bound(y1[3], -9π, 9π)
+//! wrap(x):  d = π - (-π)  (= 2π, 6.283185307179586)
+//!           while x > π:  x = x - d
+//!           while x < -π: x = x + d          # loops: angles far outside wrap several times
+//! bound(x, lo, hi) = min(max(x, lo), hi)
+//! terminated = (-cos(θ1')) - cos(θ2' + θ1') > 1.0     # tip height above the bar
+//! reward     = 0.0 if terminated else -1.0
+//! obs        = [cos θ1', sin θ1', cos θ2', sin θ2', ω1', ω2']  each `as f32`
+//! ```
+//!
+//! Wrap and bound run **after** integration, so the RK4 stages may see angles
+//! outside [−π, π] and velocities beyond the bounds. Termination and the
+//! observation use the wrapped and bounded state.
+//!
+//! **reset**: the four components are uniform on [−0.1, 0.1) (`options` can
+//! override), **then rounded to float32**. Until the first step the internal
+//! state is a float32 array. The first `step()` promotes it to f64 with no
+//! change in value, so a Rust implementation can keep f64 state that holds
+//! f32-representable values. The very first observation after a real reset is
+//! computed by numpy in **float32** precision: numpy's own float32 cos/sin of
+//! the f32 angles. Its values differ in the last f32 bit from
+//! `(cos(x as f64)) as f32` for roughly 0.03–0.07 % of arguments (measured on
+//! 10⁶ draws). This affects only the reset observation, which cannot be
+//! replayed anyway. The fixtures set f64 start states and record `start_obs`
+//! computed in f64 and then cast. For every fixture start state this equals
+//! what Gymnasium's observation function returns.
+//!
+//! ---
+//!
+//! ## Implementation notes
+//!
+//! Acrobot-v1: the "book" dynamics, one classic RK4 step of 0.2 s, angles
 //! wrapped and velocities bounded only after the whole step.
 //!
 //! The squares of velocities and of `d2` go through the C library's `pow`, as numpy's scalar

@@ -1,4 +1,76 @@
-//! CartPole-v1 / CartPole-v0 (ENVIRONMENTS.md §2): explicit Euler, f64 state, f32 observation.
+//! # CartPole-v1 (and CartPole-v0)
+//!
+//! A pole hinged on a cart that moves on a frictionless track. v0 and v1 are the
+//! same class. They differ only in the time limit (200 vs 500) and the reward
+//! threshold.
+//!
+//! **Action space** `Discrete(2)`: 0 = push left (force −10), 1 = push right
+//! (force +10).
+//!
+//! **State** (f64): `[x, x_dot, theta, theta_dot]`. θ = 0 is upright. Positive θ
+//! leans the pole to the right. A push to the right (action 1) makes θ̈ more
+//! negative.
+//!
+//! **Observation** `Box(4,) float32` = the state rounded to f32. Bounds as
+//! float32: low = −high, high = `[4.8, +inf, 0.41887903, +inf]`. Here 4.8 = 2 ×
+//! x-threshold and 0.41887903 = 2 × θ-threshold rounded to f32. These bounds are
+//! informational: the terminal observation can lie outside them.
+//!
+//! **Constants** (all f64):
+//!
+//! | name | value | note |
+//! | --- | --- | --- |
+//! | gravity | 9.8 | |
+//! | masscart | 1.0 | |
+//! | masspole | 0.1 | |
+//! | total_mass | masspole + masscart = 1.1 | the f64 sum equals the literal 1.1 |
+//! | length | 0.5 | half the pole length |
+//! | polemass_length | masspole × length = 0.05 | equals the literal 0.05 |
+//! | force_mag | 10.0 | |
+//! | tau | 0.02 | seconds per step |
+//! | integrator | "euler" (explicit) | the semi-implicit alternative is unused |
+//! | theta_threshold | `12 * 2 * π / 360` evaluated as `((12·2)·π)/360` = **0.20943951023931953** (bits 0x3FCACEE9F37BEBD5) | **not** `12f64.to_radians()`, which gives …956 (one ulp more) |
+//! | x_threshold | 2.4 | |
+//!
+//! **step(action)**, starting from state `(x, x_dot, θ, θ_dot)`:
+//!
+//! ```text
+//! force    = +10.0 if action == 1 else -10.0
+//! c        = cos(θ)                     # glibc cos, on the OLD θ
+//! s        = sin(θ)
+//! temp     = (force + (0.05 * (θ_dot * θ_dot)) * s) / 1.1
+//! thetaacc = (9.8 * s - c * temp) / (0.5 * (4.0/3.0 - (0.1 * (c * c)) / 1.1))
+//! xacc     = temp - ((0.05 * thetaacc) * c) / 1.1
+//! x'       = x     + 0.02 * x_dot       # explicit Euler: positions use the OLD velocities
+//! x_dot'   = x_dot + 0.02 * xacc
+//! θ'       = θ     + 0.02 * θ_dot
+//! θ_dot'   = θ_dot + 0.02 * thetaacc
+//! ```
+//!
+//! `4.0/3.0` is the f64 quotient 1.3333333333333333. The squares here are exact
+//! products `v*v` (Gymnasium uses `np.square`). Do **not** use `pow` in
+//! CartPole; compare Acrobot below. In words: `temp = (force + pml·θ̇²·sinθ)/M`,
+//! `θ̈ = (g·sinθ − cosθ·temp) / (l·(4/3 − m_p·cos²θ/M))`,
+//! `ẍ = temp − pml·θ̈·cosθ/M`. Only the grouping shown above is bit-exact.
+//!
+//! * **terminated** = `x' < -2.4 || x' > 2.4 || θ' < -θ_thr || θ' > θ_thr` (strict
+//!   inequalities on the new f64 state). A state exactly at ±2.4 or exactly at
+//!   ±θ_thr is *not* terminal.
+//! * **reward** = 1.0 on every step, including the terminating one. Gymnasium
+//!   gives 0.0 for steps taken after termination, with a warning. Its optional
+//!   `sutton_barto_reward=True` gives 0 per step and −1 on termination. Neither
+//!   appears in the fixtures.
+//! * **observation** = `[x', x_dot', θ', θ_dot'] as f32`.
+//!
+//! **reset**: the four components are i.i.d. uniform on [−0.05, 0.05) (f64).
+//! Gymnasium accepts `options={"low": a, "high": b}` to change the range. The
+//! observation is the state rounded to f32.
+//!
+//! ---
+//!
+//! ## Implementation notes
+//!
+//! CartPole-v1 / CartPole-v0: explicit Euler, f64 state, f32 observation.
 //!
 //! The expression grouping below is the one that reproduces Gymnasium bit for bit; do not
 //! "simplify" it.

@@ -1,4 +1,36 @@
-//! CliffWalking-v1 (alias v0) and CliffWalkingSlippery-v1 (ENVIRONMENTS.md §7): a fall sends the
+//! # CliffWalking-v1
+//!
+//! A 4×12 grid with state = `row * 12 + col`. The start is 36 = (3,0) and the
+//! goal is 47 = (3,11). The cliff is row 3, columns 1..10 (states 37..46).
+//!
+//! **Actions** `Discrete(4)`: **0 UP, 1 RIGHT, 2 DOWN, 3 LEFT**. This order
+//! differs from FrozenLake.
+//!
+//! **Transition** (non-slippery default; prob 1.0) from *any* state, including
+//! cliff cells and the goal. Clamp the target cell to the grid. Then:
+//!
+//! * target is a cliff cell: `(1.0, 36, -100, false)`. The agent is sent back to
+//!   the start and the episode does **not** end.
+//! * otherwise: `(1.0, target, -1, target == 47)`.
+//!
+//! Consequences: the goal is *not* absorbing (UP from 47 goes to 35 with −1, not
+//! terminated). Bumping into the border at 47 stays at 47 and reports terminated
+//! again. Cliff cells are never occupied in normal play, but they have normal
+//! outgoing transitions.
+//!
+//! `CliffWalkingSlippery-v1` (`is_slippery=True`): outcomes for moves
+//! [(a−1) mod 4, a, (a+1) mod 4] in that order, each with probability `1/3`
+//! (0.3333333333333333), using the same per-outcome rule.
+//!
+//! **No time limit**: `gym.make("CliffWalking-v1")` adds no TimeLimit, so
+//! `truncated` is always false. The fixtures record `max_episode_steps: null`.
+//! **reset**: always 36. Rewards are Python ints.
+//!
+//! ---
+//!
+//! ## Implementation notes
+//!
+//! CliffWalking-v1 (alias v0) and CliffWalkingSlippery-v1: a fall sends the
 //! agent back to the start without ending the episode, the goal is not absorbing, and there is
 //! no time limit.
 

@@ -1,4 +1,49 @@
-//! FrozenLake-v1 and FrozenLake8x8-v1 (ENVIRONMENTS.md §6): 4x4, 8x8 or a custom map, slippery
+//! # FrozenLake-v1 / FrozenLake8x8-v1
+//!
+//! A grid of tiles: `S` start, `F` frozen, `H` hole, `G` goal. State index =
+//! `row * ncol + col`.
+//!
+//! Maps (rows top to bottom):
+//!
+//! * 4x4 (`FrozenLake-v1`, default `map_name="4x4"`): `SFFF`, `FHFH`, `FFFH`,
+//!   `HFFG`. Holes are 5, 7, 11, 12; the goal is 15.
+//! * 8x8 (`FrozenLake8x8-v1`): `SFFFFFFF`, `FFFFFFFF`, `FFFHFFFF`, `FFFFFHFF`,
+//!   `FFFHFFFF`, `FHHFFFHF`, `FHFFHFHF`, `FFFHFFFG`. The goal is 63.
+//!
+//! **Actions** `Discrete(4)`: 0 LEFT, 1 DOWN, 2 RIGHT, 3 UP. A move that would
+//! leave the grid clamps, so the agent stays where it is.
+//!
+//! **Transition table** for state s on tile L and action a:
+//!
+//! * If L is `G` or `H`: one outcome `(1.0, s, 0, true)`. This is an absorbing
+//!   self-loop with reward **0**, even on the goal.
+//! * Otherwise, for each direction b in the list below, the outcome is
+//!   `(prob, s', reward, terminated)`. Here s' is the clamped move from s in
+//!   direction b, reward = 1 if tile(s') is `G` else 0, and terminated =
+//!   tile(s') ∈ {G, H}.
+//!   * non-slippery (`is_slippery=False`): b ∈ [a], prob 1.0.
+//!   * slippery (`is_slippery=True`, the default): b ∈ [(a−1) mod 4, a, (a+1) mod 4],
+//!     **in that order**. The intended direction a gets probability
+//!     `success_rate = 1/3 = 0.3333333333333333`. Each of the two perpendicular
+//!     ones gets `(1.0 − success_rate) / 2.0 = 0.33333333333333337`. These three
+//!     numbers add to exactly 1.0 in list order. Outcomes that lead to the same s'
+//!     (for example at walls) are **not merged**; each keeps its own entry.
+//! * Reward comes from the tile entered (`S` counts as `F`). The kwarg
+//!   `reward_schedule=(goal, hole, frozen)` defaults to (1, 0, 0). Rewards are
+//!   Python ints.
+//!
+//! **reset**: always state 0 (`S`): the initial distribution is 1.0 on the
+//! `S` tile.
+//!
+//! The fixtures hold full P tables for 4x4 and 8x8, slippery and non-slippery,
+//! and step trajectories for the non-slippery variants. Slippery steps depend on
+//! numpy's RNG and are not replayable.
+//!
+//! ---
+//!
+//! ## Implementation notes
+//!
+//! FrozenLake-v1 and FrozenLake8x8-v1: 4x4, 8x8 or a custom map, slippery
 //! or not, with Gymnasium's probabilities to the last bit (the lateral `(1 - 1/3) / 2` is
 //! 0.33333333333333337, not 1/3).
 

@@ -1,4 +1,43 @@
-//! The 4x5 flag maze of Cornell Tech ECE 5242's project 4 (ENVIRONMENTS.md §10). Its state
+//! # Maze (the 4x5 flag maze of the course projects)
+//!
+//! Not a Gymnasium environment: a small stochastic grid from a robotics course's reinforcement-learning
+//! project (Cornell Tech ECE 5242, Project 4), used in one of the reports rltui reproduces. Its
+//! numbering must be kept exactly, so that a 112 x 4 Q-table exported by rltui lines up with the
+//! `.npy` tables students produce for that project.
+//!
+//! * Grid 4 rows x 5 columns, (row, col) with row 0 at the top. Map, one string a row:
+//!   `SWFWG`, `OOOOO`, `WOOOW`, `FOWFW` (S start, G goal, F flag, W wall, O open).
+//!   Walls: (0,1), (0,3), (2,0), (2,4), (3,2), (3,4). 14 open cells.
+//! * Positions are numbered column by column: 0 (0,0), 1 (1,0), 2 (3,0), 3 (1,1), 4 (2,1), 5 (3,1),
+//!   6 (0,2), 7 (1,2), 8 (2,2), 9 (1,3), 10 (2,3), 11 (3,3), 12 (0,4), 13 (1,4).
+//! * Flags F0 (0,2), F1 (3,0), F2 (3,3). The flag index 0..7 names which are held:
+//!   0 none, 1 {F0}, 2 {F1}, 3 {F2}, 4 {F0,F1}, 5 {F0,F2}, 6 {F1,F2}, 7 all three.
+//! * State = 8 x position + flag index: 112 states. Start state 0. Goal cell states 96..103.
+//! * Actions 0 UP, 1 DOWN, 2 LEFT, 3 RIGHT.
+//! * Slip: with probability 0.1 the action is replaced by one fixed other action:
+//!   UP -> RIGHT, DOWN -> LEFT, LEFT -> UP, RIGHT -> DOWN (not a uniform draw). One draw per step,
+//!   before the move.
+//! * Move: the target cell is clamped to the grid. If the target is the goal cell: reward = number
+//!   of flags held (as a float), next state = 96 + flag index, terminated. Else if the target is a
+//!   wall: reward 0, state unchanged (bumping the grid edge also leaves the state unchanged). Else
+//!   the agent moves, entering a flag cell sets that flag; reward 0.
+//! * No time limit inside the environment; the course evaluates with at most 100 steps per episode,
+//!   epsilon-greedy with epsilon 0.05, undiscounted return averaged over 10 runs.
+//! * Discount used by the course: 0.9. With it, the optimal value of the start state is
+//!   V*(0) = 0.52919 (value iteration to 1e-12), and the greedy optimal path without slips is
+//!   12 moves: (0,0) (1,0) (1,1) (1,2) (0,2)F0 (1,2) (1,3) (2,3) (3,3)F2 (2,3) (1,3) (1,4) (0,4).
+//!   It collects two flags: the three-flag route (18 moves) is worth less at gamma 0.9. The
+//!   optimal policy's undiscounted score is about 2.0 (the "reward of 2" that Q-learning reaches).
+//!   The 0.56 quoted in the report is 2 x 0.9^12, one discount too many.
+//! * Twelve states can never occur (standing on a flag cell implies holding that flag):
+//!   16, 17, 19, 21, 48, 50, 51, 54, 88, 89, 90, 92.
+//! * `tests/fixtures/maze/Maze.P.json` holds the full table in the layout `tests/fixtures/gymnasium/README.md` describes: for each state
+//!   and action, first the intended move with probability 0.9, then the slipped move with 0.1
+//!   (kept as two entries even when they land in the same place).
+//!
+//! ## Implementation notes
+//!
+//! The 4x5 flag maze of Cornell Tech ECE 5242's project 4. Its state
 //! numbering is the course's, so a 112 x 4 Q-table lines up with the students' `.npy` files.
 
 use super::ansi::{Color, colorize};

@@ -1,4 +1,60 @@
-//! MountainCar-v0 (ENVIRONMENTS.md §3): the increment is formed once, then added; velocity is
+//! # MountainCar-v0
+//!
+//! A car in a valley (height ∝ sin 3x) must rock back and forth to reach the
+//! flag at x ≥ 0.5.
+//!
+//! **Action space** `Discrete(3)`: 0 = accelerate left, 1 = no push,
+//! 2 = accelerate right.
+//!
+//! **State** (f64): `(position, velocity)`. **Observation**
+//! `Box(2,) float32`, low = `[-1.2, -0.07]`, high = `[0.6, 0.07]` (as f32), equal
+//! to the state rounded to f32.
+//!
+//! **Constants**: min_position −1.2, max_position 0.6, max_speed 0.07,
+//! goal_position 0.5, goal_velocity 0 (a `gym.make` kwarg, default 0), force
+//! 0.001, gravity 0.0025.
+//!
+//! **step(action)** from `(p, v)`:
+//!
+//! ```text
+//! inc = ((action - 1) as f64) * 0.001 + cos(3.0 * p) * (-0.0025)   # glibc cos, OLD position
+//! v   = v + inc                         # add the COMBINED increment (see note)
+//! v   = clamp(v, -0.07, 0.07)           # = min(max(v, -0.07), 0.07)
+//! p   = p + v                           # uses the clipped NEW velocity
+//! p   = clamp(p, -1.2, 0.6)
+//! if p == -1.2 && v < 0.0 { v = 0.0 }   # inelastic left wall
+//! terminated = p >= 0.5 && v >= 0.0     # 0.0 = goal_velocity
+//! reward = -1.0                         # every step, including the terminating one
+//! obs = [p as f32, v as f32]
+//! ```
+//!
+//! Notes:
+//!
+//! * The increment is formed first and then added once. Computing
+//!   `v + (a−1)·force − cos(3p)·gravity` as two separate additions rounds
+//!   differently. Negating the constant first (`cos(3p) * (-0.0025)`) is
+//!   identical to `-(cos(3p) * 0.0025)`.
+//! * The order is: velocity update, **velocity clip**, position update,
+//!   **position clip**, wall rule. The wall rule compares the *clipped* position
+//!   with `==`. It therefore also fires when `p + v` lands exactly on −1.2
+//!   without any clipping. Only a negative velocity is zeroed. The right end
+//!   (0.6) is clipped but never zeroes the velocity. In practice the goal test
+//!   fires first there.
+//! * Termination needs **both** `p >= 0.5` and `v >= 0`. A car past the flag
+//!   but moving left is not done. Position exactly 0.5 with velocity exactly 0.0
+//!   *is* done.
+//! * When Gymnasium applies the wall rule, the velocity it stores is the Python
+//!   integer 0. Numerically that is +0.0. The fixtures write it as `0.0`.
+//!
+//! **reset**: position uniform on [−0.6, −0.4), velocity 0.0. Gymnasium's
+//! docstring claims −0.5 for the upper bound; the code uses −0.4. `options`
+//! low/high override the position range.
+//!
+//! ---
+//!
+//! ## Implementation notes
+//!
+//! MountainCar-v0: the increment is formed once, then added; velocity is
 //! clipped before the car moves; the left wall stops the car.
 
 use rand::distr::{Distribution, Uniform};

@@ -40,7 +40,7 @@ pub enum StateLayout {
     Grid { ncol: usize },
     /// `((row * 5 + col) * 5 + passenger) * 4 + destination`.
     Taxi,
-    /// `8 * position + flag index`, positions numbered column by column (ENVIRONMENTS.md §10).
+    /// `8 * position + flag index`, positions numbered column by column (see the Maze module, `env::maze`).
     Maze,
 }
 

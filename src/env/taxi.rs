@@ -1,4 +1,82 @@
-//! Taxi-v4, also made as Taxi-v3 (ENVIRONMENTS.md §5): the default dry, non-fickle taxi, whose
+//! # Taxi-v4 (Taxi-v3 in older Gymnasium)
+//!
+//! A 5×5 grid with four landmarks. The taxi must drive to the passenger, pick
+//! them up, drive to the destination and drop them off.
+//!
+//! Map (interior `:` = passage, `|` = wall):
+//!
+//! ```text
+//! +---------+
+//! |R: | : :G|
+//! | : | : : |
+//! | : : : : |
+//! | | : | : |
+//! |Y| : |B: |
+//! +---------+
+//! ```
+//!
+//! Landmarks (row, col), indexed 0..3: **R=(0,0), G=(0,4), Y=(4,0), B=(4,3)**.
+//!
+//! **Action space** `Discrete(6)`: 0 south (row+1), 1 north (row−1), 2 east
+//! (col+1), 3 west (col−1), 4 pickup, 5 dropoff.
+//!
+//! **State / observation** `Discrete(500)`, an integer:
+//! `state = ((taxi_row * 5 + taxi_col) * 5 + passenger_location) * 4 + destination`.
+//! Here passenger_location is 0..3 for a landmark or 4 for "in the taxi", and
+//! destination is 0..3. To decode: `dest = s % 4`, `pass = (s / 4) % 5`,
+//! `col = (s / 20) % 5`, `row = s / 100`.
+//!
+//! **Walls.** North and south moves have no interior walls: they clamp to rows
+//! 0..4. An east move from (r, c) is allowed iff map row `1+r`, character
+//! `2c+2` is `:`. A west move needs character `2c` to be `:`. Otherwise the
+//! move is a no-op. Concretely, blocked moves (including the outer border) are:
+//!
+//! | row | east blocked from col | west blocked from col |
+//! | --- | --- | --- |
+//! | 0 | 1, 4 | 0, 2 |
+//! | 1 | 1, 4 | 0, 2 |
+//! | 2 | 4 | 0 |
+//! | 3 | 0, 2, 4 | 0, 1, 3 |
+//! | 4 | 0, 2, 4 | 0, 1, 3 |
+//!
+//! **Transition** (deterministic, probability 1.0). The default reward is −1 and
+//! terminated is false:
+//!
+//! * moves 0–3: the position changes as above; a blocked move leaves the state
+//!   unchanged and still costs −1.
+//! * pickup (4): if `pass < 4` and the taxi is at `landmark[pass]`, then
+//!   `pass = 4` with reward −1. Otherwise (wrong place, or passenger already
+//!   aboard) the state is unchanged and the reward is **−10**.
+//! * dropoff (5):
+//!   * passenger aboard and taxi at `landmark[dest]`: `pass = dest`, reward
+//!     **+20**, **terminated**.
+//!   * passenger aboard and taxi at a *different* landmark: the passenger is
+//!     left there (`pass` = that landmark's index), reward −1, not terminated.
+//!   * anything else (no passenger aboard, or not at a landmark): unchanged,
+//!     reward **−10**.
+//!
+//! Rewards are Python ints in Gymnasium (−1, −10, 20). The fixtures keep them as
+//! JSON integers; treat them as f64 in Rust. States where the passenger sits at
+//! its destination are never drawn by reset. One is entered by the successful
+//! dropoff. They still have ordinary transitions in `P` (you can pick the
+//! passenger up again).
+//!
+//! **Action mask** (Gymnasium's `info["action_mask"]`, int8 ×6, informational):
+//! south if row < 4; north if row > 0; east if col < 4 and the east passage is
+//! open; west if col > 0 and the west passage is open; pickup if `pass < 4` and
+//! the taxi is at `landmark[pass]`; dropoff if `pass == 4` and the taxi is at any
+//! landmark. The Taxi fixtures record it per step.
+//!
+//! **reset**: uniform over the 300 states with `pass < 4` and `pass != dest`.
+//! Each has probability 1/300 = 0.0033333333333333335, all others 0
+//! (`initial_state_distrib` in the P file). The optional `is_rainy`,
+//! `rainy_probability` and `fickle_passenger` kwargs are not covered.
+//!
+//! ---
+//!
+//! ## Implementation notes
+//!
+//! Taxi-v4, also made as Taxi-v3: the default dry, non-fickle taxi, whose
 //! dynamics v3 and v4 share. Built as Gymnasium builds its table, then stepped from the table.
 
 use super::ansi::{Color, colorize};

@@ -6,6 +6,7 @@
 pub mod animation;
 pub mod app;
 pub mod keymap;
+pub mod svg;
 pub mod terminal;
 pub mod ui;
 pub mod widgets;
