@@ -138,7 +138,7 @@ fn overflowing_values_pause_a_run_with_a_screen_until_the_user_acts() {
         }
     }
     let s = h.conclude(summary, None).unwrap();
-    assert_eq!(s.stopped, "quit");
+    assert_eq!(s.stopped, rltui::train::StopReason::Quit);
     assert!(s.fault.unwrap().contains("refused"));
     finite_table(&dir.join("qtable.npy"));
 }
@@ -279,7 +279,11 @@ fn a_panic_in_the_worker_is_shown_the_terminal_given_back_and_a_checkpoint_left(
         &format!("--preset mountaincar_q --out {}", run.display()),
     );
     // On the screen, in its own words, not as a backtrace over the drawing.
-    let shown = wait_for(&s, "the training thread failed: panicked at", 30);
+    let shown = wait_for(
+        &s,
+        "the training thread failed: panicked: a panic injected",
+        30,
+    );
     assert!(shown.contains("a panic injected in"), "{shown}");
     assert!(alternate_on(&s), "the screen stays up to show it:\n{shown}");
     assert!(!shown.contains("RUST_BACKTRACE"), "{shown}");
@@ -287,7 +291,7 @@ fn a_panic_in_the_worker_is_shown_the_terminal_given_back_and_a_checkpoint_left(
     let text = wait_for(&s, "EXIT=", 20);
     assert!(text.contains("EXIT=2"), "{text}");
     assert!(
-        text.contains("the training thread failed: panicked at"),
+        text.contains("the training thread failed: panicked: a panic injected"),
         "{text}"
     );
     assert!(text.contains("a checkpoint of episode 299"), "{text}");
@@ -313,7 +317,7 @@ fn a_panic_in_a_headless_worker_is_one_line_and_a_checkpoint() {
     assert_eq!(out.status.code(), Some(2), "{err}");
     let last = err.lines().last().unwrap();
     assert!(
-        last.starts_with("rltui: the training thread failed: panicked at")
+        last.starts_with("rltui: the training thread failed: panicked: a panic injected")
             && last.contains("a checkpoint of episode 49"),
         "{err}"
     );

@@ -84,7 +84,7 @@ fn pause_set_step_resume_and_quit_are_applied_and_recorded() {
     let Event::Finished(summary) = wait_for(&h, |e| matches!(e, Event::Finished(_))) else {
         unreachable!()
     };
-    assert_eq!(summary.stopped, "quit");
+    assert_eq!(summary.stopped, rltui::train::StopReason::Quit);
     assert!(summary.episodes > at);
     h.thread.join().unwrap().unwrap();
 

@@ -132,6 +132,20 @@ fn slug(text: &str) -> String {
 }
 
 impl SweepSpec {
+    /// A sweep of `base` with nothing varied yet: one seed, the base's own budget. Named
+    /// `<name>-sweep`.
+    pub fn of_base(name: &str, base: Base) -> SweepSpec {
+        SweepSpec {
+            name: format!("{name}-sweep"),
+            base,
+            sets: vec![],
+            episodes: None,
+            axes: vec![],
+            seeds: 1,
+            first_seed: 0,
+        }
+    }
+
     /// Grid points: every combination of the axes' values, the first axis slowest.
     pub fn points(&self) -> Vec<Vec<String>> {
         let mut points = vec![Vec::new()];

@@ -58,7 +58,7 @@ impl RunRow {
             eval_mean_length: s.eval.as_ref().map(|e| e.mean_length),
             eval_success_rate: s.eval.as_ref().map(|e| e.success_rate),
             v_start: s.planning.as_ref().map(|p| p.v_start),
-            stopped: s.stopped.clone(),
+            stopped: s.stopped.to_string(),
             run_dir: run.dir.clone(),
         }
     }

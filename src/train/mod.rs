@@ -26,5 +26,5 @@ pub use protocol::{
 };
 pub use state_map::StateMap;
 pub use stop::{Quitter, StopFlag};
-pub use summary::Summary;
+pub use summary::{StopReason, Summary};
 pub use worker::{Handle, MODEL_FILE, spawn, spawn_paced, spawn_resumed, spawn_with};

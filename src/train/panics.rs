@@ -29,7 +29,18 @@ pub fn chain() {
     let previous = std::panic::take_hook();
     std::panic::set_hook(Box::new(move |info| {
         if std::thread::current().name() == Some(WORKER_THREAD) {
-            let text = info.to_string().replace('\n', " ");
+            // The message first, where a narrow screen still shows it; the place after.
+            let what = info
+                .payload()
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| info.payload().downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "a panic without a message".into());
+            let place = info
+                .location()
+                .map(|l| format!(" (at {}:{})", l.file(), l.line()))
+                .unwrap_or_default();
+            let text = format!("panicked: {what}{place}").replace('\n', " ");
             LAST.with(|l| *l.borrow_mut() = Some(text));
         } else {
             previous(info);

@@ -26,9 +26,9 @@ pub struct Summary {
     #[serde(deserialize_with = "nan_if_null")]
     pub steps_per_s: f64,
     pub train_mean_return_last100: Option<f64>,
-    /// Why training ended: `budget`, `stop_mean`, `stop_eval`, `quit`, `planned` or
-    /// `non_finite`.
-    pub stopped: String,
+    /// Why training ended, written as `budget`, `stop_mean`, `stop_eval`, `quit`, `planned`
+    /// or `non_finite`.
+    pub stopped: StopReason,
     /// With `stopped = "non_finite"` (or a screen that paused on it): what turned
     /// non-finite and which parameter to change.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -47,7 +47,44 @@ impl Summary {
     /// Whether a stop (a quit, a signal) cut the run short, in training or in its final
     /// evaluation: a resume has something left to do.
     pub fn cut_short(&self) -> bool {
-        self.stopped == "quit" || self.eval.as_ref().is_some_and(|e| e.stopped)
+        self.stopped == StopReason::Quit || self.eval.as_ref().is_some_and(|e| e.stopped)
+    }
+}
+
+/// Why training ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopReason {
+    /// The episodes or steps asked for are done.
+    Budget,
+    /// The mean return of the last `train.stop_window` episodes reached `train.stop_mean`.
+    StopMean,
+    /// A periodic evaluation reached `train.stop_eval`.
+    StopEval,
+    /// A key, a signal or a sweep's stop.
+    Quit,
+    /// A planner solved the model.
+    Planned,
+    /// Values stopped being numbers (`fault` says which).
+    NonFinite,
+}
+
+impl StopReason {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            StopReason::Budget => "budget",
+            StopReason::StopMean => "stop_mean",
+            StopReason::StopEval => "stop_eval",
+            StopReason::Quit => "quit",
+            StopReason::Planned => "planned",
+            StopReason::NonFinite => "non_finite",
+        }
+    }
+}
+
+impl std::fmt::Display for StopReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str(self.as_str())
     }
 }
 

@@ -154,7 +154,7 @@ impl Trainer {
                 self.send_progress(true);
             }
             Command::Quit => {
-                self.stopped = Some("quit");
+                self.stopped = Some(StopReason::Quit);
                 self.record("quit", "", "", "")?;
             }
         }

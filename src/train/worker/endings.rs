@@ -27,7 +27,11 @@ impl Trainer {
             &format!("{} iterations, V(start) {v_start}", plan.iterations),
         )?;
         self.learner = Learner::Table(TdAgent::from_table(a.kind, plan.q.clone(), a.gamma));
-        self.stopped = Some(if plan.stopped { "quit" } else { "planned" });
+        self.stopped = Some(if plan.stopped {
+            StopReason::Quit
+        } else {
+            StopReason::Planned
+        });
         let planning = PlanningSummary {
             v_start,
             iterations: plan.iterations,
@@ -68,15 +72,15 @@ impl Trainer {
                 0.0
             },
             train_mean_return_last100: self.last100.mean(),
-            stopped: self.stopped.unwrap_or("budget").to_string(),
+            stopped: self.stopped.unwrap_or(StopReason::Budget),
             fault: self.fault.clone(),
             eval,
             eval_wall_s,
             planning,
             run_dir: self.run.path().display().to_string(),
         };
-        let stopped = summary.stopped.clone();
-        self.record("finish", "stopped", "", &stopped)?;
+        let stopped = summary.stopped;
+        self.record("finish", "stopped", "", stopped.as_str())?;
         self.run.flush()?;
         self.run
             .write_summary(&(serde_json::to_string_pretty(&summary)? + "\n"))?;

@@ -54,7 +54,7 @@ impl Trainer {
                 self.send_progress(true);
             }
         } else {
-            self.stopped = Some("non_finite");
+            self.stopped = Some(StopReason::NonFinite);
         }
         self.fault.get_or_insert(message);
         Ok(())

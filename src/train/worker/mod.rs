@@ -20,9 +20,10 @@ mod faults;
 mod outputs;
 mod pacing;
 mod report;
+mod spawn;
 mod step_loop;
 
-use self::step_loop::{advance, advance_model};
+pub use spawn::{Handle, spawn, spawn_paced, spawn_resumed, spawn_with};
 
 use self::pacing::Stopwatch;
 use super::Learner;
@@ -36,7 +37,7 @@ use super::protocol::{
 };
 use super::stats::{Chunk, Rolling};
 use super::stop::{Quitter, StopFlag};
-use super::summary::{PlanningSummary, Summary};
+use super::summary::{PlanningSummary, StopReason, Summary};
 use crate::agent::model::{Explore, Transition};
 use crate::agent::planning::{self, Plan};
 use crate::agent::{AgentKind, QTable, TdAgent};
@@ -67,152 +68,6 @@ pub const MODEL_FILE: &str = "model.json";
 /// Salts that give the agent and the environment different streams from one seed.
 const AGENT_SALT: u64 = 0xA6E7_5A17;
 const REPLAY_SALT: u64 = 0x2E91_A7F0;
-
-/// A running worker: send it commands, read its events, join it for the summary.
-pub struct Handle {
-    pub commands: Sender<Command>,
-    pub events: Receiver<Event>,
-    pub thread: JoinHandle<Result<Summary>>,
-    /// Raised with every quit, for the work that does not look at the commands.
-    pub stop: StopFlag,
-}
-
-impl Handle {
-    /// What stops this run from another thread (a key, a signal).
-    pub fn quitter(&self) -> Quitter {
-        Quitter {
-            commands: self.commands.clone(),
-            stop: self.stop.clone(),
-        }
-    }
-
-    /// Waits for the worker to end and gives the run's summary: the one a watcher received,
-    /// else the thread's own result, else the failure the watcher saw.
-    pub fn conclude(self, summary: Option<Summary>, failure: Option<String>) -> Result<Summary> {
-        drop(self.commands);
-        let joined = self
-            .thread
-            .join()
-            .map_err(|_| anyhow::anyhow!("the training thread panicked"))?;
-        match (summary, failure, joined) {
-            (Some(s), _, _) => Ok(s),
-            (None, _, Err(e)) => Err(e),
-            (None, Some(msg), _) => anyhow::bail!("{msg}"),
-            (None, None, Ok(s)) => Ok(s),
-        }
-    }
-}
-
-/// Starts training `config` into `run` on a new thread; it ends when the run does.
-pub fn spawn(config: RunConfig, run: RunDir) -> Result<Handle> {
-    spawn_inner(config, run, None, None)
-}
-
-/// Continues the run a checkpoint was taken of, in `run` (reopened with
-/// [`RunDir::resume`]), with the checkpoint's configuration and `budget` if one is given. With
-/// a `screen` pace it lingers and keeps that pace, as [`spawn_paced`].
-pub fn spawn_resumed(
-    mut ckp: Checkpoint,
-    run: RunDir,
-    budget: Option<Budget>,
-    screen: Option<Pace>,
-) -> Result<Handle> {
-    if let Some(b) = budget {
-        ckp.budget = b;
-    }
-    let config = ckp.config.clone();
-    spawn_inner(config, run, screen, Some(Box::new(ckp)))
-}
-
-/// As [`spawn`]; with `linger`, a finished worker (folder complete, summary sent) stays to take
-/// commands: a budget extension trains on from where it stopped, a quit ends it. The screen
-/// uses this, so a run that finished in a blink can be continued from the keyboard.
-pub fn spawn_with(config: RunConfig, run: RunDir, linger: bool) -> Result<Handle> {
-    spawn_inner(config, run, linger.then_some(Pace::Max), None)
-}
-
-/// As [`spawn_with`] with `linger`, training at `pace` (until a [`Command::SetPace`]): the
-/// screen's worker.
-pub fn spawn_paced(config: RunConfig, run: RunDir, pace: Pace) -> Result<Handle> {
-    spawn_inner(config, run, Some(pace), None)
-}
-
-fn spawn_inner(
-    config: RunConfig,
-    run: RunDir,
-    screen: Option<Pace>,
-    resume: Option<Box<Checkpoint>>,
-) -> Result<Handle> {
-    let (cmd_tx, cmd_rx) = unbounded();
-    let (evt_tx, evt_rx) = bounded(1024);
-    let stop = StopFlag::default();
-    let start = Start {
-        stop: stop.clone(),
-        config,
-        run,
-        cmd: cmd_rx,
-        events: evt_tx.clone(),
-        linger: screen.is_some(),
-        pace: screen.unwrap_or(Pace::Max),
-        resume,
-    };
-    let thread = std::thread::Builder::new()
-        .name(super::panics::WORKER_THREAD.into())
-        .spawn(move || {
-            let result = run_worker(start);
-            if let Err(e) = &result {
-                let _ = evt_tx.send(Event::Failed(format!("{e:#}")));
-            }
-            result
-        })
-        .context("cannot start the training thread")?;
-    Ok(Handle {
-        commands: cmd_tx,
-        events: evt_rx,
-        thread,
-        stop,
-    })
-}
-
-/// Makes the run's environment and trains on it, compiled for its concrete type.
-fn run_worker(start: Start) -> Result<Summary> {
-    let kwargs = start.config.env_kwargs()?;
-    let id = start.config.env.id.clone();
-    make_with(&id, &kwargs, start)?
-}
-
-struct Start {
-    config: RunConfig,
-    run: RunDir,
-    cmd: Receiver<Command>,
-    events: Sender<Event>,
-    linger: bool,
-    pace: Pace,
-    stop: StopFlag,
-    resume: Option<Box<Checkpoint>>,
-}
-
-impl EnvVisitor for Start {
-    type Output = Result<Summary>;
-
-    fn visit<E: Env + 'static>(self, mut env: E) -> Result<Summary> {
-        if let Some(limit) = self.config.env.max_episode_steps {
-            env.set_max_episode_steps((limit > 0).then_some(limit));
-        }
-        let mut t = Trainer::new(self.config, &env, self.run, self.cmd, self.events)?;
-        t.linger = self.linger;
-        t.pacer = Pacer::new(self.pace);
-        t.stop = self.stop;
-        if let Some(ckp) = self.resume {
-            t.restore(*ckp, &mut env)?;
-        }
-        match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| t.run(&mut env))) {
-            Ok(Err(e)) => Err(t.after_error(e)),
-            Ok(result) => result,
-            Err(payload) => Err(t.after_panic(&env, &super::panics::message(&*payload))),
-        }
-    }
-}
 
 /// The episode in progress: it can be interrupted (a step budget, an evaluation every N
 /// steps, a look at the commands) and resumed where it stood.
@@ -296,7 +151,7 @@ struct Trainer {
     since_check: (u64, u64),
     paused: bool,
     step_once: bool,
-    stopped: Option<&'static str>,
+    stopped: Option<StopReason>,
     /// What went wrong with the numbers, said once (the summary's `fault`).
     fault: Option<String>,
     /// The model's weights are no longer finite: saves keep the file already on disk.
@@ -481,7 +336,7 @@ impl Trainer {
                     .try_send(Event::Log(format!("no checkpoint: {e:#}")));
             }
             let summary = self.finish(None)?;
-            if !self.linger || self.stopped == Some("quit") || !self.wait_for_more(env)? {
+            if !self.linger || self.stopped == Some(StopReason::Quit) || !self.wait_for_more(env)? {
                 return Ok(summary);
             }
         }
@@ -515,158 +370,6 @@ impl Trainer {
                 other => self.apply(other, env)?,
             }
         }
-    }
-
-    // ------------------------------------------------------------------------ the hot path
-
-    fn train<E: Env>(&mut self, env: &mut E) -> Result<()> {
-        let mut ep = self.resumed_ep.take().unwrap_or_default();
-        loop {
-            if !ep.active {
-                self.scheduled_changes()?;
-                if !self.deferred.is_empty() {
-                    self.apply_deferred(env)?;
-                }
-                self.boundary(env)?;
-                if self.budget_spent() {
-                    self.stopped = Some("budget");
-                }
-                if self.stopped.is_some() {
-                    break;
-                }
-                self.alpha.begin_episode(self.episodes, self.steps);
-                self.epsilon.begin_episode(self.episodes, self.steps);
-            }
-            let cap = self.step_cap();
-            let seed = (self.episodes == 0 && !ep.active).then_some(self.config.train.seed);
-            let (steps_before, watching) = (self.steps, self.pacer.pace().shows_training());
-            let (episode, explored) = (self.episodes + 1, watching.then(|| self.exploring(&ep)));
-            use crate::agent::td_rule as rule;
-            let rule = match &self.learner {
-                Learner::Table(agent) => agent.rule(),
-                Learner::Model(_) => MODEL_RULE,
-            };
-            let ended = match rule {
-                MODEL_RULE => advance_model(env, self, &mut ep, seed, cap),
-                rule::Q_LEARNING => {
-                    advance::<E, { rule::Q_LEARNING }>(env, self, &mut ep, seed, cap)
-                }
-                rule::SARSA => advance::<E, { rule::SARSA }>(env, self, &mut ep, seed, cap),
-                _ => advance::<E, { rule::ANY }>(env, self, &mut ep, seed, cap),
-            };
-            self.check_numbers(ended)?;
-            if watching {
-                self.send_live(env, &ep, episode, explored.flatten(), ended);
-            }
-            if ended {
-                self.current_ep = ep;
-                self.end_episode(&ep)?;
-                let every = self.config.train.checkpoint_every;
-                if every > 0 && self.episodes.is_multiple_of(every) && self.stopped.is_none() {
-                    self.checkpoint(env)?;
-                }
-            } else {
-                self.current_ep = ep;
-                self.since_check.1 = CHECK_EVERY_STEPS;
-            }
-            if self.paced() && self.stopped.is_none() {
-                let steps = self.steps - steps_before;
-                self.keep_pace(env, ended as u64, steps, !ended)?;
-            }
-            if let Budget::Steps(total) = self.budget
-                && self.steps >= total
-            {
-                self.stopped = Some("budget");
-            }
-            if self.config.eval.every > 0
-                && matches!(self.budget, Budget::Steps(_))
-                && self.steps >= self.next_eval
-            {
-                self.periodic_eval()?;
-                self.next_eval += self.config.eval.every;
-            }
-            if self.stopped.is_some() {
-                break;
-            }
-            if ep.active && self.since_check.1 >= CHECK_EVERY_STEPS {
-                // A long episode: look at the commands without waiting for its end.
-                self.look(env, true)?;
-                if self.stopped.is_some() {
-                    break;
-                }
-            }
-        }
-        Ok(())
-    }
-
-    /// Whether the budget is used up already (a resumed run that had finished).
-    fn budget_spent(&self) -> bool {
-        match self.budget {
-            Budget::Episodes(e) => self.episodes >= e,
-            Budget::Steps(s) => self.steps >= s,
-            Budget::None => false,
-        }
-    }
-
-    /// How many steps the current stretch may take: up to the budget, the next step-based
-    /// evaluation, or the next look at the commands.
-    fn step_cap(&self) -> u64 {
-        let mut cap = self.pacer.pace().stretch().unwrap_or(CHECK_EVERY_STEPS);
-        if let Budget::Steps(total) = self.budget {
-            cap = cap.min(total.saturating_sub(self.steps));
-            if self.config.eval.every > 0 {
-                cap = cap.min(self.next_eval.saturating_sub(self.steps).max(1));
-            }
-        }
-        cap.max(1)
-    }
-
-    fn end_episode(&mut self, ep: &Episode) -> Result<()> {
-        if self.panic_at == Some(self.episodes + 1) {
-            panic!(
-                "a panic injected in episode {} ({PANIC_AT_VAR})",
-                self.episodes + 1
-            );
-        }
-        self.episodes += 1;
-        self.last_return = Some(ep.ret);
-        let loss = std::mem::take(&mut self.curve_loss);
-        self.curve.push_episode(
-            self.episodes,
-            ep.ret,
-            self.epsilon.value(),
-            self.alpha.value(),
-            loss,
-        );
-        let success = self.last_success;
-        self.progress_chunk.push(ep.ret, ep.len, success);
-        self.row_chunk.push(ep.ret, ep.len, success);
-        self.last100.push(ep.ret);
-        self.stop_window.push(ep.ret);
-        if self.row_chunk.episodes >= self.metrics_every {
-            self.write_row()?;
-        }
-        if let Budget::Episodes(total) = self.budget {
-            if self.config.eval.every > 0 && self.episodes.is_multiple_of(self.config.eval.every) {
-                self.periodic_eval()?;
-            }
-            if self.episodes >= total {
-                self.stopped = Some("budget");
-            }
-        }
-        if let Some(target) = self.config.train.stop_mean
-            && self.stop_window.is_full()
-            && self.stop_window.mean().is_some_and(|m| m >= target)
-        {
-            self.stopped = Some("stop_mean");
-        }
-        if self.step_once {
-            self.step_once = false;
-            self.paused = true;
-            self.send_progress(true);
-        }
-        self.since_check.0 += 1;
-        Ok(())
     }
 }
 

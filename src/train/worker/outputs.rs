@@ -96,7 +96,7 @@ impl Trainer {
             && self.stopped.is_none()
             && result.mean_return >= target
         {
-            self.stopped = Some("stop_eval");
+            self.stopped = Some(StopReason::StopEval);
         }
         let _ = self.events.try_send(Event::Evaluated(EvalPoint {
             episode: self.episodes,

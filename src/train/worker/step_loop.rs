@@ -3,6 +3,160 @@
 
 use super::*;
 
+/// The loop over episodes and stretches of steps: what every training step goes through on
+/// its way to [`advance`], and what happens at each episode's end.
+impl Trainer {
+    pub(super) fn train<E: Env>(&mut self, env: &mut E) -> Result<()> {
+        let mut ep = self.resumed_ep.take().unwrap_or_default();
+        loop {
+            if !ep.active {
+                self.scheduled_changes()?;
+                if !self.deferred.is_empty() {
+                    self.apply_deferred(env)?;
+                }
+                self.boundary(env)?;
+                if self.budget_spent() {
+                    self.stopped = Some(StopReason::Budget);
+                }
+                if self.stopped.is_some() {
+                    break;
+                }
+                self.alpha.begin_episode(self.episodes, self.steps);
+                self.epsilon.begin_episode(self.episodes, self.steps);
+            }
+            let cap = self.step_cap();
+            let seed = (self.episodes == 0 && !ep.active).then_some(self.config.train.seed);
+            let (steps_before, watching) = (self.steps, self.pacer.pace().shows_training());
+            let (episode, explored) = (self.episodes + 1, watching.then(|| self.exploring(&ep)));
+            use crate::agent::td_rule as rule;
+            let rule = match &self.learner {
+                Learner::Table(agent) => agent.rule(),
+                Learner::Model(_) => MODEL_RULE,
+            };
+            let ended = match rule {
+                MODEL_RULE => advance_model(env, self, &mut ep, seed, cap),
+                rule::Q_LEARNING => {
+                    advance::<E, { rule::Q_LEARNING }>(env, self, &mut ep, seed, cap)
+                }
+                rule::SARSA => advance::<E, { rule::SARSA }>(env, self, &mut ep, seed, cap),
+                _ => advance::<E, { rule::ANY }>(env, self, &mut ep, seed, cap),
+            };
+            self.check_numbers(ended)?;
+            if watching {
+                self.send_live(env, &ep, episode, explored.flatten(), ended);
+            }
+            if ended {
+                self.current_ep = ep;
+                self.end_episode(&ep)?;
+                let every = self.config.train.checkpoint_every;
+                if every > 0 && self.episodes.is_multiple_of(every) && self.stopped.is_none() {
+                    self.checkpoint(env)?;
+                }
+            } else {
+                self.current_ep = ep;
+                self.since_check.1 = CHECK_EVERY_STEPS;
+            }
+            if self.paced() && self.stopped.is_none() {
+                let steps = self.steps - steps_before;
+                self.keep_pace(env, ended as u64, steps, !ended)?;
+            }
+            if let Budget::Steps(total) = self.budget
+                && self.steps >= total
+            {
+                self.stopped = Some(StopReason::Budget);
+            }
+            if self.config.eval.every > 0
+                && matches!(self.budget, Budget::Steps(_))
+                && self.steps >= self.next_eval
+            {
+                self.periodic_eval()?;
+                self.next_eval += self.config.eval.every;
+            }
+            if self.stopped.is_some() {
+                break;
+            }
+            if ep.active && self.since_check.1 >= CHECK_EVERY_STEPS {
+                // A long episode: look at the commands without waiting for its end.
+                self.look(env, true)?;
+                if self.stopped.is_some() {
+                    break;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether the budget is used up already (a resumed run that had finished).
+    pub(super) fn budget_spent(&self) -> bool {
+        match self.budget {
+            Budget::Episodes(e) => self.episodes >= e,
+            Budget::Steps(s) => self.steps >= s,
+            Budget::None => false,
+        }
+    }
+
+    /// How many steps the current stretch may take: up to the budget, the next step-based
+    /// evaluation, or the next look at the commands.
+    pub(super) fn step_cap(&self) -> u64 {
+        let mut cap = self.pacer.pace().stretch().unwrap_or(CHECK_EVERY_STEPS);
+        if let Budget::Steps(total) = self.budget {
+            cap = cap.min(total.saturating_sub(self.steps));
+            if self.config.eval.every > 0 {
+                cap = cap.min(self.next_eval.saturating_sub(self.steps).max(1));
+            }
+        }
+        cap.max(1)
+    }
+
+    pub(super) fn end_episode(&mut self, ep: &Episode) -> Result<()> {
+        if self.panic_at == Some(self.episodes + 1) {
+            panic!(
+                "a panic injected in episode {} ({PANIC_AT_VAR})",
+                self.episodes + 1
+            );
+        }
+        self.episodes += 1;
+        self.last_return = Some(ep.ret);
+        let loss = std::mem::take(&mut self.curve_loss);
+        self.curve.push_episode(
+            self.episodes,
+            ep.ret,
+            self.epsilon.value(),
+            self.alpha.value(),
+            loss,
+        );
+        let success = self.last_success;
+        self.progress_chunk.push(ep.ret, ep.len, success);
+        self.row_chunk.push(ep.ret, ep.len, success);
+        self.last100.push(ep.ret);
+        self.stop_window.push(ep.ret);
+        if self.row_chunk.episodes >= self.metrics_every {
+            self.write_row()?;
+        }
+        if let Budget::Episodes(total) = self.budget {
+            if self.config.eval.every > 0 && self.episodes.is_multiple_of(self.config.eval.every) {
+                self.periodic_eval()?;
+            }
+            if self.episodes >= total {
+                self.stopped = Some(StopReason::Budget);
+            }
+        }
+        if let Some(target) = self.config.train.stop_mean
+            && self.stop_window.is_full()
+            && self.stop_window.mean().is_some_and(|m| m >= target)
+        {
+            self.stopped = Some(StopReason::StopMean);
+        }
+        if self.step_once {
+            self.step_once = false;
+            self.paused = true;
+            self.send_progress(true);
+        }
+        self.since_check.0 += 1;
+        Ok(())
+    }
+}
+
 /// Runs the episode `ep` for at most `max_steps` steps (starting it if needed); returns whether
 /// it ended. This is the loop every training step goes through.
 #[inline(never)]

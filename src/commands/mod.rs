@@ -1,0 +1,14 @@
+//! The body of each command, one file per command family; `main.rs` only parses and
+//! dispatches.
+
+mod bench;
+mod show;
+mod sweep;
+mod tables;
+mod train;
+
+pub(crate) use bench::run_bench;
+pub(crate) use show::{run_plot, run_watch};
+pub(crate) use sweep::run_sweep;
+pub(crate) use tables::{run_eval, run_export};
+pub(crate) use train::run_train;
