@@ -65,7 +65,42 @@ def start(env, record, toy):
     return obs, info
 
 
+def replay_cards(record):
+    """A card game's episode: Gymnasium's own Blackjack, its `draw_card` fed the recorded
+    cards in order (numpy's draws cannot be had any other way)."""
+    import gymnasium.envs.toy_text.blackjack as bj
+
+    deck = list(record["cards"])
+    original = bj.draw_card
+    bj.draw_card = lambda np_random: deck.pop(0)
+    try:
+        env = gym.make(record["env"], **record["kwargs"])
+        obs, _ = env.reset(seed=0)
+        out = dict(record)
+        out["start_obs"] = [int(x) for x in obs]
+        steps = []
+        for s in record["steps"]:
+            obs, reward, terminated, truncated, _ = env.step(s["action"])
+            steps.append({
+                "action": s["action"],
+                "obs": [int(x) for x in obs],
+                "reward": float(reward),
+                "terminated": bool(terminated),
+                "truncated": bool(truncated),
+            })
+        out["steps"] = steps
+        out["player"] = [int(c) for c in env.unwrapped.player]
+        out["dealer"] = [int(c) for c in env.unwrapped.dealer]
+        if deck:
+            raise SystemExit(f"{record['id']}: {len(deck)} recorded cards were not drawn")
+        return out
+    finally:
+        bj.draw_card = original
+
+
 def replay(record):
+    if "cards" in record:
+        return replay_cards(record)
     toy = record["env"].startswith(TOY)
     env = make(record)
     obs, info = start(env, record, toy)
@@ -158,6 +193,8 @@ def main():
         entry = manifest["files"].setdefault(name, {})
         entry["sha256"] = hashlib.sha256(text.encode()).hexdigest()
         if name.endswith(".traj.jsonl"):
+            entry["kind"] = "trajectories"
+            entry["envs"] = sorted({r["env"] for r in new})
             entry["trajectories"] = len(new)
             entry["steps"] = sum(len(r["steps"]) for r in new)
             entry["terminated"] = sum(r["steps"][-1]["terminated"] for r in new if r["steps"])

@@ -8,7 +8,6 @@ pub mod discretize;
 pub mod env;
 pub mod features;
 pub mod fmt;
-pub mod footprint;
 pub mod headless;
 pub mod io;
 pub mod pace;

@@ -15,7 +15,9 @@ use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
 use crate::train::Quitter;
 
 static RECEIVED: AtomicI32 = AtomicI32::new(0);
-static SCREEN: AtomicBool = AtomicBool::new(false);
+/// What gives the terminal back before a second signal leaves: the screen registers it while
+/// it is up (so this module needs nothing of the screen's).
+static RESTORE: std::sync::Mutex<Option<fn()>> = std::sync::Mutex::new(None);
 
 /// Starts listening for the run `quitter` stops.
 pub fn arm(quitter: Quitter) -> Result<()> {
@@ -32,8 +34,9 @@ pub fn arm_with(stop: impl Fn() + Send + 'static) -> Result<()> {
         .spawn(move || {
             for sig in signals.forever() {
                 if RECEIVED.swap(sig, Ordering::SeqCst) != 0 {
-                    if SCREEN.load(Ordering::SeqCst) {
-                        let _ = crate::tui::terminal::restore();
+                    let restore = *RESTORE.lock().unwrap_or_else(|e| e.into_inner());
+                    if let Some(restore) = restore {
+                        restore();
                     }
                     use std::io::Write as _;
                     let _ = writeln!(
@@ -52,9 +55,9 @@ pub fn arm_with(stop: impl Fn() + Send + 'static) -> Result<()> {
     Ok(())
 }
 
-/// Tells a second signal that the terminal must be restored before leaving.
-pub fn screen_active(active: bool) {
-    SCREEN.store(active, Ordering::SeqCst);
+/// While the screen is up, how a second signal gives the terminal back before leaving.
+pub fn screen_active(restore: Option<fn()>) {
+    *RESTORE.lock().unwrap_or_else(|e| e.into_inner()) = restore;
 }
 
 /// The signal that stopped the run, if one did.

@@ -258,3 +258,38 @@ fn a_budget_on_the_command_line_replaces_the_presets_whatever_its_kind() {
     );
     assert_eq!(s["episodes"], 15);
 }
+
+/// Blackjack-v1 by Q-learning: the learned table has the shape of the state layout (player
+/// sum x dealer card x usable ace, 704 states x 2 actions), sticks on 20 and 21 whatever the
+/// dealer shows, and hits on 12 to 16 against a dealer's 7 to 10 without a usable ace, as the
+/// optimal policy of Sutton and Barto's Figure 5.2 does; its test return is near the
+/// optimum's (about -0.04).
+#[test]
+fn blackjack_q_learns_to_stick_on_twenty_and_hit_low_sums_against_a_strong_dealer() {
+    let run = temp_dir("blackjack-q").join("run");
+    let s = train_json(&["--preset", "blackjack_q", "--out", run.to_str().unwrap()]);
+    let ret = s["eval"]["mean_return"].as_f64().unwrap();
+    assert!((-0.12..0.0).contains(&ret), "{s}");
+    let bytes = std::fs::read(run.join("qtable.npy")).unwrap();
+    let (shape, q) = rltui::io::npy::from_bytes(&bytes).unwrap();
+    assert_eq!(shape, [704, 2]);
+    let state = |sum: usize, dealer: usize, ace: usize| (sum * 11 + dealer) * 2 + ace;
+    let greedy = |s: usize| usize::from(q[2 * s + 1] > q[2 * s]);
+    for dealer in 1..=10 {
+        for sum in [20, 21] {
+            assert_eq!(
+                greedy(state(sum, dealer, 0)),
+                0,
+                "sticks on {sum} against {dealer}"
+            );
+        }
+    }
+    let hits = (12..=16)
+        .flat_map(|sum| (7..=10).map(move |d| (sum, d)))
+        .filter(|&(sum, d)| greedy(state(sum, d, 0)) == 1)
+        .count();
+    assert!(
+        hits >= 16,
+        "hits on {hits} of the 20 low sums against a strong dealer"
+    );
+}

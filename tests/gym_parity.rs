@@ -107,10 +107,90 @@ fn mask_matches(got: Option<Vec<bool>>, want: &Value) -> bool {
     got == Some(want)
 }
 
+/// A Blackjack observation `[player_sum, dealer_card, usable_ace]` against the state index,
+/// read through the env's own state layout.
+fn triple_matches(env: &dyn Env, got: &rltui::env::Obs, want: &Value) -> bool {
+    let want: Vec<usize> = want
+        .as_array()
+        .map(|xs| {
+            xs.iter()
+                .filter_map(|x| x.as_u64())
+                .map(|x| x as usize)
+                .collect()
+        })
+        .unwrap_or_default();
+    got.as_discrete()
+        .is_some_and(|s| env.spec().states.coords(s) == want)
+}
+
+/// A card game's episode (`cards` in the order drawn): dealt from that deck as a reset deals,
+/// then every step; at the end both hands are the fixture's and every card was drawn.
+fn replay_cards(v: &Value, mut env: Box<dyn Env>, id: &str) -> Result<usize, String> {
+    let cards: Vec<f64> = v["cards"]
+        .as_array()
+        .ok_or("no cards")?
+        .iter()
+        .filter_map(|c| c.as_f64())
+        .collect();
+    let mut script = vec![0.0, 0.0];
+    script.extend(&cards);
+    let start = env
+        .set_state(&EnvState::Continuous(script))
+        .map_err(|e| format!("{id}: {e}"))?;
+    if !triple_matches(env.as_ref(), &start, &v["start_obs"]) {
+        return Err(format!("{id}: start_obs {start:?} != {}", v["start_obs"]));
+    }
+    let steps = v["steps"].as_array().ok_or("no steps")?;
+    for (k, s) in steps.iter().enumerate() {
+        let action = s["action"].as_u64().unwrap() as usize;
+        let got = env.step(action);
+        let mut diff = String::new();
+        if !triple_matches(env.as_ref(), &got.obs, &s["obs"]) {
+            write!(diff, " obs {:?} != {};", got.obs, s["obs"]).unwrap();
+        }
+        if got.reward.to_bits() != s["reward"].as_f64().unwrap().to_bits() {
+            write!(diff, " reward {} != {};", got.reward, s["reward"]).unwrap();
+        }
+        if got.terminated != s["terminated"].as_bool().unwrap()
+            || got.truncated != s["truncated"].as_bool().unwrap()
+        {
+            write!(diff, " flags {} {};", got.terminated, got.truncated).unwrap();
+        }
+        if !diff.is_empty() {
+            return Err(format!("{id}: step {k} (action {action}):{diff}"));
+        }
+    }
+    let hand = |key: &str| -> Vec<f64> {
+        v[key]
+            .as_array()
+            .map(|xs| xs.iter().filter_map(|x| x.as_f64()).collect())
+            .unwrap_or_default()
+    };
+    let mut want = hand("player");
+    want.push(0.0);
+    want.extend(hand("dealer"));
+    want.push(0.0);
+    if env.state() != EnvState::Continuous(want.clone()) {
+        return Err(format!(
+            "{id}: hands {:?} != {want:?} (player, 0, dealer, 0)",
+            env.state()
+        ));
+    }
+    Ok(steps.len())
+}
+
 fn replay_trajectory(line: &str, counts: &mut BTreeMap<String, Counts>) -> Result<(), String> {
     let v: Value = serde_json::from_str(line).map_err(|e| format!("bad JSON: {e}"))?;
     let id = v["id"].as_str().unwrap_or("?").to_string();
     let mut env = make_env(&v).map_err(|e| format!("{id}: {e}"))?;
+    if v.get("cards").is_some() {
+        let env_id = env.spec().id.clone();
+        let n = replay_cards(&v, env, &id)?;
+        let c = counts.entry(env_id).or_default();
+        c.trajectories += 1;
+        c.steps += n;
+        return Ok(());
+    }
     let start = env
         .set_state(&state_of(&v["start_state"]))
         .map_err(|e| format!("{id}: {e}"))?;

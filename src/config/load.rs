@@ -193,7 +193,7 @@ pub fn load(source: Source, overrides: &Overrides) -> Result<RunConfig, ConfigEr
     config.validate()?;
     // What the settings add up to, before anything is made of them.
     let env = config.make_env()?;
-    crate::footprint::check(&config, env.spec())?;
+    footprint::check(&config, env.spec())?;
     Ok(config)
 }
 

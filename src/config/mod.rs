@@ -356,6 +356,7 @@ fn err<T>(msg: impl Into<String>) -> Result<T, ConfigError> {
 }
 
 mod build;
+pub mod footprint;
 mod load;
 mod models;
 mod schema;

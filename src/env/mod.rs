@@ -165,6 +165,7 @@
 
 mod acrobot;
 mod ansi;
+mod blackjack;
 mod cartpole;
 mod cliff_walking;
 mod error;
@@ -181,6 +182,7 @@ mod taxi;
 mod view;
 
 pub use acrobot::Acrobot;
+pub use blackjack::Blackjack;
 pub use cartpole::CartPole;
 pub use cliff_walking::CliffWalking;
 pub use error::EnvError;

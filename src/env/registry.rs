@@ -3,27 +3,55 @@
 use rand::distr::Uniform;
 use serde_json::Value;
 
-use super::{Acrobot, CartPole, CliffWalking, Env, EnvError, FrozenLake, Maze, MountainCar, Taxi};
+use super::{
+    Acrobot, Blackjack, CartPole, CliffWalking, Env, EnvError, FrozenLake, Maze, MountainCar, Taxi,
+};
 
 /// Constructor arguments, as `gym.make(id, **kwargs)` takes them. JSON values so that TOML
 /// configs, fixtures and the command line all convert to one neutral form.
 pub type Kwargs = serde_json::Map<String, Value>;
 
-/// Every id `make` accepts, with the ids it stands for when it is an alias.
-const IDS: &[(&str, Option<&str>)] = &[
-    ("CartPole-v1", None),
-    ("CartPole-v0", None),
-    ("MountainCar-v0", None),
-    ("Acrobot-v1", None),
-    ("Taxi-v4", None),
-    ("Taxi-v3", Some("Taxi-v4")),
-    ("FrozenLake-v1", None),
-    ("FrozenLake8x8-v1", None),
-    ("CliffWalking-v1", None),
-    ("CliffWalking-v0", Some("CliffWalking-v1")),
-    ("CliffWalkingSlippery-v1", None),
-    ("Maze", None),
-    ("Maze-v0", Some("Maze")),
+/// One row per id, as Gymnasium's `register` calls are: the id, the family whose
+/// constructor makes it (which reads the id for its own variants, time limits and defaults),
+/// and the id it stands for when it is an alias. Adding an environment is its module, its
+/// rows here, and its arm in [`make_with`].
+struct Row {
+    id: &'static str,
+    family: EnvId,
+    alias_of: Option<&'static str>,
+}
+
+const fn row(id: &'static str, family: EnvId) -> Row {
+    Row {
+        id,
+        family,
+        alias_of: None,
+    }
+}
+
+const fn alias(id: &'static str, family: EnvId, of: &'static str) -> Row {
+    Row {
+        id,
+        family,
+        alias_of: Some(of),
+    }
+}
+
+const REGISTRY: &[Row] = &[
+    row("CartPole-v1", EnvId::CartPole),
+    row("CartPole-v0", EnvId::CartPole),
+    row("MountainCar-v0", EnvId::MountainCar),
+    row("Acrobot-v1", EnvId::Acrobot),
+    row("Taxi-v4", EnvId::Taxi),
+    alias("Taxi-v3", EnvId::Taxi, "Taxi-v4"),
+    row("FrozenLake-v1", EnvId::FrozenLake),
+    row("FrozenLake8x8-v1", EnvId::FrozenLake),
+    row("CliffWalking-v1", EnvId::CliffWalking),
+    alias("CliffWalking-v0", EnvId::CliffWalking, "CliffWalking-v1"),
+    row("CliffWalkingSlippery-v1", EnvId::CliffWalking),
+    row("Blackjack-v1", EnvId::Blackjack),
+    row("Maze", EnvId::Maze),
+    alias("Maze-v0", EnvId::Maze, "Maze"),
 ];
 
 /// The environment families, after aliases are resolved.
@@ -35,43 +63,38 @@ pub enum EnvId {
     Taxi,
     FrozenLake,
     CliffWalking,
+    Blackjack,
     Maze,
 }
 
 impl EnvId {
     /// Resolves an id (aliases included) to its family, or says which ids exist.
     pub fn parse(id: &str) -> Result<EnvId, EnvError> {
-        let Some((_, alias)) = IDS.iter().find(|(name, _)| *name == id) else {
-            let names: Vec<&str> = IDS.iter().map(|(n, _)| *n).collect();
-            return Err(EnvError::UnknownId {
-                id: id.to_string(),
-                hint: did_you_mean(id, &names),
-                known: names.join(", "),
-            });
-        };
-        let canonical = alias.unwrap_or(id);
-        Ok(match canonical {
-            "CartPole-v1" | "CartPole-v0" => EnvId::CartPole,
-            "MountainCar-v0" => EnvId::MountainCar,
-            "Acrobot-v1" => EnvId::Acrobot,
-            "Taxi-v4" => EnvId::Taxi,
-            "FrozenLake-v1" | "FrozenLake8x8-v1" => EnvId::FrozenLake,
-            "CliffWalking-v1" | "CliffWalkingSlippery-v1" => EnvId::CliffWalking,
-            _ => EnvId::Maze,
-        })
+        match REGISTRY.iter().find(|r| r.id == id) {
+            Some(r) => Ok(r.family),
+            None => {
+                let names = known_ids();
+                Err(EnvError::UnknownId {
+                    id: id.to_string(),
+                    hint: did_you_mean(id, &names),
+                    known: names.join(", "),
+                })
+            }
+        }
     }
 }
 
 /// The id an alias stands for (an id that is no alias stands for itself); `None` when unknown.
 pub fn canonical_id(id: &str) -> Option<&'static str> {
-    IDS.iter()
-        .find(|(name, _)| *name == id)
-        .map(|(name, alias)| alias.unwrap_or(name))
+    REGISTRY
+        .iter()
+        .find(|r| r.id == id)
+        .map(|r| r.alias_of.unwrap_or(r.id))
 }
 
 /// Every id `make` accepts, aliases included.
 pub fn known_ids() -> Vec<&'static str> {
-    IDS.iter().map(|(n, _)| *n).collect()
+    REGISTRY.iter().map(|r| r.id).collect()
 }
 
 /// Makes an environment by id with Gymnasium's constructor arguments and time limit.
@@ -106,6 +129,7 @@ pub fn make_with<V: EnvVisitor>(
         EnvId::Taxi => visitor.visit(Taxi::make(id, kwargs)?),
         EnvId::FrozenLake => visitor.visit(FrozenLake::make(id, kwargs)?),
         EnvId::CliffWalking => visitor.visit(CliffWalking::make(id, kwargs)?),
+        EnvId::Blackjack => visitor.visit(Blackjack::make(id, kwargs)?),
         EnvId::Maze => visitor.visit(Maze::make(id, kwargs)?),
     })
 }

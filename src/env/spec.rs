@@ -42,6 +42,8 @@ pub enum StateLayout {
     Taxi,
     /// `8 * position + flag index`, positions numbered column by column (see the Maze module, `env::maze`).
     Maze,
+    /// `(player_sum * 11 + dealer_card) * 2 + usable_ace` (see `env::blackjack`).
+    Blackjack,
 }
 
 impl StateLayout {
@@ -52,6 +54,7 @@ impl StateLayout {
             StateLayout::Grid { .. } => &["row", "col"],
             StateLayout::Taxi => &["taxi_row", "taxi_col", "passenger", "destination"],
             StateLayout::Maze => &["row", "col", "flags"],
+            StateLayout::Blackjack => &["player_sum", "dealer_card", "usable_ace"],
         }
     }
 
@@ -67,6 +70,10 @@ impl StateLayout {
             StateLayout::Maze => {
                 let ((r, c), _) = super::maze::decode(s);
                 vec![r, c, s % 8]
+            }
+            StateLayout::Blackjack => {
+                let (sum, dealer, ace) = super::blackjack::decode(s);
+                vec![sum, dealer, usize::from(ace)]
             }
         }
     }

@@ -29,6 +29,14 @@ pub enum View {
     /// FrozenLake, CliffWalking and the Maze.
     Grid(GridView),
     Taxi(TaxiView),
+    /// Both hands, in the order their cards were drawn, and their sums (an ace counted as 11
+    /// where it fits).
+    Blackjack {
+        player: Vec<u8>,
+        dealer: Vec<u8>,
+        player_sum: u32,
+        dealer_sum: u32,
+    },
 }
 
 /// A rectangular grid world: one tile letter per cell and where the agent stands.

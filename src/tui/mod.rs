@@ -57,7 +57,9 @@ pub fn watch(start: impl FnOnce() -> Result<train::Handle>) -> Result<Summary> {
             return Err(e);
         }
     };
-    crate::signals::screen_active(true);
+    crate::signals::screen_active(Some(|| {
+        let _ = terminal::restore();
+    }));
     // In front of ratatui's hook: a worker's panic is reported by the worker, on screen.
     train::panics::chain();
     let stop = Arc::new(AtomicBool::new(false));
@@ -66,7 +68,7 @@ pub fn watch(start: impl FnOnce() -> Result<train::Handle>) -> Result<Summary> {
     stop.store(true, Ordering::Relaxed);
     // Writes that fail on a terminal that hung up are ignored: nothing here may panic.
     let _ = terminal::restore();
-    crate::signals::screen_active(false);
+    crate::signals::screen_active(None);
     let (summary, failure) = match result {
         Ok(app) => (app.finished, app.failed),
         // After a hang-up the terminal is gone and drawing fails; the run closed all the same.

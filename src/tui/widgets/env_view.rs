@@ -79,6 +79,15 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
             f.render_widget(Paragraph::new(grid_lines(g, inner)).block(block), area)
         }
         View::Taxi(t) => f.render_widget(Paragraph::new(taxi_lines(t)).block(block), area),
+        View::Blackjack {
+            player,
+            dealer,
+            player_sum,
+            dealer_sum,
+        } => f.render_widget(
+            Paragraph::new(blackjack_lines(player, dealer, *player_sum, *dealer_sum)).block(block),
+            area,
+        ),
         View::CartPole {
             x,
             theta,
@@ -239,6 +248,46 @@ fn grid_lines(g: &GridView, area: Rect) -> Vec<Line<'static>> {
         }
     }
     lines
+}
+
+/// The two hands as cards (`A` for an ace), each with its sum; a bust sum in red.
+fn blackjack_lines(player: &[u8], dealer: &[u8], p: u32, d: u32) -> Vec<Line<'static>> {
+    let cards = |hand: &[u8]| -> String {
+        hand.iter()
+            .map(|&c| {
+                if c == 1 {
+                    "A".to_string()
+                } else {
+                    c.to_string()
+                }
+            })
+            .map(|c| format!("[{c:>2}]"))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    let sum = |s: u32| {
+        let style = if s > 21 {
+            Style::default().fg(Color::Red).add_modifier(Modifier::BOLD)
+        } else {
+            Style::default().add_modifier(Modifier::BOLD)
+        };
+        Span::styled(format!("{s}"), style)
+    };
+    vec![
+        Line::from(vec![
+            Span::raw("dealer  "),
+            Span::raw(cards(dealer)),
+            Span::raw("  "),
+            sum(d),
+        ]),
+        Line::from(""),
+        Line::from(vec![
+            Span::raw("player  "),
+            Span::raw(cards(player)),
+            Span::raw("  "),
+            sum(p),
+        ]),
+    ]
 }
 
 fn taxi_lines(t: &TaxiView) -> Vec<Line<'static>> {

@@ -67,6 +67,17 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
     };
     if info.shape.len() >= 2 {
         render_bins(f, area, app, q, mode);
+    } else if info.spec.states == crate::env::StateLayout::Blackjack {
+        let block = panel(heading(
+            info.heat_title,
+            mode,
+            "sum x dealer card".into(),
+            q,
+            area,
+        ));
+        let inner = block.inner(area);
+        f.render_widget(block, area);
+        super::blackjack_map::render(f, inner, app, q);
     } else if let Some(view) = app.map_view() {
         render_grid(f, area, app, q, view, names, mode);
     } else {

@@ -1,5 +1,6 @@
 //! One widget per panel; each draws from the `App` state and nothing else.
 
+pub mod blackjack_map;
 pub mod env_view;
 pub mod header;
 pub mod heatmap;

@@ -8,8 +8,8 @@
 //! the settings (tables, weights, the replay buffer, the windows, and the text of a save);
 //! the streamed CSV files grow with the budget chosen, and a full disk ends them cleanly.
 
+use super::{ConfigError, Counts, RunConfig};
 use crate::agent::AgentKind;
-use crate::config::{ConfigError, Counts, RunConfig};
 use crate::env::EnvSpec;
 
 /// Bytes of a number in a saved JSON file (a checkpoint, `model.json`): shortest
