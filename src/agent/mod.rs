@@ -41,6 +41,17 @@ pub enum AgentKind {
 }
 
 impl AgentKind {
+    /// The name of every kind, in [`Self::ALL`]'s order (what a config's `agent.kind` takes).
+    pub const NAMES: [&'static str; 10] = {
+        let mut names = [""; 10];
+        let mut i = 0;
+        while i < names.len() {
+            names[i] = Self::ALL[i].name();
+            i += 1;
+        }
+        names
+    };
+
     pub const ALL: [AgentKind; 10] = [
         AgentKind::Random,
         AgentKind::QLearning,
@@ -55,7 +66,7 @@ impl AgentKind {
     ];
 
     /// The config name (`q_learning`, ...).
-    pub fn name(self) -> &'static str {
+    pub const fn name(self) -> &'static str {
         match self {
             AgentKind::Random => "random",
             AgentKind::QLearning => "q_learning",

@@ -25,18 +25,7 @@ pub(super) enum Ty {
     Choice(&'static [&'static str]),
 }
 
-pub(super) const AGENT_KINDS: &[&str] = &[
-    "random",
-    "q_learning",
-    "sarsa",
-    "expected_sarsa",
-    "double_q",
-    "policy_iteration",
-    "value_iteration",
-    "rbf_q",
-    "dqn",
-    "reinforce",
-];
+pub(super) const AGENT_KINDS: &[&str] = &AgentKind::NAMES;
 pub(super) const SCHEDULE_KINDS: &[&str] =
     &["constant", "exponential", "linear", "window", "visits"];
 
