@@ -11,6 +11,7 @@ pub const PRESETS: &[(&str, &str)] = &[
         "acrobot_reinforce",
         include_str!("../presets/acrobot_reinforce.toml"),
     ),
+    ("blackjack_mc", include_str!("../presets/blackjack_mc.toml")),
     ("blackjack_q", include_str!("../presets/blackjack_q.toml")),
     ("cartpole_dqn", include_str!("../presets/cartpole_dqn.toml")),
     (

@@ -293,3 +293,50 @@ fn blackjack_q_learns_to_stick_on_twenty_and_hit_low_sums_against_a_strong_deale
         "hits on {hits} of the 20 low sums against a strong dealer"
     );
 }
+
+/// The optimal Blackjack policy of Sutton and Barto's Figure 5.2: stick or hit for each
+/// player sum 12-21, dealer card 1-10 (1 the ace) and usable ace.
+fn figure_5_2_sticks(sum: usize, dealer: usize, ace: bool) -> bool {
+    if ace {
+        sum >= 19 || (sum == 18 && (2..=8).contains(&dealer))
+    } else {
+        sum >= 17
+            || ((13..=16).contains(&sum) && (2..=6).contains(&dealer))
+            || (sum == 12 && (4..=6).contains(&dealer))
+    }
+}
+
+/// `blackjack_mc` (first-visit Monte Carlo control, epsilon-soft, sample averages) learns
+/// Figure 5.2's policy: over seeds 0, 1 and 2, at least 90% of its 200 states agree.
+#[test]
+fn blackjack_mc_learns_the_policy_of_sutton_and_bartos_figure_5_2() {
+    for seed in ["0", "1", "2"] {
+        let run = temp_dir(&format!("blackjack-mc-{seed}")).join("run");
+        let s = train_json(&[
+            "--preset",
+            "blackjack_mc",
+            "--seed",
+            seed,
+            "--out",
+            run.to_str().unwrap(),
+        ]);
+        assert_eq!(s["agent"], "mc_control");
+        let bytes = std::fs::read(run.join("qtable.npy")).unwrap();
+        let (_, q) = rltui::io::npy::from_bytes(&bytes).unwrap();
+        let mut agree = 0;
+        for ace in [false, true] {
+            for sum in 12..=21 {
+                for dealer in 1..=10 {
+                    let s = (sum * 11 + dealer) * 2 + usize::from(ace);
+                    let sticks = q[2 * s] >= q[2 * s + 1];
+                    agree += usize::from(sticks == figure_5_2_sticks(sum, dealer, ace));
+                }
+            }
+        }
+        eprintln!("seed {seed}: {agree} of 200 states agree with Figure 5.2");
+        assert!(
+            agree >= 180,
+            "seed {seed}: {agree} of 200 states agree with Figure 5.2"
+        );
+    }
+}

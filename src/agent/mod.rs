@@ -6,6 +6,7 @@ mod double_q;
 pub mod dqn;
 mod expected_sarsa;
 pub mod linear_rbf;
+pub mod mc_control;
 pub mod model;
 pub mod nn;
 pub mod planning;
@@ -30,6 +31,8 @@ pub enum AgentKind {
     Sarsa,
     ExpectedSarsa,
     DoubleQ,
+    /// On-policy Monte Carlo control: epsilon-soft, learning from whole episodes' returns.
+    McControl,
     PolicyIteration,
     ValueIteration,
     /// Q-learning with a linear model per action on RBF features of the observation.
@@ -42,8 +45,8 @@ pub enum AgentKind {
 
 impl AgentKind {
     /// The name of every kind, in [`Self::ALL`]'s order (what a config's `agent.kind` takes).
-    pub const NAMES: [&'static str; 10] = {
-        let mut names = [""; 10];
+    pub const NAMES: [&'static str; 11] = {
+        let mut names = [""; 11];
         let mut i = 0;
         while i < names.len() {
             names[i] = Self::ALL[i].name();
@@ -52,12 +55,13 @@ impl AgentKind {
         names
     };
 
-    pub const ALL: [AgentKind; 10] = [
+    pub const ALL: [AgentKind; 11] = [
         AgentKind::Random,
         AgentKind::QLearning,
         AgentKind::Sarsa,
         AgentKind::ExpectedSarsa,
         AgentKind::DoubleQ,
+        AgentKind::McControl,
         AgentKind::PolicyIteration,
         AgentKind::ValueIteration,
         AgentKind::RbfQ,
@@ -73,6 +77,7 @@ impl AgentKind {
             AgentKind::Sarsa => "sarsa",
             AgentKind::ExpectedSarsa => "expected_sarsa",
             AgentKind::DoubleQ => "double_q",
+            AgentKind::McControl => "mc_control",
             AgentKind::PolicyIteration => "policy_iteration",
             AgentKind::ValueIteration => "value_iteration",
             AgentKind::RbfQ => "rbf_q",
@@ -89,6 +94,7 @@ impl AgentKind {
             AgentKind::Sarsa => "SARSA",
             AgentKind::ExpectedSarsa => "Expected SARSA",
             AgentKind::DoubleQ => "Double Q-learning",
+            AgentKind::McControl => "Monte Carlo control",
             AgentKind::PolicyIteration => "policy iteration",
             AgentKind::ValueIteration => "value iteration",
             AgentKind::RbfQ => "Q-learning on RBF features",

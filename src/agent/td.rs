@@ -6,6 +6,7 @@ use std::borrow::Cow;
 use rand::RngExt;
 
 use super::best::BestActions;
+use super::mc_control::McState;
 use super::{AgentKind, QTable, double_q, expected_sarsa, q_learning, sarsa};
 use crate::env::Rng;
 
@@ -22,6 +23,9 @@ pub struct TdAgent {
     visits: Vec<u32>,
     track_visits: bool,
     pub gamma: f64,
+    /// Monte Carlo control's episode and counts (absent for the TD rules).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    mc: Option<Box<McState>>,
     /// The greedy action of each row of `q` (empty for Double Q, whose greedy action is on
     /// the sum of two tables). Derived from `q`, so not saved.
     #[serde(skip)]
@@ -37,6 +41,8 @@ struct Stored {
     visits: Vec<u32>,
     track_visits: bool,
     gamma: f64,
+    #[serde(default)]
+    mc: Option<Box<McState>>,
 }
 
 impl From<Stored> for TdAgent {
@@ -55,6 +61,7 @@ impl From<Stored> for TdAgent {
             visits: s.visits,
             track_visits: s.track_visits,
             gamma: s.gamma,
+            mc: s.mc,
         }
     }
 }
@@ -92,6 +99,27 @@ impl TdAgent {
             },
             track_visits,
             gamma,
+            mc: (kind == AgentKind::McControl)
+                .then(|| Box::new(McState::new(true, false, n_states * n_actions))),
+        }
+    }
+
+    /// Monte Carlo control's choices: first-visit or every-visit, and a constant step or the
+    /// average of the returns.
+    pub fn with_mc(mut self, first_visit: bool, sample_average: bool) -> Self {
+        if self.kind == AgentKind::McControl {
+            let cells = self.q.n_states() * self.q.n_actions();
+            self.mc = Some(Box::new(McState::new(first_visit, sample_average, cells)));
+        }
+        self
+    }
+
+    /// The end of an episode: Monte Carlo control learns from its returns; the TD rules have
+    /// learned already.
+    #[inline]
+    pub fn end_episode(&mut self, alpha: f64) {
+        if let Some(mc) = self.mc.as_mut() {
+            mc.learn(&mut self.q, &mut self.best, self.gamma, alpha);
         }
     }
 
@@ -105,6 +133,7 @@ impl TdAgent {
             visits: Vec::new(),
             track_visits: false,
             gamma,
+            mc: None,
         }
     }
 
@@ -118,6 +147,7 @@ impl TdAgent {
                     && (q2.n_states(), q2.n_actions()) == (q.n_states(), q.n_actions())
             })
             && (!self.track_visits || self.visits.len() == q.n_states())
+            && self.mc.as_ref().is_none_or(|mc| mc.is_consistent(q))
             && (self.q2.is_some() || self.best.fits(q))
             && self.gamma.is_finite()
     }
@@ -199,6 +229,12 @@ impl TdAgent {
                     double_q::update(&mut self.q, q2, tr, terminated, alpha, gamma);
                 } else {
                     double_q::update(q2, &self.q, tr, terminated, alpha, gamma);
+                }
+                return;
+            }
+            AgentKind::McControl => {
+                if let Some(mc) = self.mc.as_mut() {
+                    mc.episode.push((s, a, r));
                 }
                 return;
             }

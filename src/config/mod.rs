@@ -36,6 +36,9 @@ pub struct RunConfig {
     /// A `reinforce` agent's action hold and baseline learning rate; absent: the defaults.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reinforce: Option<ReinforceConfig>,
+    /// A `mc_control` agent's first- or every-visit rule and its step; absent: the defaults.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mc: Option<McConfig>,
     /// The network, replay and target of a `dqn` agent; absent: the defaults.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dqn: Option<DqnConfig>,
@@ -365,6 +368,6 @@ mod tests;
 mod validate;
 
 pub use load::{Overrides, Source, apply_set, load, parse_toml};
-pub use models::{DqnConfig, FeaturesConfig, FitFrom, ReinforceConfig};
+pub use models::{DqnConfig, FeaturesConfig, FitFrom, McConfig, ReinforceConfig};
 use schema::*;
 pub(crate) use validate::check_schedule_range;

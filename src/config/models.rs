@@ -173,3 +173,28 @@ impl FeaturesConfig {
             .collect()
     }
 }
+
+/// A `mc_control` agent's choices (its constant step, when not averaging, is `agent.alpha`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct McConfig {
+    /// Learn from each `(state, action)`'s first visit in an episode only (else every visit).
+    #[serde(default = "default_true")]
+    pub first_visit: bool,
+    /// Average every return seen (a step of `1 / N(s, a)`) instead of a constant `alpha`.
+    #[serde(default)]
+    pub sample_average: bool,
+}
+
+pub(super) fn default_true() -> bool {
+    true
+}
+
+impl Default for McConfig {
+    fn default() -> Self {
+        McConfig {
+            first_visit: true,
+            sample_average: false,
+        }
+    }
+}

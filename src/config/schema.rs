@@ -53,6 +53,8 @@ pub(super) const SCHEMA: &[(&str, Ty)] = &[
     ("features.components", Ty::Counts),
     ("features.samples", Ty::Int),
     ("features.fit", Ty::Choice(&["space", "episodes"])),
+    ("mc.first_visit", Ty::Bool),
+    ("mc.sample_average", Ty::Bool),
     ("reinforce.hold", Ty::Int),
     ("reinforce.baseline_alpha", Ty::Float),
     ("reinforce.normalize", Ty::Bool),

@@ -63,6 +63,13 @@ impl RunConfig {
                 kind.name()
             ));
         }
+        if kind != AgentKind::McControl && self.mc.is_some() {
+            return err(format!(
+                "`[mc]` is Monte Carlo control's section, but `agent.kind` is {}: remove it, \
+                 or set agent.kind = \"mc_control\"",
+                kind.name()
+            ));
+        }
         if kind != AgentKind::Reinforce && self.reinforce.is_some() {
             return err(format!(
                 "`[reinforce]` is for the reinforce agent, not {}: remove the [reinforce] section",

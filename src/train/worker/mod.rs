@@ -199,6 +199,7 @@ impl Trainer {
             } else {
                 a.kind
             };
+            let mc = config.mc.clone().unwrap_or_default();
             let agent = TdAgent::new(
                 kind,
                 map.n_states(),
@@ -206,7 +207,8 @@ impl Trainer {
                 a.q_init,
                 a.gamma,
                 track_visits,
-            );
+            )
+            .with_mc(mc.first_visit, mc.sample_average);
             (Learner::Table(agent), None)
         };
         let budget = Budget::of(&config);

@@ -210,6 +210,7 @@ pub(super) fn advance<E: Env, const RULE: u8>(
         s = s2;
         a = a2;
         if step.done() {
+            agent.end_episode(alpha);
             t.last_success = t.spec.success.judge(&step);
             break true;
         }

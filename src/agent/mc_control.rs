@@ -1,0 +1,105 @@
+//! On-policy Monte Carlo control (Sutton and Barto, section 5.4): the epsilon-soft policy of
+//! the table acts for a whole episode; at its end every visited `(state, action)` moves
+//! toward the return that followed it: its first visit only (first-visit MC) or every visit,
+//! by a constant step `alpha` or by the running average of its returns (`1 / N(s, a)`).
+//!
+//! Why the episode is kept: a return is known only once the episode is over. The episode is
+//! part of the agent's state, so a checkpoint taken mid-episode resumes it.
+
+use serde::{Deserialize, Serialize};
+
+use super::QTable;
+use super::best::BestActions;
+
+/// Monte Carlo control's own state beside the table.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct McState {
+    /// Each `(state, action)` learns from its first visit in an episode only.
+    pub first_visit: bool,
+    /// The step is `1 / N(s, a)` (the average of all returns seen) instead of `alpha`.
+    pub sample_average: bool,
+    /// This episode's `(state, action, reward)` so far.
+    pub episode: Vec<(usize, usize, f64)>,
+    /// Returns averaged into each `(state, action)`, row-major; empty without
+    /// `sample_average`.
+    pub counts: Vec<u32>,
+}
+
+impl McState {
+    pub fn new(first_visit: bool, sample_average: bool, cells: usize) -> McState {
+        McState {
+            first_visit,
+            sample_average,
+            episode: Vec::new(),
+            counts: if sample_average {
+                vec![0; cells]
+            } else {
+                Vec::new()
+            },
+        }
+    }
+
+    pub fn is_consistent(&self, q: &QTable) -> bool {
+        let cells = q.n_states() * q.n_actions();
+        (!self.sample_average || self.counts.len() == cells)
+            && self
+                .episode
+                .iter()
+                .all(|&(s, a, r)| s < q.n_states() && a < q.n_actions() && r.is_finite())
+    }
+
+    /// The end of an episode: the returns, from the last step back, each folded into its
+    /// `(state, action)`.
+    pub fn learn(&mut self, q: &mut QTable, best: &mut BestActions, gamma: f64, alpha: f64) {
+        let n_actions = q.n_actions();
+        let episode = std::mem::take(&mut self.episode);
+        // The first time each (state, action) was taken, for first-visit MC.
+        let mut first = std::collections::HashMap::new();
+        if self.first_visit {
+            for (t, &(s, a, _)) in episode.iter().enumerate() {
+                first.entry(s * n_actions + a).or_insert(t);
+            }
+        }
+        let mut g = 0.0;
+        for (t, &(s, a, r)) in episode.iter().enumerate().rev() {
+            g = gamma * g + r;
+            let cell = s * n_actions + a;
+            if self.first_visit && first.get(&cell) != Some(&t) {
+                continue;
+            }
+            let step = if self.sample_average {
+                self.counts[cell] = self.counts[cell].saturating_add(1);
+                1.0 / f64::from(self.counts[cell])
+            } else {
+                alpha
+            };
+            best.nudge(q, s, a, g, step);
+        }
+        self.episode = episode;
+        self.episode.clear();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn run(first_visit: bool) -> QTable {
+        let mut q = QTable::new(2, 2, 0.0);
+        let mut best = BestActions::of(&q);
+        let mut mc = McState::new(first_visit, true, 4);
+        mc.episode = vec![(0, 0, 1.0), (1, 1, 0.0), (0, 0, 2.0)];
+        mc.learn(&mut q, &mut best, 1.0, 0.5);
+        assert!(mc.episode.is_empty());
+        q
+    }
+
+    #[test]
+    fn first_visit_learns_from_the_first_return_and_every_visit_averages_them_all() {
+        // Returns from the end: step 2 sees 2, step 1 sees 2, step 0 sees 3.
+        let first = run(true);
+        assert_eq!((first.get(0, 0), first.get(1, 1)), (3.0, 2.0));
+        let every = run(false);
+        assert_eq!((every.get(0, 0), every.get(1, 1)), (2.5, 2.0));
+    }
+}
