@@ -34,14 +34,7 @@ pub(crate) fn run_train(args: TrainArgs) -> Result<()> {
     } else {
         tui::run(config, run, args.pace)?
     };
-    say!("{}", headless::describe(&summary));
-    if args.json {
-        out!("{}", serde_json::to_string(&summary)?)?;
-    }
-    if let Some(sig) = rltui::signals::received() {
-        return Err(rltui::signals::interrupted(sig, &summary.run_dir).into());
-    }
-    stopped_on_numbers(&summary)
+    ended(&args, &summary)
 }
 
 pub(crate) fn run_resume(args: &TrainArgs, dir: &std::path::Path) -> Result<()> {
@@ -93,14 +86,20 @@ pub(crate) fn run_resume(args: &TrainArgs, dir: &std::path::Path) -> Result<()> 
         let pace = tui::start_pace(args.pace, &ckp.config, left);
         tui::watch(|| train::spawn_resumed(ckp, run, budget, Some(pace)))?
     };
-    say!("{}", headless::describe(&summary));
+    ended(args, &summary)
+}
+
+/// What every run says at its end: the summary on stderr (and stdout with `--json`), then
+/// the exit a signal or non-finite values call for.
+fn ended(args: &TrainArgs, summary: &train::Summary) -> Result<()> {
+    say!("{}", headless::describe(summary));
     if args.json {
-        out!("{}", serde_json::to_string(&summary)?)?;
+        out!("{}", serde_json::to_string(summary)?)?;
     }
     if let Some(sig) = rltui::signals::received() {
         return Err(rltui::signals::interrupted(sig, &summary.run_dir).into());
     }
-    stopped_on_numbers(&summary)
+    stopped_on_numbers(summary)
 }
 
 /// The worker, with SIGTERM, SIGHUP and SIGINT turned into a clean stop of its run.
