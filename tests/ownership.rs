@@ -67,11 +67,10 @@ fn one_run(dir: &Path, seed: u64, episodes: u64, what: &str) {
         config.contains(&format!("seed = {seed}")),
         "{what}: {config}"
     );
-    let metrics = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
-    let eps: Vec<u64> = metrics
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+    let eps: Vec<u64> = rltui::io::read_metrics(&dir.join("metrics.csv"))
+        .unwrap()
+        .iter()
+        .map(|r| r.episode)
         .collect();
     assert!(
         eps.windows(2).all(|w| w[0] < w[1]),
@@ -79,7 +78,7 @@ fn one_run(dir: &Path, seed: u64, episodes: u64, what: &str) {
     );
     assert_eq!(eps.last(), Some(&episodes), "{what}: metrics.csv");
     assert!(
-        !dir.join(".rltui.lock").exists(),
+        !dir.join(rltui::io::LOCK_FILE).exists(),
         "{what}: the lock is left"
     );
 }
@@ -164,7 +163,7 @@ fn fifty_pairs_of_sweeps_started_together_leave_the_folder_to_one() {
             let seed = json(&run.join("summary.json"))["seed"].as_u64().unwrap();
             one_run(&run, seed, 300, &format!("sweep pair {i}"));
         }
-        assert!(!dir.join(".rltui.lock").exists());
+        assert!(!dir.join(rltui::io::LOCK_FILE).exists());
     }
 }
 
@@ -190,7 +189,7 @@ fn a_lock_left_by_a_killed_run_is_stale_and_taken_over() {
         std::thread::sleep(Duration::from_millis(50));
     }
     assert!(
-        dir.join(".rltui.lock").exists(),
+        dir.join(rltui::io::LOCK_FILE).exists(),
         "a running run holds its lock"
     );
     let busy = rltui(&["--headless", "--resume", d, "--episodes", "2000000000"]);
@@ -202,7 +201,10 @@ fn a_lock_left_by_a_killed_run_is_stale_and_taken_over() {
     );
     child.kill().unwrap();
     child.wait().unwrap();
-    assert!(dir.join(".rltui.lock").exists(), "kill -9 leaves the file");
+    assert!(
+        dir.join(rltui::io::LOCK_FILE).exists(),
+        "kill -9 leaves the file"
+    );
     let done = json(&dir.join("checkpoint.json"))["episodes"]
         .as_u64()
         .unwrap();
@@ -210,7 +212,7 @@ fn a_lock_left_by_a_killed_run_is_stale_and_taken_over() {
     let out = rltui(&["--headless", "--resume", d, "--episodes", &more]);
     let err = stderr(&out);
     assert!(out.status.success(), "{err}");
-    assert!(!dir.join(".rltui.lock").exists());
+    assert!(!dir.join(rltui::io::LOCK_FILE).exists());
     assert!(!err.contains(IN_USE), "{err}");
 }
 

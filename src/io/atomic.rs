@@ -33,6 +33,12 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     result
 }
 
+/// Whether `name` is the temporary file of a write that never finished (a kill between the
+/// write and the rename): never read, and removed by whoever takes the folder up again.
+pub fn is_unfinished_write(name: &str) -> bool {
+    name.starts_with('.') && name.contains(".tmp-")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -10,7 +10,7 @@ mod strict_json;
 pub mod table_file;
 mod timestamp;
 
-pub use atomic::write_atomic;
+pub use atomic::{is_unfinished_write, write_atomic};
 pub use lock::{FolderLock, LOCK_FILE};
 pub use run_dir::{
     FileLengths, METRICS_HEADER, MetricsRow, RunDir, claim_empty, parse_metrics_line, read_metrics,

@@ -161,7 +161,7 @@ impl RunDir {
         if let Ok(entries) = fs::read_dir(path) {
             for e in entries.flatten() {
                 let name = e.file_name().to_string_lossy().to_string();
-                if name.starts_with('.') && name.contains(".tmp-") {
+                if super::is_unfinished_write(&name) {
                     let _ = fs::remove_file(e.path());
                 }
             }

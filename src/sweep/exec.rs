@@ -100,8 +100,7 @@ fn take_up(dir: &Path) -> Result<Start> {
     if let Ok(entries) = std::fs::read_dir(dir) {
         for e in entries.flatten() {
             let name = e.file_name().to_string_lossy().to_string();
-            let ours = RUN_FILES.contains(&name.as_str())
-                || (name.starts_with('.') && name.contains(".tmp-"));
+            let ours = RUN_FILES.contains(&name.as_str()) || crate::io::is_unfinished_write(&name);
             if ours && e.file_type().is_ok_and(|t| t.is_file()) {
                 let _ = std::fs::remove_file(e.path());
             }
