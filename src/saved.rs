@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 
-use crate::agent::{AgentKind, QTable};
+use crate::agent::QTable;
 use crate::config::RunConfig;
 use crate::env::Env;
 use crate::io::table_file::{self, Format, LoadedTable, TableContext, TableMeta};
@@ -182,7 +182,7 @@ pub fn eval(
     let mut env = config.make_eval_env()?;
     let q = load_for(file, &ctx)?;
     let policy = Policy {
-        kind: AgentKind::QLearning,
+        uniform: false,
         q: &q,
         epsilon: config.eval.epsilon,
     };

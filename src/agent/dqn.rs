@@ -6,7 +6,29 @@ use serde::{Deserialize, Serialize};
 
 use super::model::{Explore, Transition};
 use super::nn::{Adam, Grads, Mlp, Tape};
+use super::spec::{AgentSpec, LiveParam, Note};
 use crate::env::Rng;
+use crate::param::Param;
+
+pub const SPEC: AgentSpec = AgentSpec {
+    live: &[
+        LiveParam {
+            param: Param::Batch,
+            label: "batch",
+            note: Note::Fixed("transitions"),
+        },
+        LiveParam {
+            param: Param::TargetEvery,
+            label: "target",
+            note: Note::Key {
+                key: "dqn.target_unit",
+                default: "episodes",
+            },
+        },
+    ],
+    section: Some("dqn"),
+    ..AgentSpec::model("dqn", "DQN", ("Q-network", "max Q"))
+};
 
 /// How the network's error is measured.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]

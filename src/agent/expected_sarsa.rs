@@ -2,6 +2,31 @@
 //! epsilon-greedy policy, which removes SARSA's sampling noise.
 
 use super::QTable;
+use super::spec::AgentSpec;
+use super::td::{Rule, TdAgent, Transition};
+use crate::env::Rng;
+
+pub const SPEC: AgentSpec = AgentSpec::tabular("expected_sarsa", "Expected SARSA", &ExpectedSarsa);
+
+pub struct ExpectedSarsa;
+
+impl Rule for ExpectedSarsa {
+    #[inline]
+    fn learn(
+        &self,
+        agent: &mut TdAgent,
+        tr: Transition,
+        _a2: usize,
+        terminated: bool,
+        alpha: f64,
+        epsilon: f64,
+        _rng: &mut Rng,
+    ) {
+        let greedy = agent.best.get(tr.3);
+        let t = target(&agent.q, tr, greedy, terminated, agent.gamma, epsilon);
+        agent.best.nudge(&mut agent.q, tr.0, tr.1, t, alpha);
+    }
+}
 
 /// The expectation of `Q[s2, .]` under epsilon-greedy: `(1 - eps) * Q[s2, greedy] + eps *
 /// mean(Q[s2, .])`, given the greedy action.
@@ -16,7 +41,7 @@ pub fn expected_value(q: &QTable, s2: usize, greedy: usize, epsilon: f64) -> f64
 #[inline]
 pub fn target(
     q: &QTable,
-    (_, _, r, s2): (usize, usize, f64, usize),
+    (_, _, r, s2): Transition,
     greedy: usize,
     terminated: bool,
     gamma: f64,

@@ -9,8 +9,18 @@ use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
 use super::model::{Explore, Transition};
+use super::spec::AgentSpec;
 use crate::env::Rng;
 use crate::features::RbfFeatures;
+
+pub const SPEC: AgentSpec = AgentSpec {
+    uses_features: true,
+    ..AgentSpec::model(
+        "rbf_q",
+        "Q-learning on RBF features",
+        ("Q on features", "max Q"),
+    )
+};
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct LinearQ {

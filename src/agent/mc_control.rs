@@ -10,6 +10,45 @@ use serde::{Deserialize, Serialize};
 
 use super::QTable;
 use super::best::BestActions;
+use super::spec::AgentSpec;
+use super::td::{Rule, TdAgent, Transition};
+use crate::env::Rng;
+
+pub const SPEC: AgentSpec = AgentSpec {
+    section: Some("mc"),
+    ..AgentSpec::tabular("mc_control", "Monte Carlo control", &McControl)
+};
+
+pub struct McControl;
+
+impl Rule for McControl {
+    /// Nothing is learned before the episode ends: the step is kept.
+    #[inline]
+    fn learn(
+        &self,
+        agent: &mut TdAgent,
+        (s, a, r, _): Transition,
+        _a2: usize,
+        _terminated: bool,
+        _alpha: f64,
+        _epsilon: f64,
+        _rng: &mut Rng,
+    ) {
+        if let Some(mc) = agent.mc.as_mut() {
+            mc.episode.push((s, a, r));
+        }
+    }
+
+    fn end_episode(&self, agent: &mut TdAgent, alpha: f64) {
+        if let Some(mc) = agent.mc.as_mut() {
+            mc.learn(&mut agent.q, &mut agent.best, agent.gamma, alpha);
+        }
+    }
+
+    fn keeps_episodes(&self) -> bool {
+        true
+    }
+}
 
 /// Monte Carlo control's own state beside the table.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

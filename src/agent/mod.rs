@@ -2,51 +2,75 @@
 //! counts only, never the channel or the screen.
 
 mod best;
-mod double_q;
+pub mod double_q;
 pub mod dqn;
-mod expected_sarsa;
+pub mod expected_sarsa;
 pub mod linear_rbf;
 pub mod mc_control;
 pub mod model;
 pub mod nn;
 pub mod planning;
-mod q_learning;
+mod policy_iteration;
+pub mod q_learning;
 pub mod qtable;
+pub mod random;
 pub mod reinforce;
-mod sarsa;
+pub mod sarsa;
+pub mod spec;
 mod td;
+mod value_iteration;
 
 use serde::{Deserialize, Serialize};
 
 pub use qtable::{Fault, QTable};
-pub use td::TdAgent;
+pub use spec::{AgentSpec, Family, LiveParam, Note};
 pub use td::rule as td_rule;
+pub use td::{Rule, TdAgent, Transition as TdTransition};
 
-/// The agents a config can name (`agent.kind`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum AgentKind {
-    Random,
-    QLearning,
-    Sarsa,
-    ExpectedSarsa,
-    DoubleQ,
-    /// On-policy Monte Carlo control: epsilon-soft, learning from whole episodes' returns.
-    McControl,
-    PolicyIteration,
-    ValueIteration,
-    /// Q-learning with a linear model per action on RBF features of the observation.
-    RbfQ,
-    /// Deep Q-learning: an MLP, a replay buffer and a target network.
-    Dqn,
-    /// REINFORCE with a learned baseline, a softmax policy on RBF features.
-    Reinforce,
+use crate::param::Param;
+
+/// The one registration list: each line is a kind's variant and the module whose `SPEC`
+/// describes it ([`AgentSpec`]). The enum, its names and every question about a kind are
+/// made from this list; adding an agent is its file and one line here.
+macro_rules! agents {
+    ($($(#[$doc:meta])* $kind:ident => $module:ident,)*) => {
+        /// The agents a config can name (`agent.kind`), serialized by their spec's name.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+        pub enum AgentKind {
+            $($(#[$doc])* $kind,)*
+        }
+
+        impl AgentKind {
+            pub const ALL: &'static [AgentKind] = &[$(AgentKind::$kind,)*];
+
+            /// The kind's row, from its own file.
+            pub const fn spec(self) -> &'static AgentSpec {
+                match self {
+                    $(AgentKind::$kind => &$module::SPEC,)*
+                }
+            }
+        }
+    };
+}
+
+agents! {
+    Random => random,
+    QLearning => q_learning,
+    Sarsa => sarsa,
+    ExpectedSarsa => expected_sarsa,
+    DoubleQ => double_q,
+    McControl => mc_control,
+    PolicyIteration => policy_iteration,
+    ValueIteration => value_iteration,
+    RbfQ => linear_rbf,
+    Dqn => dqn,
+    Reinforce => reinforce,
 }
 
 impl AgentKind {
     /// The name of every kind, in [`Self::ALL`]'s order (what a config's `agent.kind` takes).
-    pub const NAMES: [&'static str; 11] = {
-        let mut names = [""; 11];
+    pub const NAMES: [&'static str; Self::ALL.len()] = {
+        let mut names = [""; Self::ALL.len()];
         let mut i = 0;
         while i < names.len() {
             names[i] = Self::ALL[i].name();
@@ -55,68 +79,62 @@ impl AgentKind {
         names
     };
 
-    pub const ALL: [AgentKind; 11] = [
-        AgentKind::Random,
-        AgentKind::QLearning,
-        AgentKind::Sarsa,
-        AgentKind::ExpectedSarsa,
-        AgentKind::DoubleQ,
-        AgentKind::McControl,
-        AgentKind::PolicyIteration,
-        AgentKind::ValueIteration,
-        AgentKind::RbfQ,
-        AgentKind::Dqn,
-        AgentKind::Reinforce,
-    ];
-
     /// The config name (`q_learning`, ...).
     pub const fn name(self) -> &'static str {
-        match self {
-            AgentKind::Random => "random",
-            AgentKind::QLearning => "q_learning",
-            AgentKind::Sarsa => "sarsa",
-            AgentKind::ExpectedSarsa => "expected_sarsa",
-            AgentKind::DoubleQ => "double_q",
-            AgentKind::McControl => "mc_control",
-            AgentKind::PolicyIteration => "policy_iteration",
-            AgentKind::ValueIteration => "value_iteration",
-            AgentKind::RbfQ => "rbf_q",
-            AgentKind::Dqn => "dqn",
-            AgentKind::Reinforce => "reinforce",
-        }
+        self.spec().name
     }
 
     /// A name for people (`Q-learning`, ...).
     pub fn title(self) -> &'static str {
-        match self {
-            AgentKind::Random => "random",
-            AgentKind::QLearning => "Q-learning",
-            AgentKind::Sarsa => "SARSA",
-            AgentKind::ExpectedSarsa => "Expected SARSA",
-            AgentKind::DoubleQ => "Double Q-learning",
-            AgentKind::McControl => "Monte Carlo control",
-            AgentKind::PolicyIteration => "policy iteration",
-            AgentKind::ValueIteration => "value iteration",
-            AgentKind::RbfQ => "Q-learning on RBF features",
-            AgentKind::Dqn => "DQN",
-            AgentKind::Reinforce => "REINFORCE with baseline",
-        }
+        self.spec().title
     }
 
     pub fn parse(name: &str) -> Option<AgentKind> {
-        Self::ALL.into_iter().find(|k| k.name() == name)
+        Self::ALL.iter().copied().find(|k| k.name() == name)
     }
 
     /// Agents that learn a model of the observations instead of a table.
     pub fn is_model(self) -> bool {
-        matches!(
-            self,
-            AgentKind::RbfQ | AgentKind::Dqn | AgentKind::Reinforce
-        )
+        matches!(self.spec().family, Family::Model)
     }
 
     /// Planners solve the environment's model instead of learning from episodes.
     pub fn is_planning(self) -> bool {
-        matches!(self, AgentKind::PolicyIteration | AgentKind::ValueIteration)
+        matches!(self.spec().family, Family::Planner(_))
+    }
+
+    /// Acts uniformly at random whatever its table says (the random baseline).
+    pub fn acts_uniformly(self) -> bool {
+        self.spec().rule().is_some_and(|r| r.uniform())
+    }
+
+    /// The kind whose own parameter `param` is (DQN's batch, say), if it is one kind's.
+    pub fn owner_of(param: Param) -> Option<AgentKind> {
+        Self::ALL
+            .iter()
+            .copied()
+            .find(|k| k.spec().live.iter().any(|l| l.param == param))
+    }
+
+    /// The kind whose own config section `section` is (`dqn`, `mc`, ...).
+    pub fn owner_of_section(section: &str) -> Option<AgentKind> {
+        Self::ALL
+            .iter()
+            .copied()
+            .find(|k| k.spec().section == Some(section))
+    }
+}
+
+impl Serialize for AgentKind {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+impl<'de> Deserialize<'de> for AgentKind {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let name = String::deserialize(d)?;
+        AgentKind::parse(&name)
+            .ok_or_else(|| serde::de::Error::unknown_variant(&name, &AgentKind::NAMES))
     }
 }

@@ -10,8 +10,27 @@ use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
 use super::model::{Explore, Transition};
+use super::spec::{AgentSpec, LiveParam, Note};
 use crate::env::Rng;
 use crate::features::RbfFeatures;
+use crate::param::Param;
+
+/// The policy's own softmax explores: epsilon plays no part.
+pub const SPEC: AgentSpec = AgentSpec {
+    explores: false,
+    live: &[LiveParam {
+        param: Param::BaselineAlpha,
+        label: "base lr",
+        note: Note::Fixed("baseline"),
+    }],
+    section: Some("reinforce"),
+    uses_features: true,
+    ..AgentSpec::model(
+        "reinforce",
+        "REINFORCE with baseline",
+        ("policy", "top probability"),
+    )
+};
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Reinforce {

@@ -1,12 +1,40 @@
 //! SARSA: bootstrap on the action the policy actually takes next (on-policy).
 
 use super::QTable;
+use super::spec::AgentSpec;
+use super::td::{Rule, TdAgent, Transition, rule};
+use crate::env::Rng;
+
+pub const SPEC: AgentSpec = AgentSpec::tabular("sarsa", "SARSA", &Sarsa);
+
+pub struct Sarsa;
+
+impl Rule for Sarsa {
+    #[inline]
+    fn learn(
+        &self,
+        agent: &mut TdAgent,
+        tr: Transition,
+        a2: usize,
+        terminated: bool,
+        alpha: f64,
+        _epsilon: f64,
+        _rng: &mut Rng,
+    ) {
+        let t = target(&agent.q, tr, a2, terminated, agent.gamma);
+        agent.best.nudge(&mut agent.q, tr.0, tr.1, t, alpha);
+    }
+
+    fn fast_path(&self) -> u8 {
+        rule::SARSA
+    }
+}
 
 /// `r + gamma * Q[s2,a2]`; no bootstrap past a terminal state.
 #[inline(always)]
 pub fn target(
     q: &QTable,
-    (_, _, r, s2): (usize, usize, f64, usize),
+    (_, _, r, s2): Transition,
     a2: usize,
     terminated: bool,
     gamma: f64,
@@ -16,4 +44,21 @@ pub fn target(
     } else {
         r + gamma * q.get(s2, a2)
     }
+}
+
+/// One step of the loop compiled for SARSA: the next action is chosen first, as the
+/// reports' loops do, then the update bootstraps on it.
+#[inline(always)]
+pub(super) fn step(
+    agent: &mut TdAgent,
+    tr: Transition,
+    terminated: bool,
+    alpha: f64,
+    epsilon: f64,
+    rng: &mut Rng,
+) -> usize {
+    let a2 = agent.act(tr.3, epsilon, rng);
+    let t = target(&agent.q, tr, a2, terminated, agent.gamma);
+    agent.best.nudge(&mut agent.q, tr.0, tr.1, t, alpha);
+    a2
 }

@@ -1,5 +1,5 @@
-//! The temporal-difference agents (and the random baseline) behind one struct: the same table,
-//! the same epsilon-greedy policy, a different update rule per kind.
+//! The tabular learners behind one struct: the same table, the same epsilon-greedy policy, a
+//! different [`Rule`] per kind, each in its agent's own file (`q_learning.rs`, ...).
 
 use std::borrow::Cow;
 
@@ -7,29 +7,76 @@ use rand::RngExt;
 
 use super::best::BestActions;
 use super::mc_control::McState;
-use super::{AgentKind, QTable, double_q, expected_sarsa, q_learning, sarsa};
+use super::{AgentKind, QTable, q_learning, sarsa};
 use crate::env::Rng;
 
-/// A tabular learner. The kind is matched on every update; the branch always goes the same
-/// way, so it costs nothing next to a generic per kind, and one type keeps the worker simple.
+/// One transition as a table sees it: `(state, action, reward, next state)`.
+pub type Transition = (usize, usize, f64, usize);
+
+/// How a tabular agent learns: what one transition and the end of an episode do to its
+/// tables. Each tabular agent's file implements it on a unit type and names it in its spec.
+pub trait Rule: Sync {
+    /// Learns from one transition. `a2` is the next action (SARSA's bootstrap); `epsilon`
+    /// is the policy's (Expected SARSA's expectation); `rng` picks Double Q's table.
+    #[allow(clippy::too_many_arguments)]
+    fn learn(
+        &self,
+        agent: &mut TdAgent,
+        tr: Transition,
+        a2: usize,
+        terminated: bool,
+        alpha: f64,
+        epsilon: f64,
+        rng: &mut Rng,
+    );
+
+    /// The end of an episode (Monte Carlo control learns here; the TD rules have learned).
+    fn end_episode(&self, _agent: &mut TdAgent, _alpha: f64) {}
+
+    /// Keeps a second table (Double Q).
+    fn two_tables(&self) -> bool {
+        false
+    }
+
+    /// Acts uniformly at random whatever the table says (the random baseline).
+    fn uniform(&self) -> bool {
+        false
+    }
+
+    /// Keeps each episode to learn from at its end (Monte Carlo control).
+    fn keeps_episodes(&self) -> bool {
+        false
+    }
+
+    /// The loop compiled for it ([`rule`]): a rule with a loop of its own is stepped there
+    /// with nothing of the others in it; every other rule is called through this trait.
+    fn fast_path(&self) -> u8 {
+        rule::ANY
+    }
+}
+
+/// A tabular learner: a table, its greedy actions and the kind whose [`Rule`] updates it.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(from = "Stored")]
 pub struct TdAgent {
     kind: AgentKind,
-    q: QTable,
+    pub(super) q: QTable,
     /// Double Q-learning's second table.
-    q2: Option<QTable>,
+    pub(super) q2: Option<QTable>,
     /// Times each state was acted in, for visit-count schedules.
     visits: Vec<u32>,
     track_visits: bool,
     pub gamma: f64,
     /// Monte Carlo control's episode and counts (absent for the TD rules).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    mc: Option<Box<McState>>,
+    pub(super) mc: Option<Box<McState>>,
     /// The greedy action of each row of `q` (empty for Double Q, whose greedy action is on
     /// the sum of two tables). Derived from `q`, so not saved.
     #[serde(skip)]
-    best: BestActions,
+    pub(super) best: BestActions,
+    /// The rule acts uniformly (the random baseline). Derived from the kind, so not saved.
+    #[serde(skip)]
+    uniform: bool,
 }
 
 /// What a checkpoint holds of an agent; the greedy actions are rebuilt from the table.
@@ -55,6 +102,7 @@ impl From<Stored> for TdAgent {
             } else {
                 BestActions::default()
             },
+            uniform: rule_of(s.kind).is_some_and(|r| r.uniform()),
             kind: s.kind,
             q: s.q,
             q2: s.q2,
@@ -68,7 +116,8 @@ impl From<Stored> for TdAgent {
 
 impl TdAgent {
     /// # Panics
-    /// If `kind` is a planner: those are built from a model by [`super::planning`].
+    /// If `kind` is not a tabular learner: planners are built from a model by
+    /// [`super::planning`], models by the training layer.
     pub fn new(
         kind: AgentKind,
         n_states: usize,
@@ -77,14 +126,12 @@ impl TdAgent {
         gamma: f64,
         track_visits: bool,
     ) -> Self {
-        assert!(
-            !kind.is_planning() && !kind.is_model(),
-            "planners and model agents are not TD agents"
-        );
+        let rule = rule_of(kind).expect("planners and model agents are not tabular learners");
         let q = QTable::new(n_states, n_actions, q_init);
-        let double = kind == AgentKind::DoubleQ;
+        let double = rule.two_tables();
         TdAgent {
             kind,
+            uniform: rule.uniform(),
             best: if double {
                 BestActions::default()
             } else {
@@ -99,27 +146,28 @@ impl TdAgent {
             },
             track_visits,
             gamma,
-            mc: (kind == AgentKind::McControl)
+            mc: rule
+                .keeps_episodes()
                 .then(|| Box::new(McState::new(true, false, n_states * n_actions))),
         }
     }
 
-    /// Monte Carlo control's choices: first-visit or every-visit, and a constant step or the
-    /// average of the returns.
+    /// The choices of a rule that learns from whole episodes (Monte Carlo control):
+    /// first-visit or every-visit, and a constant step or the average of the returns. Other
+    /// rules keep no episodes and ignore them.
     pub fn with_mc(mut self, first_visit: bool, sample_average: bool) -> Self {
-        if self.kind == AgentKind::McControl {
+        if self.mc.is_some() {
             let cells = self.q.n_states() * self.q.n_actions();
             self.mc = Some(Box::new(McState::new(first_visit, sample_average, cells)));
         }
         self
     }
 
-    /// The end of an episode: Monte Carlo control learns from its returns; the TD rules have
-    /// learned already.
+    /// The end of an episode, as the rule has it.
     #[inline]
     pub fn end_episode(&mut self, alpha: f64) {
-        if let Some(mc) = self.mc.as_mut() {
-            mc.learn(&mut self.q, &mut self.best, self.gamma, alpha);
+        if let Some(rule) = rule_of(self.kind) {
+            rule.end_episode(self, alpha);
         }
     }
 
@@ -127,6 +175,7 @@ impl TdAgent {
     pub fn from_table(kind: AgentKind, q: QTable, gamma: f64) -> Self {
         TdAgent {
             kind,
+            uniform: rule_of(kind).is_some_and(|r| r.uniform()),
             best: BestActions::of(&q),
             q,
             q2: None,
@@ -170,7 +219,7 @@ impl TdAgent {
             self.visits[s] = self.visits[s].saturating_add(1);
         }
         let n = self.q.n_actions();
-        if self.kind == AgentKind::Random || rng.random::<f64>() < epsilon {
+        if self.uniform || rng.random::<f64>() < epsilon {
             uniform_action(rng, n)
         } else {
             self.greedy(s)
@@ -198,54 +247,22 @@ impl TdAgent {
         }
     }
 
-    /// Learns from one transition. `a2` is the next action (SARSA's bootstrap); `epsilon` is
-    /// the policy's (Expected SARSA's expectation); `rng` picks Double Q's table.
+    /// Learns from one transition, by the kind's rule (see [`Rule::learn`]). A table given
+    /// by a planner learns nothing.
     #[inline]
     #[allow(clippy::too_many_arguments)]
     pub fn learn(
         &mut self,
-        tr: (usize, usize, f64, usize),
+        tr: Transition,
         a2: usize,
         terminated: bool,
         alpha: f64,
         epsilon: f64,
         rng: &mut Rng,
     ) {
-        let gamma = self.gamma;
-        let (s, a, r, s2) = tr;
-        let target = match self.kind {
-            AgentKind::QLearning => {
-                let best_next = self.q.get(s2, self.best.get(s2));
-                q_learning::target(r, best_next, terminated, gamma)
-            }
-            AgentKind::Sarsa => sarsa::target(&self.q, tr, a2, terminated, gamma),
-            AgentKind::ExpectedSarsa => {
-                let greedy = self.best.get(s2);
-                expected_sarsa::target(&self.q, tr, greedy, terminated, gamma, epsilon)
-            }
-            AgentKind::DoubleQ => {
-                let q2 = self.q2.as_mut().expect("double Q has two tables");
-                if rng.random::<bool>() {
-                    double_q::update(&mut self.q, q2, tr, terminated, alpha, gamma);
-                } else {
-                    double_q::update(q2, &self.q, tr, terminated, alpha, gamma);
-                }
-                return;
-            }
-            AgentKind::McControl => {
-                if let Some(mc) = self.mc.as_mut() {
-                    mc.episode.push((s, a, r));
-                }
-                return;
-            }
-            AgentKind::Random
-            | AgentKind::PolicyIteration
-            | AgentKind::ValueIteration
-            | AgentKind::RbfQ
-            | AgentKind::Dqn
-            | AgentKind::Reinforce => return,
-        };
-        self.best.nudge(&mut self.q, s, a, target, alpha);
+        if let Some(rule) = rule_of(self.kind) {
+            rule.learn(self, tr, a2, terminated, alpha, epsilon, rng);
+        }
     }
 
     /// One training step after a transition: learns from it and returns the next action,
@@ -261,50 +278,28 @@ impl TdAgent {
         epsilon: f64,
         rng: &mut Rng,
     ) -> usize {
-        let (s, a, r, s2) = tr;
-        let kind = match RULE {
-            rule::Q_LEARNING => AgentKind::QLearning,
-            rule::SARSA => AgentKind::Sarsa,
-            _ => self.kind,
-        };
-        debug_assert_eq!(kind, self.kind, "the loop was built for another rule");
-        match kind {
-            AgentKind::QLearning => {
-                // The next state's greedy action is read before the update and taken from
-                // the update itself when it touched that row, so no load waits on a store.
-                let next_best = self.best.get(s2);
-                let best_next = self.q.get(s2, next_best);
-                let target = q_learning::target(r, best_next, terminated, self.gamma);
-                let updated = self.best.nudge(&mut self.q, s, a, target, alpha);
-                let best = if s == s2 { updated } else { next_best };
-                self.choose(s2, best, epsilon, rng)
-            }
-            AgentKind::Sarsa => {
-                let a2 = self.act(s2, epsilon, rng);
-                let target = sarsa::target(&self.q, tr, a2, terminated, self.gamma);
-                self.best.nudge(&mut self.q, s, a, target, alpha);
-                a2
-            }
+        debug_assert!(
+            RULE == rule::ANY || Some(RULE) == rule_of(self.kind).map(|r| r.fast_path()),
+            "the loop was built for another rule"
+        );
+        match RULE {
+            rule::Q_LEARNING => q_learning::step(self, tr, terminated, alpha, epsilon, rng),
+            rule::SARSA => sarsa::step(self, tr, terminated, alpha, epsilon, rng),
             _ => {
                 self.learn(tr, 0, terminated, alpha, epsilon, rng);
-                self.act(s2, epsilon, rng)
+                self.act(tr.3, epsilon, rng)
             }
         }
     }
 
-    /// The [`rule`] to build the training loop for: the common rules get a loop of their own
-    /// with nothing of the others in it.
+    /// The [`rule`] to build the training loop for.
     pub fn rule(&self) -> u8 {
-        match self.kind {
-            AgentKind::QLearning => rule::Q_LEARNING,
-            AgentKind::Sarsa => rule::SARSA,
-            _ => rule::ANY,
-        }
+        rule_of(self.kind).map_or(rule::ANY, |r| r.fast_path())
     }
 
     /// Epsilon-greedy given the greedy action already known.
     #[inline(always)]
-    fn choose(&mut self, s: usize, greedy: usize, epsilon: f64, rng: &mut Rng) -> usize {
+    pub(super) fn choose(&mut self, s: usize, greedy: usize, epsilon: f64, rng: &mut Rng) -> usize {
         if self.track_visits {
             self.visits[s] = self.visits[s].saturating_add(1);
         }
@@ -343,7 +338,14 @@ impl TdAgent {
     }
 }
 
-/// Which update rule a training loop is compiled for (`TdAgent::step::<RULE>`).
+/// The tabular rule of a kind, if it learns a table from episodes.
+#[inline(always)]
+fn rule_of(kind: AgentKind) -> Option<&'static dyn Rule> {
+    kind.spec().rule()
+}
+
+/// Which update rule a training loop is compiled for (`TdAgent::step::<RULE>`): Q-learning
+/// and SARSA, the rules most runs use, have loops of their own.
 pub mod rule {
     pub const Q_LEARNING: u8 = 0;
     pub const SARSA: u8 = 1;
@@ -355,7 +357,7 @@ pub mod rule {
 /// line; given the caller's generator itself, the generator's address escapes and the whole
 /// training loop keeps it in memory. Given a copy, only this rare path pays.
 #[inline(always)]
-fn uniform_action(rng: &mut Rng, n: usize) -> usize {
+pub(super) fn uniform_action(rng: &mut Rng, n: usize) -> usize {
     let mut copy = rng.clone();
     let a = copy.random_range(0..n);
     *rng = copy;

@@ -3,6 +3,19 @@
 use super::*;
 
 impl RunConfig {
+    /// The value at a dotted key (`dqn.target_unit`) as the config file would read it, if
+    /// the config sets it: what the screen shows of a setting it knows only by its key.
+    pub fn value_at(&self, key: &str) -> Option<String> {
+        let mut v = toml::Value::try_from(self).ok()?;
+        for part in key.split('.') {
+            v = v.get(part)?.clone();
+        }
+        Some(match v {
+            toml::Value::String(s) => s,
+            other => other.to_string(),
+        })
+    }
+
     /// The environment's constructor arguments, in the environment layer's form.
     pub fn env_kwargs(&self) -> Result<env::Kwargs, ConfigError> {
         let json = serde_json::to_value(&self.env.kwargs)

@@ -91,10 +91,7 @@ pub fn estimate(config: &RunConfig, spec: &EnvSpec) -> Result<Footprint, ConfigE
         None => spec.n_states().unwrap_or(1),
     } as u64;
     let cells = states.saturating_mul(actions);
-    let tables = match kind {
-        AgentKind::DoubleQ => 2,
-        _ => 1,
-    };
+    let tables = kind.spec().tables;
     // A table, its visit counts, the copy the screen draws and the buffer a save encodes
     // into; on disk `qtable.npy` and the checkpoint's text of every table.
     let bytes = mul(&[cells, 8]);

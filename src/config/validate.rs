@@ -42,11 +42,10 @@ impl RunConfig {
     /// agent must not be given.
     pub(super) fn check_model_agent(&self, spec: &EnvSpec) -> Result<(), ConfigError> {
         let kind = self.agent.kind;
+        let agent = kind.spec();
         for (i, c) in self.train.changes.iter().enumerate() {
-            let owner = match Param::from_name(&c.key) {
-                Some(Param::Batch | Param::TargetEvery) => AgentKind::Dqn,
-                Some(Param::BaselineAlpha) => AgentKind::Reinforce,
-                _ => continue,
+            let Some(owner) = Param::from_name(&c.key).and_then(AgentKind::owner_of) else {
+                continue;
             };
             if kind != owner {
                 return err(format!(
@@ -57,24 +56,28 @@ impl RunConfig {
                 ));
             }
         }
-        if !matches!(kind, AgentKind::RbfQ | AgentKind::Reinforce) && self.features.is_some() {
+        if !agent.uses_features && self.features.is_some() {
+            let users: Vec<&str> = AgentKind::ALL
+                .iter()
+                .filter(|k| k.spec().uses_features)
+                .map(|k| k.name())
+                .collect();
             return err(format!(
-                "`[features]` is for the rbf_q and reinforce agents, not {}: remove the [features] section",
+                "`[features]` is for the {} agents, not {}: remove the [features] section",
+                users.join(" and "),
                 kind.name()
             ));
         }
-        if kind != AgentKind::McControl && self.mc.is_some() {
-            return err(format!(
-                "`[mc]` is Monte Carlo control's section, but `agent.kind` is {}: remove it, \
-                 or set agent.kind = \"mc_control\"",
-                kind.name()
-            ));
-        }
-        if kind != AgentKind::Reinforce && self.reinforce.is_some() {
-            return err(format!(
-                "`[reinforce]` is for the reinforce agent, not {}: remove the [reinforce] section",
-                kind.name()
-            ));
+        for section in self.agent_sections() {
+            let owner = AgentKind::owner_of_section(section);
+            if owner != Some(kind) {
+                let owner = owner.map_or("", AgentKind::name);
+                return err(format!(
+                    "`[{section}]` is for the {owner} agent, not {}: remove the [{section}] section, \
+                     or set agent.kind = \"{owner}\"",
+                    kind.name()
+                ));
+            }
         }
         if let Some(r) = &self.reinforce {
             if !(1..=1000).contains(&r.hold) {
@@ -89,12 +92,6 @@ impl RunConfig {
                     r.baseline_alpha
                 ));
             }
-        }
-        if kind != AgentKind::Dqn && self.dqn.is_some() {
-            return err(format!(
-                "`[dqn]` is for the dqn agent, not {}: remove the [dqn] section",
-                kind.name()
-            ));
         }
         if !kind.is_model() {
             return Ok(());
@@ -113,7 +110,7 @@ impl RunConfig {
                 kind.name()
             ));
         }
-        if kind == AgentKind::Dqn {
+        if agent.section == Some("dqn") {
             return self.check_dqn();
         }
         let f = self.features_or_default();
@@ -165,6 +162,18 @@ impl RunConfig {
             ));
         }
         Ok(())
+    }
+
+    /// The agents' own sections this config holds, by name.
+    pub(super) fn agent_sections(&self) -> Vec<&'static str> {
+        [
+            ("mc", self.mc.is_some()),
+            ("reinforce", self.reinforce.is_some()),
+            ("dqn", self.dqn.is_some()),
+        ]
+        .into_iter()
+        .filter_map(|(name, present)| present.then_some(name))
+        .collect()
     }
 
     /// The `[dqn]` settings in range.

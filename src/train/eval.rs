@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use super::StateMap;
 use super::stop::StopFlag;
-use crate::agent::{AgentKind, QTable};
+use crate::agent::QTable;
 use crate::env::{Env, Obs, Rng};
 
 /// The `eval` block of a summary.
@@ -36,7 +36,8 @@ pub struct EvalResult {
 
 /// How the evaluated policy acts.
 pub struct Policy<'a> {
-    pub kind: AgentKind,
+    /// Acts uniformly whatever the table says (the random baseline).
+    pub uniform: bool,
     pub q: &'a QTable,
     pub epsilon: f64,
 }
@@ -45,9 +46,7 @@ impl Policy<'_> {
     #[inline]
     fn act(&self, s: usize, rng: &mut Rng) -> usize {
         let n = self.q.n_actions();
-        if self.kind == AgentKind::Random
-            || (self.epsilon > 0.0 && rng.random::<f64>() < self.epsilon)
-        {
+        if self.uniform || (self.epsilon > 0.0 && rng.random::<f64>() < self.epsilon) {
             rng.random_range(0..n)
         } else {
             self.q.argmax(s)

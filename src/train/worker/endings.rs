@@ -13,12 +13,10 @@ impl Trainer {
         let a = self.config.agent.clone();
         let stop = self.stop.clone();
         let stop = move || stop.raised();
-        let plan: Plan = match a.kind {
-            AgentKind::PolicyIteration => {
-                planning::policy_iteration(&model, a.gamma, a.theta, a.max_iterations, &stop)
-            }
-            _ => planning::value_iteration(&model, a.gamma, a.theta, a.max_iterations, &stop),
+        let Family::Planner(solve) = a.kind.spec().family else {
+            anyhow::bail!("{} is no planner", a.kind.name());
         };
+        let plan: Plan = solve(&model, a.gamma, a.theta, a.max_iterations, &stop);
         let v_start = planning::start_value(&model, &plan.v);
         self.record(
             "planned",

@@ -40,7 +40,7 @@ use super::stop::{Quitter, StopFlag};
 use super::summary::{PlanningSummary, StopReason, Summary};
 use crate::agent::model::{Explore, Transition};
 use crate::agent::planning::{self, Plan};
-use crate::agent::{AgentKind, QTable, TdAgent};
+use crate::agent::{Family, QTable, TdAgent};
 use crate::config::RunConfig;
 use crate::env::{Env, EnvSpec, EnvVisitor, Obs, Rng, View, make_with};
 use crate::io::{MetricsRow, RunDir};
@@ -194,21 +194,22 @@ impl Trainer {
             let m = model_run::build(&config, eval_env.as_mut())?;
             (Learner::Model(Box::new(m.agent)), Some(m.grid))
         } else {
-            let kind = if a.kind.is_planning() {
-                AgentKind::QLearning
+            let agent = if a.kind.is_planning() {
+                // Until the plan is made, the table it starts from.
+                let q = QTable::new(map.n_states(), spec.n_actions(), a.q_init);
+                TdAgent::from_table(a.kind, q, a.gamma)
             } else {
-                a.kind
+                let mc = config.mc.clone().unwrap_or_default();
+                TdAgent::new(
+                    a.kind,
+                    map.n_states(),
+                    spec.n_actions(),
+                    a.q_init,
+                    a.gamma,
+                    track_visits,
+                )
+                .with_mc(mc.first_visit, mc.sample_average)
             };
-            let mc = config.mc.clone().unwrap_or_default();
-            let agent = TdAgent::new(
-                kind,
-                map.n_states(),
-                spec.n_actions(),
-                a.q_init,
-                a.gamma,
-                track_visits,
-            )
-            .with_mc(mc.first_visit, mc.sample_average);
             (Learner::Table(agent), None)
         };
         let budget = Budget::of(&config);

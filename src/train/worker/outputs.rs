@@ -14,7 +14,7 @@ impl Trainer {
             Learner::Table(agent) => {
                 let q = agent.q_table();
                 let policy = Policy {
-                    kind: agent.kind(),
+                    uniform: agent.kind().acts_uniformly(),
                     q: &q,
                     epsilon,
                 };
@@ -115,7 +115,7 @@ impl Trainer {
             Learner::Table(_) => None,
         };
         let q = self.learner.q_table().map(|q| q.into_owned());
-        let random = self.config.agent.kind == AgentKind::Random;
+        let random = self.config.agent.kind.acts_uniformly();
         let n_actions = self.spec.n_actions();
         let mut replay_rng = Rng::seed_from_u64(self.episodes ^ REPLAY_SALT);
         let env = self.eval_env.as_mut();
