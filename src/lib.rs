@@ -10,6 +10,7 @@ pub mod features;
 pub mod fmt;
 pub mod headless;
 pub mod io;
+pub mod key_type;
 pub mod pace;
 pub mod param;
 pub mod plot;

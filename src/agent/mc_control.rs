@@ -8,18 +8,52 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::QTable;
 use super::best::BestActions;
-use super::spec::AgentSpec;
+use super::spec::{AgentSpec, Section, SectionConfig};
 use super::td::{Rule, TdAgent, Transition};
+use super::{AgentSections, QTable};
 use crate::env::Rng;
+use crate::key_type::KeyType;
 
 pub const SPEC: AgentSpec = AgentSpec {
-    section: Some("mc"),
+    section: Some(Section {
+        name: "mc",
+        keys: &[
+            ("first_visit", KeyType::Bool),
+            ("sample_average", KeyType::Bool),
+        ],
+    }),
     ..AgentSpec::tabular("mc_control", "Monte Carlo control", &McControl)
 };
 
 pub struct McControl;
+
+/// A `mc_control` agent's choices (its constant step, when not averaging, is `agent.alpha`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct McConfig {
+    /// Learn from each `(state, action)`'s first visit in an episode only (else every visit).
+    #[serde(default = "default_true")]
+    pub first_visit: bool,
+    /// Average every return seen (a step of `1 / N(s, a)`) instead of a constant `alpha`.
+    #[serde(default)]
+    pub sample_average: bool,
+}
+
+fn default_true() -> bool {
+    true
+}
+
+impl Default for McConfig {
+    fn default() -> Self {
+        McConfig {
+            first_visit: true,
+            sample_average: false,
+        }
+    }
+}
+
+impl SectionConfig for McConfig {}
 
 impl Rule for McControl {
     /// Nothing is learned before the episode ends: the step is kept.
@@ -47,6 +81,16 @@ impl Rule for McControl {
 
     fn keeps_episodes(&self) -> bool {
         true
+    }
+
+    fn configure(&self, agent: &mut TdAgent, sections: &AgentSections) {
+        let mc = sections.mc.clone().unwrap_or_default();
+        let cells = agent.q.n_states() * agent.q.n_actions();
+        agent.mc = Some(Box::new(McState::new(
+            mc.first_visit,
+            mc.sample_average,
+            cells,
+        )));
     }
 }
 

@@ -23,17 +23,18 @@ mod value_iteration;
 use serde::{Deserialize, Serialize};
 
 pub use qtable::{Fault, QTable};
-pub use spec::{AgentSpec, Family, LiveParam, Note};
+pub use spec::{AgentSpec, Family, LiveParam, Note, Section, SectionConfig};
 pub use td::rule as td_rule;
 pub use td::{Rule, TdAgent, Transition as TdTransition};
 
 use crate::param::Param;
 
-/// The one registration list: each line is a kind's variant and the module whose `SPEC`
-/// describes it ([`AgentSpec`]). The enum, its names and every question about a kind are
-/// made from this list; adding an agent is its file and one line here.
+/// The one registration list: each line is a kind's variant, the module whose `SPEC`
+/// describes it ([`AgentSpec`]) and, in brackets, its config section and the type in that
+/// module that reads it. The enum, its names, the sections of a config and every question
+/// about a kind are made from this list; adding an agent is its file and one line here.
 macro_rules! agents {
-    ($($(#[$doc:meta])* $kind:ident => $module:ident,)*) => {
+    ($($(#[$doc:meta])* $kind:ident => $module:ident $([$section:ident: $ty:ident])?,)*) => {
         /// The agents a config can name (`agent.kind`), serialized by their spec's name.
         #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
         pub enum AgentKind {
@@ -50,6 +51,51 @@ macro_rules! agents {
                 }
             }
         }
+
+        /// The agents' own config sections, each read by the type its agent's file
+        /// declares. A config holds at most its agent's (the checks refuse the others).
+        #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+        pub struct AgentSections {
+            $($(
+                #[serde(default, skip_serializing_if = "Option::is_none")]
+                pub $section: Option<$module::$ty>,
+            )?)*
+        }
+
+        impl AgentSections {
+            /// The names of the sections present.
+            pub fn present(&self) -> Vec<&'static str> {
+                let mut names = Vec::new();
+                $($(
+                    if self.$section.is_some() {
+                        names.push(stringify!($section));
+                    }
+                )?)*
+                names
+            }
+
+            /// Each present section's own checks.
+            pub fn check(&self) -> Result<(), String> {
+                $($(
+                    if let Some(section) = &self.$section {
+                        SectionConfig::check(section)?;
+                    }
+                )?)*
+                Ok(())
+            }
+
+            /// Sections holding only the named one, at its defaults (`None`: no such section).
+            pub fn with_default(name: &str) -> Option<AgentSections> {
+                let mut sections = AgentSections::default();
+                match name {
+                    $($(
+                        stringify!($section) => sections.$section = Some(Default::default()),
+                    )?)*
+                    _ => return None,
+                }
+                Some(sections)
+            }
+        }
     };
 }
 
@@ -59,12 +105,12 @@ agents! {
     Sarsa => sarsa,
     ExpectedSarsa => expected_sarsa,
     DoubleQ => double_q,
-    McControl => mc_control,
+    McControl => mc_control [mc: McConfig],
     PolicyIteration => policy_iteration,
     ValueIteration => value_iteration,
     RbfQ => linear_rbf,
-    Dqn => dqn,
-    Reinforce => reinforce,
+    Dqn => dqn [dqn: DqnConfig],
+    Reinforce => reinforce [reinforce: ReinforceConfig],
 }
 
 impl AgentKind {
@@ -121,7 +167,7 @@ impl AgentKind {
         Self::ALL
             .iter()
             .copied()
-            .find(|k| k.spec().section == Some(section))
+            .find(|k| k.spec().section.is_some_and(|s| s.name == section))
     }
 }
 
@@ -136,5 +182,29 @@ impl<'de> Deserialize<'de> for AgentKind {
         let name = String::deserialize(d)?;
         AgentKind::parse(&name)
             .ok_or_else(|| serde::de::Error::unknown_variant(&name, &AgentKind::NAMES))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_section_a_spec_names_is_registered_under_that_name() {
+        for kind in AgentKind::ALL {
+            if let Some(section) = kind.spec().section {
+                let sections = AgentSections::with_default(section.name)
+                    .unwrap_or_else(|| panic!("{}'s section is not registered", kind.name()));
+                assert_eq!(sections.present(), vec![section.name]);
+                assert_eq!(AgentKind::owner_of_section(section.name), Some(*kind));
+            }
+        }
+    }
+
+    #[test]
+    fn names_are_unique_and_parse_back() {
+        for kind in AgentKind::ALL {
+            assert_eq!(AgentKind::parse(kind.name()), Some(*kind));
+        }
     }
 }

@@ -10,9 +10,10 @@ use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
 use super::model::{Explore, Transition};
-use super::spec::{AgentSpec, LiveParam, Note};
+use super::spec::{AgentSpec, LiveParam, Note, Section, SectionConfig};
 use crate::env::Rng;
 use crate::features::RbfFeatures;
+use crate::key_type::KeyType;
 use crate::param::Param;
 
 /// The policy's own softmax explores: epsilon plays no part.
@@ -23,7 +24,14 @@ pub const SPEC: AgentSpec = AgentSpec {
         label: "base lr",
         note: Note::Fixed("baseline"),
     }],
-    section: Some("reinforce"),
+    section: Some(Section {
+        name: "reinforce",
+        keys: &[
+            ("hold", KeyType::Int),
+            ("baseline_alpha", KeyType::Float),
+            ("normalize", KeyType::Bool),
+        ],
+    }),
     uses_features: true,
     ..AgentSpec::model(
         "reinforce",
@@ -31,6 +39,57 @@ pub const SPEC: AgentSpec = AgentSpec {
         ("policy", "top probability"),
     )
 };
+
+/// A REINFORCE agent's own settings (its policy's learning rate is `agent.alpha`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReinforceConfig {
+    /// Steps each sampled action is held for (one decision).
+    #[serde(default = "one")]
+    pub hold: i64,
+    /// Learning rate of the state-value baseline.
+    #[serde(default = "default_baseline_alpha")]
+    pub baseline_alpha: f64,
+    /// Scale each episode's advantages to zero mean and unit deviation.
+    #[serde(default)]
+    pub normalize: bool,
+}
+
+fn default_baseline_alpha() -> f64 {
+    0.01
+}
+
+impl Default for ReinforceConfig {
+    fn default() -> Self {
+        ReinforceConfig {
+            hold: 1,
+            baseline_alpha: default_baseline_alpha(),
+            normalize: false,
+        }
+    }
+}
+
+fn one() -> i64 {
+    1
+}
+
+impl SectionConfig for ReinforceConfig {
+    fn check(&self) -> Result<(), String> {
+        if !(1..=1000).contains(&self.hold) {
+            return Err(format!(
+                "`reinforce.hold` is {}; hold each action for 1 to 1000 steps",
+                self.hold
+            ));
+        }
+        if !(self.baseline_alpha > 0.0 && self.baseline_alpha <= 1.0) {
+            return Err(format!(
+                "`reinforce.baseline_alpha` is {}, outside (0, 1]",
+                self.baseline_alpha
+            ));
+        }
+        Ok(())
+    }
+}
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Reinforce {

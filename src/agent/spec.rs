@@ -10,6 +10,7 @@
 use super::planning::Plan;
 use super::td::Rule;
 use crate::env::TabularModel;
+use crate::key_type::KeyType;
 use crate::param::Param;
 
 /// Solves an environment's model: `(model, gamma, theta, max_iterations, stop)`.
@@ -49,6 +50,22 @@ pub enum Note {
     },
 }
 
+/// An agent's own config section (`[dqn]`): its name and its keys with what each holds. The
+/// type that reads it is registered beside the kind in `agent/mod.rs`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Section {
+    pub name: &'static str,
+    pub keys: &'static [(&'static str, KeyType)],
+}
+
+/// The type of an agent's section: its defaults are what an absent section means, and its
+/// checks name the key at fault and the fix, in one line.
+pub trait SectionConfig: Default {
+    fn check(&self) -> Result<(), String> {
+        Ok(())
+    }
+}
+
 /// One agent kind's row.
 #[derive(Clone, Copy)]
 pub struct AgentSpec {
@@ -67,7 +84,7 @@ pub struct AgentSpec {
     /// The heatmap's title for its values, and what its value mode shows.
     pub heat: (&'static str, &'static str),
     /// Its own config section (`[dqn]`), if it has one.
-    pub section: Option<&'static str>,
+    pub section: Option<Section>,
     /// Whether it reads `[features]` (RBF features of the observations).
     pub uses_features: bool,
     /// Tables it keeps while learning, for the memory estimate (Double Q keeps two).

@@ -7,7 +7,7 @@ use rand::RngExt;
 
 use super::best::BestActions;
 use super::mc_control::McState;
-use super::{AgentKind, QTable, q_learning, sarsa};
+use super::{AgentKind, AgentSections, QTable, q_learning, sarsa};
 use crate::env::Rng;
 
 /// One transition as a table sees it: `(state, action, reward, next state)`.
@@ -47,6 +47,9 @@ pub trait Rule: Sync {
     fn keeps_episodes(&self) -> bool {
         false
     }
+
+    /// Takes the rule's choices from its config section, if it has one.
+    fn configure(&self, _agent: &mut TdAgent, _sections: &AgentSections) {}
 
     /// The loop compiled for it ([`rule`]): a rule with a loop of its own is stepped there
     /// with nothing of the others in it; every other rule is called through this trait.
@@ -152,13 +155,11 @@ impl TdAgent {
         }
     }
 
-    /// The choices of a rule that learns from whole episodes (Monte Carlo control):
-    /// first-visit or every-visit, and a constant step or the average of the returns. Other
-    /// rules keep no episodes and ignore them.
-    pub fn with_mc(mut self, first_visit: bool, sample_average: bool) -> Self {
-        if self.mc.is_some() {
-            let cells = self.q.n_states() * self.q.n_actions();
-            self.mc = Some(Box::new(McState::new(first_visit, sample_average, cells)));
+    /// The rule's choices from its section of the config (Monte Carlo control's first- or
+    /// every-visit rule, say).
+    pub fn configured(mut self, sections: &AgentSections) -> Self {
+        if let Some(rule) = rule_of(self.kind) {
+            rule.configure(&mut self, sections);
         }
         self
     }

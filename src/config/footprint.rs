@@ -141,6 +141,7 @@ fn reinforce_episode(f: &mut Footprint, config: &RunConfig, spec: &EnvSpec) {
         return;
     };
     let hold = config
+        .sections
         .reinforce
         .as_ref()
         .map_or(1, |r| r.hold.max(1) as u64);
@@ -156,7 +157,7 @@ fn reinforce_episode(f: &mut Footprint, config: &RunConfig, spec: &EnvSpec) {
 /// The network (weights, gradients, Adam's two moments, the target copy), the batch's
 /// activations and the replay buffer; a save writes the weights of both networks.
 fn dqn(f: &mut Footprint, config: &RunConfig, dims: u64, actions: u64) {
-    let d = config.dqn.clone().unwrap_or_default();
+    let d = config.sections.dqn.clone().unwrap_or_default();
     let mut widths = vec![dims];
     widths.extend(d.hidden.iter().map(|w| (*w).max(0) as u64));
     widths.push(actions);

@@ -10,15 +10,17 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 use toml::Value;
 
-use crate::agent::AgentKind;
+use crate::agent::{AgentKind, AgentSections};
 use crate::discretize::{Discretizer, Mode};
 use crate::env::{self, EnvSpec, closest};
 use crate::param::Param;
 use crate::schedule::{ScheduleSpec, Unit};
 
 /// Everything a run needs, fully resolved: the `config.toml` written into the run folder.
+///
+/// No `deny_unknown_fields` here: serde does not support it beside `flatten`, and every
+/// document is checked key by key against the schema before serde sees it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
 pub struct RunConfig {
     /// The preset this came from, if any (names the run folder and the summary).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -33,15 +35,10 @@ pub struct RunConfig {
     /// Features of a model agent (`rbf_q`); absent: the defaults of the reports.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub features: Option<FeaturesConfig>,
-    /// A `reinforce` agent's action hold and baseline learning rate; absent: the defaults.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub reinforce: Option<ReinforceConfig>,
-    /// A `mc_control` agent's first- or every-visit rule and its step; absent: the defaults.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub mc: Option<McConfig>,
-    /// The network, replay and target of a `dqn` agent; absent: the defaults.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub dqn: Option<DqnConfig>,
+    /// The agent's own section (`[dqn]`, `[mc]`, ...), as its file declares it; absent: the
+    /// defaults.
+    #[serde(flatten)]
+    pub sections: AgentSections,
     #[serde(default)]
     pub train: TrainConfig,
     #[serde(default)]
@@ -367,7 +364,10 @@ mod schema;
 mod tests;
 mod validate;
 
+pub use crate::agent::dqn::DqnConfig;
+pub use crate::agent::mc_control::McConfig;
+pub use crate::agent::reinforce::ReinforceConfig;
 pub use load::{Overrides, Source, apply_set, load, parse_toml};
-pub use models::{DqnConfig, FeaturesConfig, FitFrom, McConfig, ReinforceConfig};
+pub use models::{FeaturesConfig, FitFrom};
 use schema::*;
 pub(crate) use validate::check_schedule_range;

@@ -3,27 +3,7 @@
 
 use super::*;
 
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(super) enum Ty {
-    Float,
-    Int,
-    Bool,
-    Str,
-    FloatList,
-    /// One integer or a list of them.
-    Counts,
-    /// A number, or a table of schedule keys.
-    Schedule,
-    /// Any table (checked by the environment itself).
-    AnyTable,
-    /// A list of `{ episode, key, value }` tables.
-    Changes,
-    /// `"max"`, a positive number, or `"<n>steps"`.
-    Pace,
-    /// One number for every dimension, or a list of one per dimension.
-    Floats,
-    Choice(&'static [&'static str]),
-}
+pub(super) use crate::key_type::KeyType as Ty;
 
 pub(super) const AGENT_KINDS: &[&str] = &AgentKind::NAMES;
 pub(super) const SCHEDULE_KINDS: &[&str] =
@@ -53,21 +33,6 @@ pub(super) const SCHEMA: &[(&str, Ty)] = &[
     ("features.components", Ty::Counts),
     ("features.samples", Ty::Int),
     ("features.fit", Ty::Choice(&["space", "episodes"])),
-    ("mc.first_visit", Ty::Bool),
-    ("mc.sample_average", Ty::Bool),
-    ("reinforce.hold", Ty::Int),
-    ("reinforce.baseline_alpha", Ty::Float),
-    ("reinforce.normalize", Ty::Bool),
-    ("dqn.hidden", Ty::Counts),
-    ("dqn.batch", Ty::Int),
-    ("dqn.replay", Ty::Int),
-    ("dqn.warmup", Ty::Int),
-    ("dqn.train_every", Ty::Int),
-    ("dqn.gradient_steps", Ty::Int),
-    ("dqn.max_grad_norm", Ty::Float),
-    ("dqn.target_every", Ty::Int),
-    ("dqn.target_unit", Ty::Choice(&["episodes", "steps"])),
-    ("dqn.loss", Ty::Choice(&["huber", "mse"])),
     ("train.episodes", Ty::Int),
     ("train.steps", Ty::Int),
     ("train.seed", Ty::Int),
@@ -116,9 +81,23 @@ pub(super) fn schedule_fields(kind: &str) -> &'static [&'static str] {
     }
 }
 
+/// The keys of the agents' own sections (`dqn.batch`, ...), from each agent's spec.
+fn section_keys() -> impl Iterator<Item = (String, Ty)> {
+    AgentKind::ALL
+        .iter()
+        .filter_map(|k| k.spec().section)
+        .flat_map(|section| {
+            section
+                .keys
+                .iter()
+                .map(move |(key, ty)| (format!("{}.{key}", section.name), *ty))
+        })
+}
+
 /// Every valid dotted key, for suggestions.
 pub(super) fn all_keys() -> Vec<String> {
     let mut keys: Vec<String> = SCHEMA.iter().map(|(k, _)| k.to_string()).collect();
+    keys.extend(section_keys().map(|(k, _)| k));
     for base in ["agent.alpha", "agent.epsilon"] {
         keys.extend(SCHEDULE_KEYS.iter().map(|(k, _)| format!("{base}.{k}")));
     }
@@ -128,6 +107,9 @@ pub(super) fn all_keys() -> Vec<String> {
 pub(super) fn leaf_type(path: &str) -> Option<Ty> {
     if let Some((_, ty)) = SCHEMA.iter().find(|(k, _)| *k == path) {
         return Some(*ty);
+    }
+    if let Some((_, ty)) = section_keys().find(|(k, _)| k == path) {
+        return Some(ty);
     }
     for base in ["agent.alpha.", "agent.epsilon."] {
         if let Some(rest) = path.strip_prefix(base) {
@@ -141,9 +123,9 @@ pub(super) fn leaf_type(path: &str) -> Option<Ty> {
 }
 
 pub(super) fn is_section(path: &str) -> bool {
-    SCHEMA
-        .iter()
-        .any(|(k, _)| k.starts_with(&format!("{path}.")))
+    let prefix = format!("{path}.");
+    SCHEMA.iter().any(|(k, _)| k.starts_with(&prefix))
+        || section_keys().any(|(k, _)| k.starts_with(&prefix))
 }
 
 pub(super) fn unknown_key(path: &str) -> ConfigError {

@@ -68,7 +68,7 @@ impl RunConfig {
                 kind.name()
             ));
         }
-        for section in self.agent_sections() {
+        for section in self.sections.present() {
             let owner = AgentKind::owner_of_section(section);
             if owner != Some(kind) {
                 let owner = owner.map_or("", AgentKind::name);
@@ -79,20 +79,7 @@ impl RunConfig {
                 ));
             }
         }
-        if let Some(r) = &self.reinforce {
-            if !(1..=1000).contains(&r.hold) {
-                return err(format!(
-                    "`reinforce.hold` is {}; hold each action for 1 to 1000 steps",
-                    r.hold
-                ));
-            }
-            if !(r.baseline_alpha > 0.0 && r.baseline_alpha <= 1.0) {
-                return err(format!(
-                    "`reinforce.baseline_alpha` is {}, outside (0, 1]",
-                    r.baseline_alpha
-                ));
-            }
-        }
+        self.sections.check().map_err(ConfigError)?;
         if !kind.is_model() {
             return Ok(());
         }
@@ -110,8 +97,8 @@ impl RunConfig {
                 kind.name()
             ));
         }
-        if agent.section == Some("dqn") {
-            return self.check_dqn();
+        if !agent.uses_features {
+            return Ok(());
         }
         let f = self.features_or_default();
         if f.gammas.is_empty() {
@@ -159,60 +146,6 @@ impl RunConfig {
             return err(format!(
                 "`features.fit` is \"space\" but {}'s {} is unbounded: use fit = \"episodes\"",
                 spec.id, spec.obs_names[i]
-            ));
-        }
-        Ok(())
-    }
-
-    /// The agents' own sections this config holds, by name.
-    pub(super) fn agent_sections(&self) -> Vec<&'static str> {
-        [
-            ("mc", self.mc.is_some()),
-            ("reinforce", self.reinforce.is_some()),
-            ("dqn", self.dqn.is_some()),
-        ]
-        .into_iter()
-        .filter_map(|(name, present)| present.then_some(name))
-        .collect()
-    }
-
-    /// The `[dqn]` settings in range.
-    pub(super) fn check_dqn(&self) -> Result<(), ConfigError> {
-        let d = self.dqn.clone().unwrap_or_default();
-        if d.hidden.is_empty() || d.hidden.len() > 8 {
-            return err("`dqn.hidden` needs 1 to 8 hidden layer widths, such as [128, 128]");
-        }
-        if let Some(w) = d.hidden.iter().find(|w| !(1..=4096).contains(*w)) {
-            return err(format!(
-                "`dqn.hidden` holds {w}; every layer width must be between 1 and 4096"
-            ));
-        }
-        let range = |key: &str, v: i64, lo: i64, hi: i64| -> Result<(), ConfigError> {
-            if (lo..=hi).contains(&v) {
-                Ok(())
-            } else {
-                err(format!(
-                    "`dqn.{key}` is {v}; give a value between {lo} and {hi}"
-                ))
-            }
-        };
-        range("batch", d.batch, 1, 65_536)?;
-        range("replay", d.replay, 1, 10_000_000)?;
-        range("warmup", d.warmup, 0, i64::MAX)?;
-        range("train_every", d.train_every, 1, 1_000_000)?;
-        range("gradient_steps", d.gradient_steps, 1, 10_000)?;
-        if let Some(n) = d.max_grad_norm
-            && !(n.is_finite() && n > 0.0)
-        {
-            return err(format!(
-                "`dqn.max_grad_norm` is {n}; give a positive number (or leave it out: no clipping)"
-            ));
-        }
-        range("target_every", d.target_every, 1, i64::MAX)?;
-        if d.replay < d.batch {
-            return err(format!(
-                "`dqn.replay` ({}) is smaller than `dqn.batch` ({}): the buffer must hold a batch",
-                d.replay, d.batch
             ));
         }
         Ok(())

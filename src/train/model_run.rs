@@ -52,7 +52,7 @@ pub fn build(config: &RunConfig, env: &mut dyn Env) -> Result<ModelRun> {
         bail!("no observations to fit the features on");
     };
     let agent = if config.agent.kind == AgentKind::Reinforce {
-        let r = config.reinforce.clone().unwrap_or_default();
+        let r = config.sections.reinforce.clone().unwrap_or_default();
         let mut agent = Reinforce::new(
             features,
             spec.n_actions(),
@@ -76,7 +76,7 @@ pub fn build(config: &RunConfig, env: &mut dyn Env) -> Result<ModelRun> {
 /// A DQN with the config's network, its weights drawn from the run's seed; the screen's grid
 /// spans the observation space where it is bounded, else a range typical of the env.
 fn build_dqn(config: &RunConfig, spec: &crate::env::EnvSpec, rng: &mut Rng) -> Result<ModelRun> {
-    let d = config.dqn.clone().unwrap_or_default();
+    let d = config.sections.dqn.clone().unwrap_or_default();
     let Space::Box { low, high } = &spec.observation_space else {
         bail!("{} has no continuous observations", spec.id);
     };

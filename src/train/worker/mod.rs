@@ -199,7 +199,6 @@ impl Trainer {
                 let q = QTable::new(map.n_states(), spec.n_actions(), a.q_init);
                 TdAgent::from_table(a.kind, q, a.gamma)
             } else {
-                let mc = config.mc.clone().unwrap_or_default();
                 TdAgent::new(
                     a.kind,
                     map.n_states(),
@@ -208,7 +207,7 @@ impl Trainer {
                     a.gamma,
                     track_visits,
                 )
-                .with_mc(mc.first_visit, mc.sample_average)
+                .configured(&config.sections)
             };
             (Learner::Table(agent), None)
         };
