@@ -8,7 +8,7 @@
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
-use super::model::{Explore, Transition};
+use super::model::{Explore, Model, ModelInputs, ModelKind, ModelObject, Transition};
 use super::spec::AgentSpec;
 use crate::env::Rng;
 use crate::features::RbfFeatures;
@@ -19,8 +19,65 @@ pub const SPEC: AgentSpec = AgentSpec {
         "rbf_q",
         "Q-learning on RBF features",
         ("Q on features", "max Q"),
+        &LinearQKind,
     )
 };
+
+pub struct LinearQKind;
+
+impl ModelKind for LinearQKind {
+    fn tag(&self) -> &'static str {
+        "LinearQ"
+    }
+
+    /// One linear model per action on the run's fitted features, all weights zero.
+    fn build(&self, inputs: ModelInputs) -> Result<Box<dyn ModelObject>, String> {
+        let features = inputs.features.ok_or("rbf_q needs fitted features")?;
+        Ok(Box::new(LinearQ::new(
+            features,
+            inputs.n_actions,
+            inputs.gamma,
+        )))
+    }
+
+    fn load(&self, value: serde_json::Value) -> serde_json::Result<Box<dyn ModelObject>> {
+        Ok(Box::new(serde_json::from_value::<LinearQ>(value)?))
+    }
+}
+
+impl Model for LinearQ {
+    fn tag(&self) -> &'static str {
+        LinearQKind.tag()
+    }
+    fn n_actions(&self) -> usize {
+        LinearQ::n_actions(self)
+    }
+    fn obs_dims(&self) -> usize {
+        LinearQ::obs_dims(self)
+    }
+    fn gamma(&self) -> f64 {
+        self.gamma
+    }
+    fn set_gamma(&mut self, gamma: f64) {
+        self.gamma = gamma;
+    }
+    fn start(&mut self, obs: &[f64], explore: &Explore, rng: &mut Rng) -> usize {
+        self.act(obs, explore, rng)
+    }
+    fn step(&mut self, tr: &Transition, explore: &Explore, rng: &mut Rng) -> (usize, Option<f64>) {
+        let (a, loss) = LinearQ::step(self, tr, explore, rng);
+        (a, Some(loss))
+    }
+    fn greedy(&mut self, obs: &[f64]) -> usize {
+        LinearQ::greedy(self, obs)
+    }
+    fn values(&mut self, obs: &[f64], out: &mut [f64]) {
+        LinearQ::values(self, obs, out);
+    }
+    fn is_consistent(&self) -> bool {
+        LinearQ::is_consistent(self)
+    }
+}
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct LinearQ {

@@ -141,7 +141,7 @@ impl AgentKind {
 
     /// Agents that learn a model of the observations instead of a table.
     pub fn is_model(self) -> bool {
-        matches!(self.spec().family, Family::Model)
+        matches!(self.spec().family, Family::Model(_))
     }
 
     /// Planners solve the environment's model instead of learning from episodes.

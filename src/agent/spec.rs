@@ -7,6 +7,7 @@
 //! yes/no, and a `const` row reads like Gymnasium's `register` call. What is behaviour (a
 //! tabular rule, a planner) is a function or a trait object inside the row.
 
+use super::model::ModelKind;
 use super::planning::Plan;
 use super::td::Rule;
 use crate::env::TabularModel;
@@ -23,9 +24,9 @@ pub enum Family {
     Tabular(&'static dyn Rule),
     /// A table computed from the environment's transition model.
     Planner(Solve),
-    /// A model of the observations (features or a network), built by the training layer
-    /// from the agent's section.
-    Model,
+    /// A model of the observations (features or a network), built, loaded and sized by
+    /// its kind.
+    Model(&'static dyn ModelKind),
 }
 
 /// A parameter the agent takes while it runs, beyond the learning rate, the discount and
@@ -121,9 +122,10 @@ impl AgentSpec {
         name: &'static str,
         title: &'static str,
         heat: (&'static str, &'static str),
+        kind: &'static dyn ModelKind,
     ) -> Self {
         AgentSpec {
-            family: Family::Model,
+            family: Family::Model(kind),
             rate_label: "lr",
             heat,
             ..Self::tabular(name, title, &super::random::Random)

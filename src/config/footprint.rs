@@ -9,13 +9,9 @@
 //! the streamed CSV files grow with the budget chosen, and a full disk ends them cleanly.
 
 use super::{ConfigError, Counts, RunConfig};
-use crate::agent::AgentKind;
+use crate::agent::Family;
+use crate::agent::model::{JSON_NUMBER, ModelNeeds, mul};
 use crate::env::EnvSpec;
-
-/// Bytes of a number in a saved JSON file (a checkpoint, `model.json`): shortest
-/// round-trip text and a comma. A table not yet learned writes `0.0,`; this is the figure
-/// of one that has.
-const JSON_NUMBER: u64 = 20;
 
 /// One part of the estimate, for the message.
 #[derive(Clone, Debug, PartialEq)]
@@ -53,10 +49,6 @@ impl Footprint {
     }
 }
 
-fn mul(xs: &[u64]) -> u64 {
-    xs.iter().fold(1u64, |t, x| t.saturating_mul(*x))
-}
-
 /// The run's footprint from its settings and its environment.
 pub fn estimate(config: &RunConfig, spec: &EnvSpec) -> Result<Footprint, ConfigError> {
     let mut f = Footprint::default();
@@ -75,14 +67,28 @@ pub fn estimate(config: &RunConfig, spec: &EnvSpec) -> Result<Footprint, ConfigE
         window,
         mul(&[returns, JSON_NUMBER]),
     );
-    if kind.is_model() {
+    if let Family::Model(model) = kind.spec().family {
         let dims = spec.observation_space.dim() as u64;
-        match kind {
-            AgentKind::Dqn => dqn(&mut f, config, dims, actions),
-            _ => rbf(&mut f, config, dims, actions),
-        }
-        if kind == AgentKind::Reinforce {
-            reinforce_episode(&mut f, config, spec);
+        let features = if kind.spec().uses_features {
+            rbf(&mut f, config, dims, actions);
+            feature_count(config)
+        } else {
+            0
+        };
+        let episode_limit = match config.env.max_episode_steps {
+            Some(0) => None,
+            Some(n) => Some(u64::from(n)),
+            None => spec.max_episode_steps.map(u64::from),
+        };
+        let need = ModelNeeds {
+            obs_dims: dims,
+            n_actions: actions,
+            sections: &config.sections,
+            features,
+            episode_limit,
+        };
+        for cost in model.footprint(&need) {
+            f.add(cost.what, cost.memory, cost.files);
         }
         return Ok(f);
     }
@@ -125,61 +131,6 @@ fn rbf(f: &mut Footprint, config: &RunConfig, dims: u64, actions: u64) {
         format!("the features ({features} RBF features x {actions} actions)"),
         mul(&[numbers, 8]).saturating_add(mul(&[numbers, JSON_NUMBER])),
         mul(&[numbers, 2, JSON_NUMBER]),
-    );
-}
-
-/// REINFORCE keeps every decision of an episode until its end (its features, action and
-/// reward), in memory and in a checkpoint taken mid-episode: the time limit bounds it. An
-/// episode without a limit cannot be estimated and is not counted.
-fn reinforce_episode(f: &mut Footprint, config: &RunConfig, spec: &EnvSpec) {
-    let limit = match config.env.max_episode_steps {
-        Some(0) => None,
-        Some(n) => Some(u64::from(n)),
-        None => spec.max_episode_steps.map(u64::from),
-    };
-    let Some(limit) = limit else {
-        return;
-    };
-    let hold = config
-        .sections
-        .reinforce
-        .as_ref()
-        .map_or(1, |r| r.hold.max(1) as u64);
-    let decisions = limit.div_ceil(hold);
-    let each = feature_count(config).saturating_add(3);
-    f.add(
-        format!("an episode's decisions (up to {decisions}, env.max_episode_steps = {limit})"),
-        mul(&[decisions, each, 8]),
-        mul(&[decisions, each, JSON_NUMBER]),
-    );
-}
-
-/// The network (weights, gradients, Adam's two moments, the target copy), the batch's
-/// activations and the replay buffer; a save writes the weights of both networks.
-fn dqn(f: &mut Footprint, config: &RunConfig, dims: u64, actions: u64) {
-    let d = config.sections.dqn.clone().unwrap_or_default();
-    let mut widths = vec![dims];
-    widths.extend(d.hidden.iter().map(|w| (*w).max(0) as u64));
-    widths.push(actions);
-    let params = widths.windows(2).fold(0u64, |t, w| {
-        t.saturating_add(mul(&[w[0], w[1]]).saturating_add(w[1]))
-    });
-    let units: u64 = widths.iter().sum();
-    let batch = (d.batch.max(0) as u64).saturating_mul(units);
-    f.add(
-        format!("the network ({params} weights)"),
-        mul(&[params, 5, 4])
-            .saturating_add(mul(&[batch, 3, 4]))
-            .saturating_add(mul(&[params, 2, JSON_NUMBER])),
-        mul(&[params, 3, JSON_NUMBER]),
-    );
-    let replay = d.replay.max(0) as u64;
-    // Two observations, a reward, an action and a done flag per transition.
-    let row = dims * 2 * 4 + 4 + 8 + 1;
-    f.add(
-        format!("the replay buffer ({replay} transitions)"),
-        mul(&[replay, row]),
-        0,
     );
 }
 

@@ -117,7 +117,7 @@ use std::hint::black_box;
 use rand::distr::{Distribution, Uniform};
 
 use super::error::expect_continuous;
-use super::registry::{KwargReader, Kwargs};
+use super::registry::{KwargReader, Kwargs, Registered};
 use super::{
     BoxObs, Dynamics, EnvError, EnvSpec, EnvState, GymEnv, Obs, Rng, Space, SuccessRule, View,
 };
@@ -222,7 +222,8 @@ fn bound(x: f64, lo: f64, hi: f64) -> f64 {
 
 impl Acrobot {
     /// Makes `Acrobot-v1`; `reset_low`/`reset_high` stand for Gymnasium's reset options.
-    pub fn make(id: &str, kwargs: &Kwargs) -> Result<GymEnv<Acrobot>, EnvError> {
+    pub fn make(reg: &Registered, kwargs: &Kwargs) -> Result<GymEnv<Acrobot>, EnvError> {
+        let id = reg.id;
         let args = KwargReader::new(id, kwargs, &["reset_low", "reset_high"])?;
         let reset = args.range("reset_low", "reset_high", -0.1, 0.1)?;
         let high = [1.0, 1.0, 1.0, 1.0, MAX_VEL_1 as f32, MAX_VEL_2 as f32];
@@ -243,8 +244,8 @@ impl Acrobot {
                 "omega1",
                 "omega2",
             ],
-            max_episode_steps: Some(500),
-            reward_threshold: Some(-100.0),
+            max_episode_steps: reg.max_episode_steps,
+            reward_threshold: reg.reward_threshold,
             success: SuccessRule::Terminated,
             penalty_reward: None,
             states: super::StateLayout::None,

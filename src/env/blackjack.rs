@@ -45,7 +45,7 @@ use std::collections::VecDeque;
 
 use rand::RngExt;
 
-use super::registry::{KwargReader, Kwargs};
+use super::registry::{KwargReader, Kwargs, Registered};
 use super::{
     Dynamics, EnvError, EnvSpec, EnvState, GymEnv, Obs, Rng, Space, StateLayout, SuccessRule, View,
 };
@@ -100,10 +100,11 @@ pub struct Blackjack {
 
 impl Blackjack {
     /// Makes `Blackjack-v1` with Gymnasium's `sab` and `natural`.
-    pub fn make(id: &str, kwargs: &Kwargs) -> Result<GymEnv<Blackjack>, EnvError> {
+    pub fn make(reg: &Registered, kwargs: &Kwargs) -> Result<GymEnv<Blackjack>, EnvError> {
+        let id = reg.id;
         let args = KwargReader::new(id, kwargs, &["natural", "sab"])?;
         let natural = args.bool("natural", false)?;
-        let sab = args.bool("sab", true)?;
+        let sab = args.bool("sab", false)?;
         let spec = EnvSpec {
             id: id.to_string(),
             kwargs: args.resolved(),
@@ -111,8 +112,8 @@ impl Blackjack {
             action_space: Space::Discrete(2),
             action_names: vec!["stick", "hit"],
             obs_names: vec!["state"],
-            max_episode_steps: None,
-            reward_threshold: None,
+            max_episode_steps: reg.max_episode_steps,
+            reward_threshold: reg.reward_threshold,
             success: SuccessRule::TerminatedWithReward,
             penalty_reward: None,
             states: StateLayout::Blackjack,

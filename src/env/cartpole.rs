@@ -78,7 +78,7 @@
 use rand::distr::{Distribution, Uniform};
 
 use super::error::expect_continuous;
-use super::registry::{KwargReader, Kwargs};
+use super::registry::{KwargReader, Kwargs, Registered};
 use super::{
     BoxObs, Dynamics, EnvError, EnvSpec, EnvState, GymEnv, Obs, Rng, Space, SuccessRule,
     TabularModel, View,
@@ -107,12 +107,8 @@ pub struct CartPole {
 impl CartPole {
     /// Makes `CartPole-v1` (500 steps) or `CartPole-v0` (200 steps) with Gymnasium's kwargs
     /// (`sutton_barto_reward`), plus `reset_low`/`reset_high` for Gymnasium's reset options.
-    pub fn make(id: &str, kwargs: &Kwargs) -> Result<GymEnv<CartPole>, EnvError> {
-        let (limit, threshold) = if id == "CartPole-v0" {
-            (200, 195.0)
-        } else {
-            (500, 475.0)
-        };
+    pub fn make(reg: &Registered, kwargs: &Kwargs) -> Result<GymEnv<CartPole>, EnvError> {
+        let id = reg.id;
         let args = KwargReader::new(
             id,
             kwargs,
@@ -136,8 +132,13 @@ impl CartPole {
             action_space: Space::Discrete(2),
             action_names: vec!["left", "right"],
             obs_names: vec!["x", "x_dot", "theta", "theta_dot"],
-            max_episode_steps: Some(limit),
-            reward_threshold: Some(if sutton_barto_reward { 0.0 } else { threshold }),
+            max_episode_steps: reg.max_episode_steps,
+            // Sutton and Barto's reward is 0 a step, -1 at the end: its threshold is 0.
+            reward_threshold: if sutton_barto_reward {
+                Some(0.0)
+            } else {
+                reg.reward_threshold
+            },
             success: SuccessRule::Survived,
             penalty_reward: None,
             states: super::StateLayout::None,

@@ -34,7 +34,7 @@
 //! agent back to the start without ending the episode, the goal is not absorbing, and there is
 //! no time limit.
 
-use super::registry::{KwargReader, Kwargs};
+use super::registry::{KwargReader, Kwargs, Registered};
 use super::tabular::{Tabular, TabularWorld};
 use super::{EnvError, EnvSpec, GridView, GymEnv, Outcome, Space, SuccessRule, TabularModel, View};
 
@@ -103,9 +103,10 @@ fn build_model(slippery: bool) -> TabularModel {
 impl CliffWalking {
     /// Makes `CliffWalking-v1` (or `-v0`), or `CliffWalkingSlippery-v1`; `is_slippery` as in
     /// Gymnasium. No time limit, like `gym.make`.
-    pub fn make(id: &str, kwargs: &Kwargs) -> Result<GymEnv<CliffWalking>, EnvError> {
+    pub fn make(reg: &Registered, kwargs: &Kwargs) -> Result<GymEnv<CliffWalking>, EnvError> {
+        let id = reg.id;
         let args = KwargReader::new(id, kwargs, &["is_slippery"])?;
-        let slippery = args.bool("is_slippery", id == "CliffWalkingSlippery-v1")?;
+        let slippery = args.bool("is_slippery", false)?;
         let spec = EnvSpec {
             id: id.to_string(),
             kwargs: args.resolved(),
@@ -113,8 +114,8 @@ impl CliffWalking {
             action_space: Space::Discrete(4),
             action_names: vec!["up", "right", "down", "left"],
             obs_names: vec!["state"],
-            max_episode_steps: None,
-            reward_threshold: None,
+            max_episode_steps: reg.max_episode_steps,
+            reward_threshold: reg.reward_threshold,
             success: SuccessRule::Terminated,
             penalty_reward: None,
             states: super::StateLayout::Grid { ncol: COLS },

@@ -48,7 +48,7 @@
 //! 0.33333333333333337, not 1/3).
 
 use super::ansi::{Color, colorize};
-use super::registry::{KwargReader, Kwargs};
+use super::registry::{KwargReader, Kwargs, Registered};
 use super::tabular::{Tabular, TabularWorld};
 use super::{EnvError, EnvSpec, GridView, GymEnv, Outcome, Space, SuccessRule, TabularModel, View};
 
@@ -150,7 +150,8 @@ impl FrozenLake {
     /// Makes `FrozenLake-v1` (4x4 by default, 100 steps) or `FrozenLake8x8-v1` (200 steps) with
     /// Gymnasium's kwargs: `map_name`, `desc` (rows of `S F H G`), `is_slippery` (default true),
     /// `success_rate` and `reward_schedule` (goal, hole, frozen).
-    pub fn make(id: &str, kwargs: &Kwargs) -> Result<GymEnv<FrozenLake>, EnvError> {
+    pub fn make(reg: &Registered, kwargs: &Kwargs) -> Result<GymEnv<FrozenLake>, EnvError> {
+        let id = reg.id;
         let args = KwargReader::new(
             id,
             kwargs,
@@ -162,7 +163,6 @@ impl FrozenLake {
                 "reward_schedule",
             ],
         )?;
-        let big = id == "FrozenLake8x8-v1";
         let desc: Vec<Vec<u8>> = match args.strings("desc")? {
             Some(rows) => {
                 check_desc(&rows).map_err(|problem| args.error("desc", problem))?;
@@ -171,7 +171,7 @@ impl FrozenLake {
             None => {
                 let name = args
                     .string("map_name")?
-                    .unwrap_or_else(|| if big { "8x8" } else { "4x4" }.to_string());
+                    .unwrap_or_else(|| "4x4".to_string());
                 let rows: &[&str] = match name.as_str() {
                     "4x4" => &MAP_4X4,
                     "8x8" => &MAP_8X8,
@@ -204,8 +204,8 @@ impl FrozenLake {
             action_space: Space::Discrete(4),
             action_names: vec!["left", "down", "right", "up"],
             obs_names: vec!["state"],
-            max_episode_steps: Some(if big { 200 } else { 100 }),
-            reward_threshold: Some(if big { 0.85 } else { 0.70 }),
+            max_episode_steps: reg.max_episode_steps,
+            reward_threshold: reg.reward_threshold,
             success: SuccessRule::TerminatedWithReward,
             penalty_reward: None,
             states: super::StateLayout::Grid {

@@ -41,7 +41,7 @@
 //! numbering is the course's, so a 112 x 4 Q-table lines up with the students' `.npy` files.
 
 use super::ansi::{Color, colorize};
-use super::registry::{KwargReader, Kwargs};
+use super::registry::{KwargReader, Kwargs, Registered};
 use super::tabular::{Tabular, TabularWorld};
 use super::{EnvError, EnvSpec, GridView, GymEnv, Outcome, Space, SuccessRule, TabularModel, View};
 
@@ -159,7 +159,8 @@ fn build_model(slip: f64) -> TabularModel {
 
 impl Maze {
     /// Makes the flag maze; `slip` (default 0.1) is the chance an action is replaced.
-    pub fn make(id: &str, kwargs: &Kwargs) -> Result<GymEnv<Maze>, EnvError> {
+    pub fn make(reg: &Registered, kwargs: &Kwargs) -> Result<GymEnv<Maze>, EnvError> {
+        let id = reg.id;
         let args = KwargReader::new(id, kwargs, &["slip"])?;
         let slip = args.probability("slip", 0.1)?;
         let spec = EnvSpec {
@@ -169,8 +170,8 @@ impl Maze {
             action_space: Space::Discrete(4),
             action_names: vec!["up", "down", "left", "right"],
             obs_names: vec!["state"],
-            max_episode_steps: None,
-            reward_threshold: None,
+            max_episode_steps: reg.max_episode_steps,
+            reward_threshold: reg.reward_threshold,
             success: SuccessRule::Terminated,
             penalty_reward: None,
             states: super::StateLayout::Maze,

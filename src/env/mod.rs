@@ -192,25 +192,14 @@ pub use maze::Maze;
 pub use model::{Outcome, TabularModel};
 pub use mountain_car::MountainCar;
 pub use registry::{
-    EnvId, EnvVisitor, Kwargs, canonical_id, closest, did_you_mean, known_ids, make, make_with,
+    EnvId, EnvVisitor, Kwargs, Registered, canonical_id, closest, did_you_mean, known_ids, make,
+    make_with,
 };
 pub use spaces::{BoxObs, MAX_OBS_DIM, Obs, Space};
 pub use spec::{EnvSpec, StateLayout, SuccessRule};
 pub use tabular::{Tabular, TabularWorld};
 pub use taxi::{Taxi, TaxiWorld};
 pub use view::{GridView, TaxiView, View};
-
-/// The state index of a grid cell, for drawing a table on the map: FrozenLake and CliffWalking
-/// number cells row by row; the Maze adds a flag set (`a`, 0..7); Taxi a passenger location
-/// (`a`, 0..4, 4 = aboard) and a destination (`b`, 0..3). `None` for a wall or another env.
-pub fn grid_state(view: &View, row: usize, col: usize, a: usize, b: usize) -> Option<usize> {
-    match view {
-        View::Taxi(_) => Some(taxi::encode(row, col, a % 5, b % 4)),
-        View::Grid(g) if g.tiles.contains(&b'W') => maze::state_of((row, col), a),
-        View::Grid(g) => Some(row * g.cols + col),
-        _ => None,
-    }
-}
 
 /// The one random generator type of a run: fast, `Clone`, serialisable for checkpoints, and
 /// seeded identically on every platform.

@@ -60,7 +60,7 @@
 use rand::distr::{Distribution, Uniform};
 
 use super::error::expect_continuous;
-use super::registry::{KwargReader, Kwargs};
+use super::registry::{KwargReader, Kwargs, Registered};
 use super::{
     BoxObs, Dynamics, EnvError, EnvSpec, EnvState, GymEnv, Obs, Rng, Space, SuccessRule, View,
 };
@@ -83,7 +83,8 @@ pub struct MountainCar {
 impl MountainCar {
     /// Makes `MountainCar-v0` with Gymnasium's `goal_velocity`, plus `reset_low`/`reset_high`
     /// for the reset options.
-    pub fn make(id: &str, kwargs: &Kwargs) -> Result<GymEnv<MountainCar>, EnvError> {
+    pub fn make(reg: &Registered, kwargs: &Kwargs) -> Result<GymEnv<MountainCar>, EnvError> {
+        let id = reg.id;
         let args = KwargReader::new(id, kwargs, &["goal_velocity", "reset_low", "reset_high"])?;
         let goal_velocity = args.f64("goal_velocity", 0.0)?;
         let reset = args.range("reset_low", "reset_high", -0.6, -0.4)?;
@@ -97,8 +98,8 @@ impl MountainCar {
             action_space: Space::Discrete(3),
             action_names: vec!["left", "none", "right"],
             obs_names: vec!["position", "velocity"],
-            max_episode_steps: Some(200),
-            reward_threshold: Some(-110.0),
+            max_episode_steps: reg.max_episode_steps,
+            reward_threshold: reg.reward_threshold,
             success: SuccessRule::Terminated,
             penalty_reward: None,
             states: super::StateLayout::None,

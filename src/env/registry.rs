@@ -12,47 +12,119 @@ use super::{
 pub type Kwargs = serde_json::Map<String, Value>;
 
 /// One row per id, as Gymnasium's `register` calls are: the id, the family whose
-/// constructor makes it (which reads the id for its own variants, time limits and defaults),
-/// and the id it stands for when it is an alias. Adding an environment is its module, its
-/// rows here, and its arm in [`make_with`].
+/// constructor makes it, its time limit, its reward threshold and the constructor arguments
+/// it sets (`FrozenLake8x8-v1` is FrozenLake with `map_name="8x8"`), or the id it stands for
+/// when it is an alias. Adding an environment is its module, its family line in
+/// [`make_with`] and its rows here; no constructor looks at the id it was made with.
 struct Row {
     id: &'static str,
     family: EnvId,
     alias_of: Option<&'static str>,
+    max_episode_steps: Option<u32>,
+    reward_threshold: Option<f64>,
+    kwargs: &'static [(&'static str, Arg)],
 }
 
-const fn row(id: &'static str, family: EnvId) -> Row {
+/// A constructor argument a row sets.
+#[derive(Clone, Copy)]
+enum Arg {
+    Bool(bool),
+    Str(&'static str),
+}
+
+impl Arg {
+    fn value(self) -> Value {
+        match self {
+            Arg::Bool(b) => Value::Bool(b),
+            Arg::Str(s) => Value::String(s.to_string()),
+        }
+    }
+}
+
+/// An id's row: its family, time limit and reward threshold; arguments are added with
+/// [`Row::with`].
+const fn row(
+    id: &'static str,
+    family: EnvId,
+    max_episode_steps: Option<u32>,
+    reward_threshold: Option<f64>,
+) -> Row {
     Row {
         id,
         family,
         alias_of: None,
+        max_episode_steps,
+        reward_threshold,
+        kwargs: &[],
     }
 }
 
+/// An old id that stands for a newer one, which gives it everything but its name.
 const fn alias(id: &'static str, family: EnvId, of: &'static str) -> Row {
     Row {
-        id,
-        family,
         alias_of: Some(of),
+        ..row(id, family, None, None)
+    }
+}
+
+impl Row {
+    const fn with(self, kwargs: &'static [(&'static str, Arg)]) -> Row {
+        Row { kwargs, ..self }
     }
 }
 
 const REGISTRY: &[Row] = &[
-    row("CartPole-v1", EnvId::CartPole),
-    row("CartPole-v0", EnvId::CartPole),
-    row("MountainCar-v0", EnvId::MountainCar),
-    row("Acrobot-v1", EnvId::Acrobot),
-    row("Taxi-v4", EnvId::Taxi),
+    row("CartPole-v1", EnvId::CartPole, Some(500), Some(475.0)),
+    row("CartPole-v0", EnvId::CartPole, Some(200), Some(195.0)),
+    row(
+        "MountainCar-v0",
+        EnvId::MountainCar,
+        Some(200),
+        Some(-110.0),
+    ),
+    row("Acrobot-v1", EnvId::Acrobot, Some(500), Some(-100.0)),
+    row("Taxi-v4", EnvId::Taxi, Some(200), Some(8.0)),
     alias("Taxi-v3", EnvId::Taxi, "Taxi-v4"),
-    row("FrozenLake-v1", EnvId::FrozenLake),
-    row("FrozenLake8x8-v1", EnvId::FrozenLake),
-    row("CliffWalking-v1", EnvId::CliffWalking),
+    row("FrozenLake-v1", EnvId::FrozenLake, Some(100), Some(0.70)),
+    row("FrozenLake8x8-v1", EnvId::FrozenLake, Some(200), Some(0.85))
+        .with(&[("map_name", Arg::Str("8x8"))]),
+    row("CliffWalking-v1", EnvId::CliffWalking, None, None),
     alias("CliffWalking-v0", EnvId::CliffWalking, "CliffWalking-v1"),
-    row("CliffWalkingSlippery-v1", EnvId::CliffWalking),
-    row("Blackjack-v1", EnvId::Blackjack),
-    row("Maze", EnvId::Maze),
+    row("CliffWalkingSlippery-v1", EnvId::CliffWalking, None, None)
+        .with(&[("is_slippery", Arg::Bool(true))]),
+    row("Blackjack-v1", EnvId::Blackjack, None, None)
+        .with(&[("sab", Arg::Bool(true)), ("natural", Arg::Bool(false))]),
+    row("Maze", EnvId::Maze, None, None),
     alias("Maze-v0", EnvId::Maze, "Maze"),
 ];
+
+/// What a constructor is given besides its arguments: the id as the user wrote it (an alias
+/// kept as given) and the row's time limit and threshold.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Registered<'a> {
+    pub id: &'a str,
+    pub max_episode_steps: Option<u32>,
+    pub reward_threshold: Option<f64>,
+}
+
+/// The row `id` names, followed through its alias.
+fn row_of(id: &str) -> Result<&'static Row, EnvError> {
+    let row = REGISTRY.iter().find(|r| r.id == id).ok_or_else(|| {
+        let names = known_ids();
+        EnvError::UnknownId {
+            id: id.to_string(),
+            hint: did_you_mean(id, &names),
+            known: names.join(", "),
+        }
+    })?;
+    Ok(match row.alias_of {
+        Some(of) => REGISTRY
+            .iter()
+            .find(|r| r.id == of)
+            .expect("an alias names a row"),
+        None => row,
+    })
+}
 
 /// The environment families, after aliases are resolved.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -70,17 +142,7 @@ pub enum EnvId {
 impl EnvId {
     /// Resolves an id (aliases included) to its family, or says which ids exist.
     pub fn parse(id: &str) -> Result<EnvId, EnvError> {
-        match REGISTRY.iter().find(|r| r.id == id) {
-            Some(r) => Ok(r.family),
-            None => {
-                let names = known_ids();
-                Err(EnvError::UnknownId {
-                    id: id.to_string(),
-                    hint: did_you_mean(id, &names),
-                    known: names.join(", "),
-                })
-            }
-        }
+        row_of(id).map(|r| r.family)
     }
 }
 
@@ -116,21 +178,36 @@ pub trait EnvVisitor {
     fn visit<E: Env + 'static>(self, env: E) -> Self::Output;
 }
 
-/// Makes an environment and hands it, with its concrete type, to `visitor`.
+/// Makes an environment and hands it, with its concrete type, to `visitor`: the one place
+/// where an id's family picks its constructor.
 pub fn make_with<V: EnvVisitor>(
     id: &str,
     kwargs: &Kwargs,
     visitor: V,
 ) -> Result<V::Output, EnvError> {
-    Ok(match EnvId::parse(id)? {
-        EnvId::CartPole => visitor.visit(CartPole::make(id, kwargs)?),
-        EnvId::MountainCar => visitor.visit(MountainCar::make(id, kwargs)?),
-        EnvId::Acrobot => visitor.visit(Acrobot::make(id, kwargs)?),
-        EnvId::Taxi => visitor.visit(Taxi::make(id, kwargs)?),
-        EnvId::FrozenLake => visitor.visit(FrozenLake::make(id, kwargs)?),
-        EnvId::CliffWalking => visitor.visit(CliffWalking::make(id, kwargs)?),
-        EnvId::Blackjack => visitor.visit(Blackjack::make(id, kwargs)?),
-        EnvId::Maze => visitor.visit(Maze::make(id, kwargs)?),
+    let row = row_of(id)?;
+    let reg = Registered {
+        id,
+        max_episode_steps: row.max_episode_steps,
+        reward_threshold: row.reward_threshold,
+    };
+    // The row's arguments, under the caller's.
+    let mut args: Kwargs = row
+        .kwargs
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.value()))
+        .collect();
+    args.extend(kwargs.iter().map(|(k, v)| (k.clone(), v.clone())));
+    let args = &args;
+    Ok(match row.family {
+        EnvId::CartPole => visitor.visit(CartPole::make(&reg, args)?),
+        EnvId::MountainCar => visitor.visit(MountainCar::make(&reg, args)?),
+        EnvId::Acrobot => visitor.visit(Acrobot::make(&reg, args)?),
+        EnvId::Taxi => visitor.visit(Taxi::make(&reg, args)?),
+        EnvId::FrozenLake => visitor.visit(FrozenLake::make(&reg, args)?),
+        EnvId::CliffWalking => visitor.visit(CliffWalking::make(&reg, args)?),
+        EnvId::Blackjack => visitor.visit(Blackjack::make(&reg, args)?),
+        EnvId::Maze => visitor.visit(Maze::make(&reg, args)?),
     })
 }
 
@@ -387,5 +464,53 @@ mod tests {
             assert_eq!(env.spec().id, id);
             assert!(env.spec().n_actions() >= 2);
         }
+    }
+
+    #[test]
+    fn rows_set_the_time_limit_threshold_and_arguments_of_their_id() {
+        let spec = |id: &str| make(id, &Kwargs::new()).unwrap().spec().clone();
+        let v0 = spec("CartPole-v0");
+        assert_eq!(
+            (v0.max_episode_steps, v0.reward_threshold),
+            (Some(200), Some(195.0))
+        );
+        let v1 = spec("CartPole-v1");
+        assert_eq!(
+            (v1.max_episode_steps, v1.reward_threshold),
+            (Some(500), Some(475.0))
+        );
+        let big = spec("FrozenLake8x8-v1");
+        assert_eq!(big.kwargs["map_name"], Value::from("8x8"));
+        assert_eq!(
+            (big.max_episode_steps, big.reward_threshold),
+            (Some(200), Some(0.85))
+        );
+        // Gymnasium: the 8x8 map under the 4x4 id keeps that id's limit.
+        let mut kw = Kwargs::new();
+        kw.insert("map_name".into(), Value::from("8x8"));
+        let lake = make("FrozenLake-v1", &kw).unwrap().spec().clone();
+        assert_eq!(lake.max_episode_steps, Some(100));
+        assert_eq!(
+            spec("CliffWalkingSlippery-v1").kwargs["is_slippery"],
+            Value::Bool(true)
+        );
+        assert_eq!(
+            spec("CliffWalking-v1").kwargs["is_slippery"],
+            Value::Bool(false)
+        );
+        let blackjack = spec("Blackjack-v1");
+        assert_eq!(blackjack.kwargs["sab"], Value::Bool(true));
+        // The caller's arguments win over the row's.
+        let mut kw = Kwargs::new();
+        kw.insert("sab".into(), Value::Bool(false));
+        let own = make("Blackjack-v1", &kw).unwrap().spec().clone();
+        assert_eq!(own.kwargs["sab"], Value::Bool(false));
+        // An alias has its target's row and keeps its own name.
+        let v3 = spec("Taxi-v3");
+        assert_eq!(v3.id, "Taxi-v3");
+        assert_eq!(
+            (v3.max_episode_steps, v3.reward_threshold),
+            (Some(200), Some(8.0))
+        );
     }
 }

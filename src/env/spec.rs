@@ -58,6 +58,19 @@ impl StateLayout {
         }
     }
 
+    /// The state index of a map cell, for drawing a table on the map: FrozenLake and
+    /// CliffWalking number cells row by row; the Maze adds a flag set (`a`, 0..7); Taxi a
+    /// passenger location (`a`, 0..4, 4 = aboard) and a destination (`b`, 0..3). `None` for a
+    /// wall, or a layout that is no map.
+    pub fn state_at(&self, row: usize, col: usize, a: usize, b: usize) -> Option<usize> {
+        match *self {
+            StateLayout::Taxi => Some(super::taxi::encode(row, col, a % 5, b % 4)),
+            StateLayout::Maze => super::maze::state_of((row, col), a),
+            StateLayout::Grid { ncol } => Some(row * ncol + col),
+            StateLayout::None | StateLayout::Blackjack => None,
+        }
+    }
+
     /// The coordinates of state `s`, in the order of [`Self::names`].
     pub fn coords(&self, s: usize) -> Vec<usize> {
         match *self {

@@ -80,7 +80,7 @@
 //! dynamics v3 and v4 share. Built as Gymnasium builds its table, then stepped from the table.
 
 use super::ansi::{Color, colorize};
-use super::registry::{KwargReader, Kwargs};
+use super::registry::{KwargReader, Kwargs, Registered};
 use super::tabular::{Tabular, TabularWorld};
 use super::{EnvError, EnvSpec, GymEnv, Outcome, Space, SuccessRule, TabularModel, TaxiView, View};
 
@@ -210,7 +210,8 @@ pub fn action_mask(s: usize) -> [bool; 6] {
 
 impl Taxi {
     /// Makes `Taxi-v4` (or `Taxi-v3`). The rainy and fickle variants are not covered.
-    pub fn make(id: &str, kwargs: &Kwargs) -> Result<GymEnv<Taxi>, EnvError> {
+    pub fn make(reg: &Registered, kwargs: &Kwargs) -> Result<GymEnv<Taxi>, EnvError> {
+        let id = reg.id;
         let args = KwargReader::new(id, kwargs, &["is_rainy", "fickle_passenger"])?;
         for key in ["is_rainy", "fickle_passenger"] {
             if args.bool(key, false)? {
@@ -227,8 +228,8 @@ impl Taxi {
             action_space: Space::Discrete(6),
             action_names: vec!["south", "north", "east", "west", "pickup", "dropoff"],
             obs_names: vec!["state"],
-            max_episode_steps: Some(200),
-            reward_threshold: Some(8.0),
+            max_episode_steps: reg.max_episode_steps,
+            reward_threshold: reg.reward_threshold,
             success: SuccessRule::Terminated,
             penalty_reward: Some(-10.0),
             states: super::StateLayout::Taxi,

@@ -39,14 +39,7 @@ impl Learner {
     /// schedules' and the discount.
     pub fn own_params(&self) -> Vec<(Param, f64)> {
         match self {
-            Learner::Model(m) => match m.as_ref() {
-                ModelAgent::Dqn(d) => vec![
-                    (Param::Batch, d.params.batch as f64),
-                    (Param::TargetEvery, d.params.target_every as f64),
-                ],
-                ModelAgent::Reinforce(r) => vec![(Param::BaselineAlpha, r.baseline_alpha)],
-                ModelAgent::LinearQ(_) => vec![],
-            },
+            Learner::Model(m) => m.live(),
             Learner::Table(_) => vec![],
         }
     }
@@ -54,23 +47,9 @@ impl Learner {
     /// Sets one of the agent's own parameters; gives the old value and the one applied (a
     /// batch is kept within the replay buffer), or `None` if this agent has no such parameter.
     pub fn set_own(&mut self, param: Param, value: f64) -> Option<(f64, f64)> {
-        let Learner::Model(m) = self else {
-            return None;
-        };
-        match (m.as_mut(), param) {
-            (ModelAgent::Dqn(d), Param::Batch) => {
-                let old = d.set_batch(value.round() as usize);
-                Some((old as f64, d.params.batch as f64))
-            }
-            (ModelAgent::Dqn(d), Param::TargetEvery) => {
-                let old = d.set_target_every(value.round() as u64);
-                Some((old as f64, d.params.target_every as f64))
-            }
-            (ModelAgent::Reinforce(r), Param::BaselineAlpha) => {
-                let old = std::mem::replace(&mut r.baseline_alpha, value);
-                Some((old, value))
-            }
-            _ => None,
+        match self {
+            Learner::Model(m) => m.set_live(param, value),
+            Learner::Table(_) => None,
         }
     }
 

@@ -5,12 +5,8 @@
 use anyhow::{Result, bail};
 use rand::{RngExt, SeedableRng};
 
-use crate::agent::AgentKind;
-use crate::agent::QTable;
-use crate::agent::dqn::{Dqn, DqnParams};
-use crate::agent::linear_rbf::LinearQ;
-use crate::agent::model::ModelAgent;
-use crate::agent::reinforce::Reinforce;
+use crate::agent::model::{ModelAgent, ModelInputs};
+use crate::agent::{Family, QTable};
 use crate::config::{FitFrom, RunConfig};
 use crate::env::{Env, Obs, Rng, Space};
 use crate::features::RbfFeatures;
@@ -25,87 +21,76 @@ pub struct ModelRun {
     pub grid: Grid,
 }
 
-/// Builds the config's model agent. `env` is used (and reset) to draw observations when
-/// the features are fitted on episodes.
+/// Builds the config's model agent by its kind. Agents that read features have them fitted
+/// here first, on observations drawn from `env` (which is reset) or from the space. The
+/// screen's grid spans the fitted observations, or for an agent without features, typical
+/// observations of random episodes where the space gives no extent (velocities).
 pub fn build(config: &RunConfig, env: &mut dyn Env) -> Result<ModelRun> {
     let spec = env.spec().clone();
-    let mut rng = Rng::seed_from_u64(config.train.seed ^ FEATURE_SALT);
-    if config.agent.kind == AgentKind::Dqn {
-        return build_dqn(config, &spec, &mut rng);
-    }
-    let f = config.features_or_default();
-    let (low, high) = match &spec.observation_space {
-        Space::Box { low, high } => (low.clone(), high.clone()),
-        Space::Discrete(_) => bail!("{} has no continuous observations", spec.id),
+    let agent = config.agent.kind.spec();
+    let Family::Model(kind) = agent.family else {
+        bail!("{} learns no model of observations", agent.name);
     };
-    let bounded = crate::config::space_is_bounded(&low, &high);
+    let mut rng = Rng::seed_from_u64(config.train.seed ^ FEATURE_SALT);
+    let Space::Box { low, high } = &spec.observation_space else {
+        bail!("{} has no continuous observations", spec.id);
+    };
+    let (features, fitted_on) = if agent.uses_features {
+        let (features, samples) = fit_features(config, env, low, high, &mut rng)?;
+        (Some(features), Some(samples))
+    } else {
+        (None, None)
+    };
+    let model = kind
+        .build(ModelInputs {
+            obs_dims: low.len(),
+            n_actions: spec.n_actions(),
+            gamma: config.agent.gamma,
+            lr: config.agent.alpha.initial(),
+            sections: &config.sections,
+            features,
+            rng: &mut rng,
+        })
+        .map_err(|e| anyhow::anyhow!(e))?;
+    let samples = match fitted_on {
+        Some(samples) => samples,
+        None => {
+            let mut probe = config.make_env()?;
+            sample_episodes(probe.as_mut(), 5_000, &mut rng)
+        }
+    };
+    let grid = Grid::over(&samples, low, high, [0, 1.min(low.len() - 1)]);
+    Ok(ModelRun {
+        agent: ModelAgent::new(model),
+        grid,
+    })
+}
+
+/// RBF features fitted on the space's uniform draws or on random episodes' observations
+/// (`features.fit`; absent: the space where it is bounded), and the observations they were
+/// fitted on.
+fn fit_features(
+    config: &RunConfig,
+    env: &mut dyn Env,
+    low: &[f32],
+    high: &[f32],
+    rng: &mut Rng,
+) -> Result<(RbfFeatures, Vec<Vec<f64>>)> {
+    let f = config.features_or_default();
+    let bounded = crate::config::space_is_bounded(low, high);
     let from = f.fit.unwrap_or(if bounded {
         FitFrom::Space
     } else {
         FitFrom::Episodes
     });
     let samples = match from {
-        FitFrom::Space => sample_space(&low, &high, f.samples as usize, &mut rng),
-        FitFrom::Episodes => sample_episodes(env, f.samples as usize, &mut rng),
+        FitFrom::Space => sample_space(low, high, f.samples as usize, rng),
+        FitFrom::Episodes => sample_episodes(env, f.samples as usize, rng),
     };
-    let Some(features) = RbfFeatures::fit(&samples, &f.union(), &mut rng) else {
+    let Some(features) = RbfFeatures::fit(&samples, &f.union(), rng) else {
         bail!("no observations to fit the features on");
     };
-    let agent = if config.agent.kind == AgentKind::Reinforce {
-        let r = config.sections.reinforce.clone().unwrap_or_default();
-        let mut agent = Reinforce::new(
-            features,
-            spec.n_actions(),
-            config.agent.gamma,
-            r.hold as u32,
-            r.baseline_alpha,
-        );
-        agent.normalize = r.normalize;
-        ModelAgent::Reinforce(Box::new(agent))
-    } else {
-        ModelAgent::LinearQ(Box::new(LinearQ::new(
-            features,
-            spec.n_actions(),
-            config.agent.gamma,
-        )))
-    };
-    let grid = Grid::over(&samples, &low, &high, [0, 1.min(low.len() - 1)]);
-    Ok(ModelRun { agent, grid })
-}
-
-/// A DQN with the config's network, its weights drawn from the run's seed; the screen's grid
-/// spans the observation space where it is bounded, else a range typical of the env.
-fn build_dqn(config: &RunConfig, spec: &crate::env::EnvSpec, rng: &mut Rng) -> Result<ModelRun> {
-    let d = config.sections.dqn.clone().unwrap_or_default();
-    let Space::Box { low, high } = &spec.observation_space else {
-        bail!("{} has no continuous observations", spec.id);
-    };
-    let params = DqnParams {
-        hidden: d.hidden.iter().map(|w| *w as usize).collect(),
-        batch: d.batch as usize,
-        replay: d.replay as usize,
-        warmup: d.warmup as u64,
-        train_every: d.train_every as u64,
-        gradient_steps: d.gradient_steps as u64,
-        max_grad_norm: d.max_grad_norm.map(|n| n as f32),
-        target_every: d.target_every as u64,
-        target_unit: d.target_unit,
-        loss: d.loss,
-        gamma: config.agent.gamma,
-    };
-    let lr = config.agent.alpha.initial();
-    let agent = ModelAgent::Dqn(Box::new(Dqn::new(
-        low.len(),
-        spec.n_actions(),
-        params,
-        lr,
-        rng,
-    )));
-    // Typical observations for the grid's extent where the space gives none (velocities).
-    let mut probe = config.make_env()?;
-    let samples = sample_episodes(probe.as_mut(), 5_000, rng);
-    let grid = Grid::over(&samples, low, high, [0, 1.min(low.len() - 1)]);
-    Ok(ModelRun { agent, grid })
+    Ok((features, samples))
 }
 
 /// Uniform draws from the box, in float32 as Gymnasium's `Box.sample()` gives them.

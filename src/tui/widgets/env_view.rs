@@ -10,7 +10,7 @@ use ratatui::widgets::Paragraph;
 use ratatui::widgets::canvas::{Canvas, Circle, Line as CLine, Points, Rectangle};
 
 use super::{panel, title};
-use crate::env::{GridView, TaxiView, View};
+use crate::env::{GridView, StateLayout, TaxiView, View};
 use crate::fmt;
 use crate::train::RunState;
 use crate::tui::app::App;
@@ -76,7 +76,14 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
     match view {
         View::Grid(g) => {
             let inner = block.inner(area);
-            f.render_widget(Paragraph::new(grid_lines(g, inner)).block(block), area)
+            let maze = app
+                .info
+                .as_ref()
+                .is_some_and(|i| i.spec.states == StateLayout::Maze);
+            f.render_widget(
+                Paragraph::new(grid_lines(g, maze, inner)).block(block),
+                area,
+            )
         }
         View::Taxi(t) => f.render_widget(Paragraph::new(taxi_lines(t)).block(block), area),
         View::Blackjack {
@@ -210,8 +217,8 @@ fn tile_style(t: u8, maze: bool) -> (char, Style) {
 
 /// A grid world as large as the panel allows: each cell `cw` characters wide and `ch` rows
 /// tall, its mark in the middle.
-fn grid_lines(g: &GridView, area: Rect) -> Vec<Line<'static>> {
-    let maze = g.tiles.contains(&b'W');
+/// `maze`: the Maze's `F` is a flag, FrozenLake's frozen ice.
+fn grid_lines(g: &GridView, maze: bool, area: Rect) -> Vec<Line<'static>> {
     let cw = (area.width as usize / g.cols.max(1)).clamp(2, 8);
     let ch = (area.height as usize / g.rows.max(1)).clamp(1, 4);
     let mut lines = Vec::with_capacity(g.rows * ch);

@@ -10,7 +10,7 @@ use ratatui::widgets::Paragraph;
 
 use super::{panel, short, title};
 use crate::agent::QTable;
-use crate::env::{View, grid_state};
+use crate::env::{StateLayout, View};
 use crate::fmt;
 use crate::tui::app::{App, HeatMode};
 
@@ -67,7 +67,7 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
     };
     if info.shape.len() >= 2 {
         render_bins(f, area, app, q, mode);
-    } else if info.spec.states == crate::env::StateLayout::Blackjack {
+    } else if info.spec.states == StateLayout::Blackjack {
         let block = panel(heading(
             info.heat_title,
             mode,
@@ -270,18 +270,22 @@ fn render_grid(
         View::Taxi(_) => (5, 5, vec![b' '; 25]),
         _ => return,
     };
+    let layout = app
+        .info
+        .as_ref()
+        .map_or(StateLayout::None, |i| i.spec.states);
     let cells: Vec<Option<usize>> = (0..rows * cols)
-        .map(|i| grid_state(view, i / cols, i % cols, app.view_a, app.view_b))
+        .map(|i| layout.state_at(i / cols, i % cols, app.view_a, app.view_b))
         .collect();
     let values: Vec<f64> = cells.iter().flatten().map(|&s| q.max(s)).collect();
     let (lo, hi) = value_range(values.into_iter());
-    let held = match view {
-        View::Taxi(_) => format!(
+    let held = match layout {
+        StateLayout::Taxi => format!(
             "passenger {} · destination {}",
             ["R", "G", "Y", "B", "in taxi"][app.view_a % 5],
             ["R", "G", "Y", "B"][app.view_b % 4]
         ),
-        View::Grid(g) if g.tiles.contains(&b'W') => format!("flag set {} (a)", app.view_a % 8),
+        StateLayout::Maze => format!("flag set {} (a)", app.view_a % 8),
         _ => String::new(),
     };
     let name = app.info.as_ref().map_or("Q-table", |i| i.heat_title);
