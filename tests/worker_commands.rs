@@ -49,7 +49,7 @@ fn pause_set_step_resume_and_quit_are_applied_and_recorded() {
     let Event::Applied(change) = wait_for(&h, |e| matches!(e, Event::Applied(_))) else {
         unreachable!()
     };
-    assert_eq!(change.what, "set alpha");
+    assert_eq!(change.what(), "set alpha");
     assert_eq!(change.new, "0.5");
     assert_eq!(
         change.episode, at,

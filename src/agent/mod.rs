@@ -2,23 +2,12 @@
 //! counts only, never the channel or the screen.
 
 mod best;
-pub mod double_q;
-pub mod dqn;
-pub mod expected_sarsa;
-pub mod linear_rbf;
-pub mod mc_control;
 pub mod model;
 pub mod nn;
 pub mod planning;
-mod policy_iteration;
-pub mod q_learning;
 pub mod qtable;
-pub mod random;
-pub mod reinforce;
-pub mod sarsa;
 pub mod spec;
 mod td;
-mod value_iteration;
 
 use serde::{Deserialize, Serialize};
 
@@ -29,12 +18,14 @@ pub use td::{Rule, TdAgent, Transition as TdTransition};
 
 use crate::param::Param;
 
-/// The one registration list: each line is a kind's variant, the module whose `SPEC`
-/// describes it ([`AgentSpec`]) and, in brackets, its config section and the type in that
-/// module that reads it. The enum, its names, the sections of a config and every question
+/// The one registration list: each line is a kind's variant, its module (declared here: the
+/// file `src/agent/<module>.rs`) whose `SPEC` describes it ([`AgentSpec`]) and, in brackets,
+/// its config section and the type in that module that reads it. The enum, its names, the sections of a config and every question
 /// about a kind are made from this list; adding an agent is its file and one line here.
 macro_rules! agents {
     ($($(#[$doc:meta])* $kind:ident => $module:ident $([$section:ident: $ty:ident])?,)*) => {
+        $(pub mod $module;)*
+
         /// The agents a config can name (`agent.kind`), serialized by their spec's name.
         #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
         pub enum AgentKind {

@@ -19,14 +19,14 @@ impl RunConfig {
     /// The environment's constructor arguments, in the environment layer's form.
     pub fn env_kwargs(&self) -> Result<env::Kwargs, ConfigError> {
         let json = serde_json::to_value(&self.env.kwargs)
-            .map_err(|e| ConfigError(format!("`env.kwargs`: {e}")))?;
+            .map_err(|e| ConfigError::Invalid(format!("`env.kwargs`: {e}")))?;
         Ok(json.as_object().cloned().unwrap_or_default())
     }
 
     /// Makes this run's environment, time limit applied.
     pub fn make_env(&self) -> Result<Box<dyn env::Env>, ConfigError> {
         let mut e = env::make(&self.env.id, &self.env_kwargs()?)
-            .map_err(|e| ConfigError(format!("{e}")))?;
+            .map_err(|e| ConfigError::Env(e.to_string()))?;
         if let Some(limit) = self.env.max_episode_steps {
             e.set_max_episode_steps((limit > 0).then_some(limit));
         }
@@ -121,13 +121,13 @@ impl RunConfig {
             .map(Some)
             .map_err(|e| match e {
                 crate::discretize::DiscretizeError::Dimension { dim, problem } => {
-                    ConfigError(format!(
+                    ConfigError::Invalid(format!(
                         "`discretize` for {} ({}): {problem}",
                         spec.obs_names.get(dim).unwrap_or(&"?"),
                         spec.id
                     ))
                 }
-                other => ConfigError(format!("`discretize`: {other}")),
+                other => ConfigError::Invalid(format!("`discretize`: {other}")),
             })
     }
 

@@ -169,7 +169,7 @@ pub fn check(config: &RunConfig, spec: &EnvSpec) -> Result<Footprint, ConfigErro
         if total as f64 > allowed {
             let part = f.largest(of).map(|p| p.what.clone()).unwrap_or_default();
             let need = (total as f64 / (1u64 << 30) as f64).ceil().max(1.0);
-            return Err(ConfigError(format!(
+            return Err(ConfigError::TooLarge(format!(
                 "this run would take up to about {} {name}, mostly {part}, beyond `{key}` = {limit}; \
                  make it smaller, or raise the limit with --set {key}={need}",
                 size(total)
@@ -205,9 +205,9 @@ mod tests {
 
     #[test]
     fn a_table_of_ninety_six_million_states_is_refused_with_its_size() {
-        let e = footprint("cartpole_q", &["discretize.bins=99"])
-            .unwrap_err()
-            .0;
+        let e = footprint("cartpole_q", &["discretize.bins=99"]).unwrap_err();
+        assert!(matches!(e, ConfigError::TooLarge(_)), "{e:?}");
+        let e = e.to_string();
         assert!(e.contains("96059601 states x 2 actions"), "{e}");
         assert!(e.contains("limits.memory_gib"), "{e}");
         let raised = footprint(

@@ -18,9 +18,12 @@ pub fn parse_toml(text: &str, origin: &str) -> Result<toml::Table, ConfigError> 
     toml::from_str::<toml::Table>(text).map_err(|e| {
         let (line, col) = e.span().map(|s| line_col(text, s.start)).unwrap_or((1, 1));
         let msg = e.message().lines().next().unwrap_or("invalid TOML").trim();
-        ConfigError(format!(
-            "{origin}:{line}:{col}: {msg}; fix the TOML syntax there"
-        ))
+        ConfigError::Syntax {
+            origin: origin.to_string(),
+            line,
+            col,
+            message: msg.to_string(),
+        }
     })
 }
 
@@ -96,7 +99,7 @@ pub fn load(source: Source, overrides: &Overrides) -> Result<RunConfig, ConfigEr
         Source::Preset(name) => {
             let text = crate::presets::find(name).ok_or_else(|| {
                 if crate::presets::find_sweep(name).is_some() {
-                    return ConfigError(format!(
+                    return ConfigError::Source(format!(
                         "`{name}` is a sweep preset; run it with `rltui sweep --preset {name}`"
                     ));
                 }
@@ -104,7 +107,7 @@ pub fn load(source: Source, overrides: &Overrides) -> Result<RunConfig, ConfigEr
                 let hint = closest(name, &names)
                     .map(|c| format!(" (did you mean `{c}`?)"))
                     .unwrap_or_default();
-                ConfigError(format!(
+                ConfigError::Source(format!(
                     "unknown preset `{name}`{hint}; known presets: {} (list them with `rltui presets`)",
                     names.join(", ")
                 ))
@@ -116,7 +119,7 @@ pub fn load(source: Source, overrides: &Overrides) -> Result<RunConfig, ConfigEr
         }
         Source::File(path) => {
             let text = std::fs::read_to_string(path).map_err(|e| {
-                ConfigError(format!(
+                ConfigError::Source(format!(
                     "cannot read config file {}: {e}; check the path",
                     path.display()
                 ))
@@ -185,7 +188,7 @@ pub fn load(source: Source, overrides: &Overrides) -> Result<RunConfig, ConfigEr
     }
     let mut config: RunConfig = Value::Table(doc)
         .try_into()
-        .map_err(|e: toml::de::Error| ConfigError(e.message().replace('\n', " ")))?;
+        .map_err(|e: toml::de::Error| ConfigError::Invalid(e.message().replace('\n', " ")))?;
     if preset.is_some() {
         config.preset = preset;
     }

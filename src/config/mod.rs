@@ -346,13 +346,38 @@ pub struct OutputConfig {
     pub metrics_every: u64,
 }
 
-/// A configuration problem: one line naming the key, what is wrong, and the fix.
+/// A configuration problem: one line naming the key, what is wrong, and the fix. The kinds
+/// are what a caller may treat apart (a sweep skips a run that is too large; a file that
+/// cannot be read is not the config's fault); each says itself in that one line.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{0}")]
-pub struct ConfigError(pub String);
+pub enum ConfigError {
+    /// A preset that does not exist or a file that cannot be read.
+    #[error("{0}")]
+    Source(String),
+    /// Text that is not TOML.
+    #[error("{origin}:{line}:{col}: {message}; fix the TOML syntax there")]
+    Syntax {
+        origin: String,
+        line: usize,
+        col: usize,
+        message: String,
+    },
+    /// A key no config takes; `hint` names the nearest valid ones.
+    #[error("unknown key `{key}`{hint}")]
+    UnknownKey { key: String, hint: String },
+    /// The environment refused its id or its arguments.
+    #[error("{0}")]
+    Env(String),
+    /// A run whose estimate passes `limits.memory_gib` or `limits.files_gib`.
+    #[error("{0}")]
+    TooLarge(String),
+    /// A value of the wrong type or out of range, or settings that do not go together.
+    #[error("{0}")]
+    Invalid(String),
+}
 
 fn err<T>(msg: impl Into<String>) -> Result<T, ConfigError> {
-    Err(ConfigError(msg.into()))
+    Err(ConfigError::Invalid(msg.into()))
 }
 
 mod build;

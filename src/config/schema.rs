@@ -148,7 +148,10 @@ pub(super) fn unknown_key(path: &str) -> ConfigError {
                 format!("; valid keys here: {}", siblings.join(", "))
             }
         });
-    ConfigError(format!("unknown key `{path}`{hint}"))
+    ConfigError::UnknownKey {
+        key: path.to_string(),
+        hint,
+    }
 }
 
 pub(super) fn describe(v: &Value) -> String {

@@ -55,7 +55,7 @@ fn set_overrides_numbers_schedules_and_kwargs() {
 }
 
 fn fails(text: &str, sets: &[&str], needle: &str) {
-    let e = from_text(text, sets).unwrap_err().0;
+    let e = from_text(text, sets).unwrap_err().to_string();
     assert!(e.contains(needle), "`{e}` lacks `{needle}`");
     assert!(!e.contains('\n'), "multi-line: {e}");
 }

@@ -79,7 +79,7 @@ impl RunConfig {
                 ));
             }
         }
-        self.sections.check().map_err(ConfigError)?;
+        self.sections.check().map_err(ConfigError::Invalid)?;
         if !kind.is_model() {
             return Ok(());
         }

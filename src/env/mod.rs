@@ -163,43 +163,68 @@
 //!     action orders differ between envs (FrozenLake: L, D, R, U; CliffWalking:
 //!     U, R, D, L; Taxi: S, N, E, W, pickup, dropoff).
 
-mod acrobot;
 mod ansi;
-mod blackjack;
-mod cartpole;
-mod cliff_walking;
 mod error;
-mod frozen_lake;
 mod gym_env;
-mod maze;
 mod model;
-mod mountain_car;
 mod registry;
 mod spaces;
 mod spec;
 mod tabular;
-mod taxi;
 mod view;
 
-pub use acrobot::Acrobot;
-pub use blackjack::Blackjack;
-pub use cartpole::CartPole;
-pub use cliff_walking::CliffWalking;
 pub use error::EnvError;
-pub use frozen_lake::{FrozenLake, MAP_4X4, MAP_8X8};
+pub use frozen_lake::{MAP_4X4, MAP_8X8};
 pub use gym_env::GymEnv;
-pub use maze::Maze;
 pub use model::{Outcome, TabularModel};
-pub use mountain_car::MountainCar;
 pub use registry::{
-    EnvId, EnvVisitor, Kwargs, Registered, canonical_id, closest, did_you_mean, known_ids, make,
-    make_with,
+    EnvVisitor, Kwargs, Registered, canonical_id, closest, did_you_mean, known_ids, make, make_with,
 };
 pub use spaces::{BoxObs, MAX_OBS_DIM, Obs, Space};
 pub use spec::{EnvSpec, StateLayout, SuccessRule};
 pub use tabular::{Tabular, TabularWorld};
-pub use taxi::{Taxi, TaxiWorld};
+pub use taxi::TaxiWorld;
 pub use view::{GridView, TaxiView, View};
+
+/// The environment families: each line is a family, its module (declared here: the file
+/// `src/env/<module>.rs`, whose doc is the env's spec) and the type whose `make` builds it
+/// from a registry row. The ids of each family are rows in `registry.rs`.
+macro_rules! families {
+    ($($family:ident => $module:ident :: $ty:ident,)*) => {
+        $(mod $module;)*
+        $(pub use $module::$ty;)*
+
+        /// The environment families, after aliases are resolved.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        pub enum EnvId {
+            $($family,)*
+        }
+
+        /// Makes an environment of `family` and hands it, with its concrete type, to
+        /// `visitor`.
+        fn make_family<V: EnvVisitor>(
+            family: EnvId,
+            reg: &Registered,
+            kwargs: &Kwargs,
+            visitor: V,
+        ) -> Result<V::Output, EnvError> {
+            Ok(match family {
+                $(EnvId::$family => visitor.visit($ty::make(reg, kwargs)?),)*
+            })
+        }
+    };
+}
+
+families! {
+    CartPole => cartpole::CartPole,
+    MountainCar => mountain_car::MountainCar,
+    Acrobot => acrobot::Acrobot,
+    Taxi => taxi::Taxi,
+    FrozenLake => frozen_lake::FrozenLake,
+    CliffWalking => cliff_walking::CliffWalking,
+    Blackjack => blackjack::Blackjack,
+    Maze => maze::Maze,
+}
 
 /// The one random generator type of a run: fast, `Clone`, serialisable for checkpoints, and
 /// seeded identically on every platform.

@@ -3,9 +3,7 @@
 use rand::distr::Uniform;
 use serde_json::Value;
 
-use super::{
-    Acrobot, Blackjack, CartPole, CliffWalking, Env, EnvError, FrozenLake, Maze, MountainCar, Taxi,
-};
+use super::{Env, EnvError, EnvId};
 
 /// Constructor arguments, as `gym.make(id, **kwargs)` takes them. JSON values so that TOML
 /// configs, fixtures and the command line all convert to one neutral form.
@@ -15,7 +13,7 @@ pub type Kwargs = serde_json::Map<String, Value>;
 /// constructor makes it, its time limit, its reward threshold and the constructor arguments
 /// it sets (`FrozenLake8x8-v1` is FrozenLake with `map_name="8x8"`), or the id it stands for
 /// when it is an alias. Adding an environment is its module, its family line in
-/// [`make_with`] and its rows here; no constructor looks at the id it was made with.
+/// `env/mod.rs` and its rows here; no constructor looks at the id it was made with.
 struct Row {
     id: &'static str,
     family: EnvId,
@@ -126,19 +124,6 @@ fn row_of(id: &str) -> Result<&'static Row, EnvError> {
     })
 }
 
-/// The environment families, after aliases are resolved.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum EnvId {
-    CartPole,
-    MountainCar,
-    Acrobot,
-    Taxi,
-    FrozenLake,
-    CliffWalking,
-    Blackjack,
-    Maze,
-}
-
 impl EnvId {
     /// Resolves an id (aliases included) to its family, or says which ids exist.
     pub fn parse(id: &str) -> Result<EnvId, EnvError> {
@@ -178,8 +163,7 @@ pub trait EnvVisitor {
     fn visit<E: Env + 'static>(self, env: E) -> Self::Output;
 }
 
-/// Makes an environment and hands it, with its concrete type, to `visitor`: the one place
-/// where an id's family picks its constructor.
+/// Makes an environment and hands it, with its concrete type, to `visitor`.
 pub fn make_with<V: EnvVisitor>(
     id: &str,
     kwargs: &Kwargs,
@@ -199,16 +183,7 @@ pub fn make_with<V: EnvVisitor>(
         .collect();
     args.extend(kwargs.iter().map(|(k, v)| (k.clone(), v.clone())));
     let args = &args;
-    Ok(match row.family {
-        EnvId::CartPole => visitor.visit(CartPole::make(&reg, args)?),
-        EnvId::MountainCar => visitor.visit(MountainCar::make(&reg, args)?),
-        EnvId::Acrobot => visitor.visit(Acrobot::make(&reg, args)?),
-        EnvId::Taxi => visitor.visit(Taxi::make(&reg, args)?),
-        EnvId::FrozenLake => visitor.visit(FrozenLake::make(&reg, args)?),
-        EnvId::CliffWalking => visitor.visit(CliffWalking::make(&reg, args)?),
-        EnvId::Blackjack => visitor.visit(Blackjack::make(&reg, args)?),
-        EnvId::Maze => visitor.visit(Maze::make(&reg, args)?),
-    })
+    super::make_family(row.family, &reg, args, visitor)
 }
 
 /// `" (did you mean `x`?)"` when some candidate is close to `given`, else empty.

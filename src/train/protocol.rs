@@ -9,6 +9,7 @@ use super::stats::Chunk;
 use super::summary::Summary;
 use crate::agent::QTable;
 use crate::env::{EnvSpec, View};
+pub use crate::io::table_file::Format;
 pub use crate::pace::Pace;
 pub use crate::param::Param;
 
@@ -35,7 +36,7 @@ pub enum Command {
     /// Write the Q-table into the run folder now.
     Save,
     /// Write the Q-table into the run folder as `qtable.<format>` (`npy`, `csv`, `json`).
-    Export(String),
+    Export(Format),
     /// Send the current Q-table.
     Snapshot,
     /// Play one greedy episode with the current table and send its frames.
@@ -140,14 +141,68 @@ impl Progress {
     }
 }
 
+/// What happened to a run, as `events.csv` names it in its `event` column.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EventKind {
+    Start,
+    Resume,
+    /// A parameter was set (by a key, or by `train.changes`).
+    Set,
+    /// The budget was extended.
+    Extend,
+    Save,
+    Export,
+    /// A value stopped being a number.
+    Fault,
+    Planned,
+    Quit,
+    Finish,
+}
+
+impl EventKind {
+    /// The name in `events.csv`.
+    pub fn name(self) -> &'static str {
+        match self {
+            EventKind::Start => "start",
+            EventKind::Resume => "resume",
+            EventKind::Set => "set",
+            EventKind::Extend => "extend",
+            EventKind::Save => "save",
+            EventKind::Export => "export",
+            EventKind::Fault => "fault",
+            EventKind::Planned => "planned",
+            EventKind::Quit => "quit",
+            EventKind::Finish => "finish",
+        }
+    }
+
+    /// Changes to how the run learns, which the screen marks on the curve.
+    pub fn changes_learning(self) -> bool {
+        matches!(self, EventKind::Set | EventKind::Extend)
+    }
+}
+
 /// A change applied to the run, with when it took effect.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Change {
     pub episode: u64,
     pub steps: u64,
-    pub what: String,
+    pub kind: EventKind,
+    /// What it applied to (`alpha`, `budget`, `checkpoint`); may be empty.
+    pub key: String,
     pub old: String,
     pub new: String,
+}
+
+impl Change {
+    /// `set alpha`, `extend budget`, `quit`: the change in words.
+    pub fn what(&self) -> String {
+        if self.key.is_empty() {
+            self.kind.name().to_string()
+        } else {
+            format!("{} {}", self.kind.name(), self.key)
+        }
+    }
 }
 
 #[derive(Clone, Debug)]

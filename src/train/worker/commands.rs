@@ -105,7 +105,7 @@ impl Trainer {
                     Budget::None => Budget::None,
                 };
                 let (o, n) = (budget_text(old), budget_text(self.budget));
-                self.record("extend", "budget", &o, &n)?;
+                self.record(EventKind::Extend, "budget", &o, &n)?;
                 self.send_progress(true);
             }
             Command::Save => {
@@ -121,8 +121,13 @@ impl Trainer {
                         } else {
                             "qtable"
                         };
-                        self.record("save", what, "", &path.display().to_string())?;
-                        self.record("save", "checkpoint", "", &ckp.display().to_string())?;
+                        self.record(EventKind::Save, what, "", &path.display().to_string())?;
+                        self.record(
+                            EventKind::Save,
+                            "checkpoint",
+                            "",
+                            &ckp.display().to_string(),
+                        )?;
                         let _ = self.events.try_send(Event::Saved(path));
                     }
                     Err(e) => {
@@ -132,9 +137,9 @@ impl Trainer {
                     }
                 }
             }
-            Command::Export(format) => match self.export_table(&format) {
+            Command::Export(format) => match self.export_table(format) {
                 Ok(path) => {
-                    self.record("export", "qtable", "", &path.display().to_string())?;
+                    self.record(EventKind::Export, "qtable", "", &path.display().to_string())?;
                     let _ = self.events.try_send(Event::Saved(path));
                 }
                 Err(e) => {
@@ -155,7 +160,7 @@ impl Trainer {
             }
             Command::Quit => {
                 self.stopped = Some(StopReason::Quit);
-                self.record("quit", "", "", "")?;
+                self.record(EventKind::Quit, "", "", "")?;
             }
         }
         Ok(())
@@ -194,7 +199,12 @@ impl Trainer {
                 || self.epsilon.spec().per_step()
                 || self.epsilon.spec().per_visit();
         }
-        self.record("set", param.name(), &old.to_string(), &value.to_string())?;
+        self.record(
+            EventKind::Set,
+            param.name(),
+            &old.to_string(),
+            &value.to_string(),
+        )?;
         self.send_progress(true);
         Ok(())
     }

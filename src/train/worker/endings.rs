@@ -19,7 +19,7 @@ impl Trainer {
         let plan: Plan = solve(&model, a.gamma, a.theta, a.max_iterations, &stop);
         let v_start = planning::start_value(&model, &plan.v);
         self.record(
-            "planned",
+            EventKind::Planned,
             a.kind.name(),
             "",
             &format!("{} iterations, V(start) {v_start}", plan.iterations),
@@ -78,7 +78,7 @@ impl Trainer {
             run_dir: self.run.path().display().to_string(),
         };
         let stopped = summary.stopped;
-        self.record("finish", "stopped", "", stopped.as_str())?;
+        self.record(EventKind::Finish, "stopped", "", stopped.as_str())?;
         self.run.flush()?;
         self.run
             .write_summary(&(serde_json::to_string_pretty(&summary)? + "\n"))?;

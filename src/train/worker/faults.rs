@@ -44,7 +44,7 @@ impl Trainer {
                 )
             }
         };
-        self.record("fault", &what, "", "non-finite")?;
+        self.record(EventKind::Fault, &what, "", "non-finite")?;
         if self.linger {
             let _ = self
                 .events

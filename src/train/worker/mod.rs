@@ -33,7 +33,8 @@ use super::eval::{EvalResult, Policy, evaluate, rmse};
 use super::history::{CURVE_POINTS, History};
 use super::model_run::{self, Grid};
 use super::protocol::{
-    Budget, Change, Command, EvalPoint, Event, Pace, Param, Progress, RunInfo, RunState,
+    Budget, Change, Command, EvalPoint, Event, EventKind, Format, Pace, Param, Progress, RunInfo,
+    RunState,
 };
 use super::stats::{Chunk, Rolling};
 use super::stop::{Quitter, StopFlag};
@@ -315,10 +316,15 @@ impl Trainer {
         // The state, the budget and the pace are on screen before the first episode ends.
         self.send_progress(true);
         if self.resumed {
-            self.record("resume", "episode", "", &self.episodes.to_string())?;
+            self.record(EventKind::Resume, "episode", "", &self.episodes.to_string())?;
             self.rebuild_curve()?;
         } else {
-            self.record("start", "seed", "", &self.config.train.seed.to_string())?;
+            self.record(
+                EventKind::Start,
+                "seed",
+                "",
+                &self.config.train.seed.to_string(),
+            )?;
         }
         if self.config.agent.kind.is_planning() {
             let summary = self.plan()?;

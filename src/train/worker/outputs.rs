@@ -164,7 +164,7 @@ impl Trainer {
     /// (`model.json`).
     pub(super) fn save_table(&self) -> Result<std::path::PathBuf> {
         match &self.learner {
-            Learner::Table(_) => self.export_table("npy"),
+            Learner::Table(_) => self.export_table(Format::Npy),
             Learner::Model(_) if self.poisoned => {
                 anyhow::bail!(
                     "the model's weights are not finite; the model saved before stays on disk"
@@ -180,9 +180,8 @@ impl Trainer {
         }
     }
 
-    pub(super) fn export_table(&self, format: &str) -> Result<std::path::PathBuf> {
-        use crate::io::table_file::{Format, write};
-        let format = Format::parse(format)?;
+    pub(super) fn export_table(&self, format: Format) -> Result<std::path::PathBuf> {
+        use crate::io::table_file::write;
         let Some(q) = self.learner.q_table() else {
             anyhow::bail!(
                 "a {} run has no Q-table to export; its model is saved as {MODEL_FILE} (press s)",

@@ -6,18 +6,21 @@ use super::*;
 
 impl Trainer {
     /// Writes a change to `events.csv` and tells the watcher.
-    pub(super) fn record(&mut self, what: &str, key: &str, old: &str, new: &str) -> Result<()> {
+    pub(super) fn record(
+        &mut self,
+        kind: EventKind,
+        key: &str,
+        old: &str,
+        new: &str,
+    ) -> Result<()> {
         let wall = self.started.elapsed().as_secs_f64();
         self.run
-            .event(self.episodes, self.steps, what, key, old, new, wall)?;
+            .event(self.episodes, self.steps, kind.name(), key, old, new, wall)?;
         let change = Change {
             episode: self.episodes,
             steps: self.steps,
-            what: if key.is_empty() {
-                what.to_string()
-            } else {
-                format!("{what} {key}")
-            },
+            kind,
+            key: key.to_string(),
             old: old.to_string(),
             new: new.to_string(),
         };

@@ -13,7 +13,7 @@ use super::keymap::{Action, action};
 use crate::agent::QTable;
 use crate::env::View;
 use crate::train::history::{CURVE_POINTS, History};
-use crate::train::protocol::EvalPoint;
+use crate::train::protocol::{EvalPoint, Format};
 use crate::train::{Budget, Command, Event, Pace, Param, Progress, RunInfo, RunState, Summary};
 
 /// Table snapshots are asked for this often (in ticks).
@@ -271,10 +271,10 @@ impl App {
             Event::Frames(replay) => self.anim.receive(replay, self.ticks),
             Event::Live(step) => self.anim.live = Some(step),
             Event::Applied(c) => {
-                if c.what.starts_with("set") || c.what.starts_with("extend") {
-                    self.markers.push((c.episode, c.what.clone()));
-                    self.status =
-                        format!("{} {} → {} at episode {}", c.what, c.old, c.new, c.episode);
+                if c.kind.changes_learning() {
+                    let what = c.what();
+                    self.status = format!("{what} {} → {} at episode {}", c.old, c.new, c.episode);
+                    self.markers.push((c.episode, what));
                 }
             }
             Event::Evaluated(p) => self.last_eval = Some(p),
@@ -425,9 +425,9 @@ impl App {
             Action::Save | Action::Export | Action::Replay if !self.worker_listens() => vec![],
             Action::Save => vec![Command::Save],
             Action::Export => {
-                let format = ["npy", "csv", "json"][self.export_next % 3];
+                let format = [Format::Npy, Format::Csv, Format::Json][self.export_next % 3];
                 self.export_next += 1;
-                vec![Command::Export(format.to_string())]
+                vec![Command::Export(format)]
             }
             Action::Replay => {
                 self.anim.pending = true;

@@ -280,10 +280,10 @@ fn keys_for_views_help_export_and_smoothing() {
     let formats: Vec<Vec<Command>> = (0..4)
         .map(|_| update(&mut app, key(KeyCode::Char('e'))))
         .collect();
-    assert_eq!(formats[0], vec![Command::Export("npy".into())]);
-    assert_eq!(formats[1], vec![Command::Export("csv".into())]);
-    assert_eq!(formats[2], vec![Command::Export("json".into())]);
-    assert_eq!(formats[3], vec![Command::Export("npy".into())]);
+    assert_eq!(formats[0], vec![Command::Export(Format::Npy)]);
+    assert_eq!(formats[1], vec![Command::Export(Format::Csv)]);
+    assert_eq!(formats[2], vec![Command::Export(Format::Json)]);
+    assert_eq!(formats[3], vec![Command::Export(Format::Npy)]);
     update(&mut app, key(KeyCode::Tab));
     assert_eq!(app.heat_mode, HeatMode::Greedy);
     update(&mut app, key(KeyCode::Char('.')));
