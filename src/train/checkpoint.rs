@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 
 use super::Learner;
 use super::protocol::Budget;
-use super::stats::{Chunk, Rolling};
+use super::stats::{Chunk, EvalFigures, LossSum, Rolling};
 use crate::config::RunConfig;
 use crate::env::{EnvState, Rng};
 use crate::io::FileLengths;
@@ -59,8 +59,8 @@ pub struct Checkpoint {
     pub row_chunk: Chunk,
     /// A model agent's loss sum and count in the metrics row being filled.
     #[serde(default)]
-    pub loss: (f64, u64),
-    pub pending_eval: Option<(f64, f64, Option<f64>)>,
+    pub loss: LossSum,
+    pub pending_eval: Option<EvalFigures>,
     pub next_eval: u64,
     pub next_change: usize,
     pub last_success: bool,

@@ -3,7 +3,7 @@
 //! still starts at episode 1. The worker keeps one per episode and sends what changed
 //! ([`CurveUpdate`]); the screen mirrors it.
 
-use super::stats::Chunk;
+use super::stats::{Chunk, LossSum};
 
 /// Points the worker's curve keeps at most: between half and all of it, always more than a
 /// chart on the widest terminal has columns.
@@ -92,7 +92,7 @@ impl History {
         ret: f64,
         epsilon: f64,
         alpha: f64,
-        loss: (f64, u64),
+        loss: LossSum,
     ) {
         if let Some(last) = self.points.last_mut()
             && last.count < self.window
@@ -104,8 +104,8 @@ impl History {
             last.max = last.max.max(ret);
             last.epsilon = epsilon;
             last.alpha = alpha;
-            last.loss_sum += loss.0;
-            last.loss_n += loss.1;
+            last.loss_sum += loss.sum;
+            last.loss_n += loss.count;
             self.dirty_from = self.dirty_from.min(self.points.len() - 1);
             return;
         }
@@ -117,8 +117,8 @@ impl History {
             max: ret,
             epsilon,
             alpha,
-            loss_sum: loss.0,
-            loss_n: loss.1,
+            loss_sum: loss.sum,
+            loss_n: loss.count,
         });
         self.dirty_from = self.dirty_from.min(self.points.len() - 1);
         if self.points.len() > self.cap {
@@ -256,7 +256,7 @@ mod tests {
         let mut worker = History::new(16, 1);
         let mut screen = History::new(16, 1);
         for e in 1..=1000u64 {
-            worker.push_episode(e, -(e as f64), 0.5, 0.1, (0.0, 0));
+            worker.push_episode(e, -(e as f64), 0.5, 0.1, LossSum::default());
             if e % 7 == 0 {
                 screen.apply(worker.take_update().unwrap());
             }

@@ -138,3 +138,69 @@ mod tests {
         assert!(r.is_full());
     }
 }
+
+/// Model losses added up since some point (a metrics row, a progress event, an episode),
+/// read back as their mean. Saved in a checkpoint as `[sum, count]`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(from = "(f64, u64)", into = "(f64, u64)")]
+pub struct LossSum {
+    pub sum: f64,
+    pub count: u64,
+}
+
+impl LossSum {
+    #[inline]
+    pub fn add(&mut self, loss: f64) {
+        self.sum += loss;
+        self.count += 1;
+    }
+
+    /// The mean, if any loss was added.
+    pub fn mean(&self) -> Option<f64> {
+        (self.count > 0).then(|| self.sum / self.count as f64)
+    }
+
+    /// The mean, starting again from nothing.
+    pub fn take_mean(&mut self) -> Option<f64> {
+        std::mem::take(self).mean()
+    }
+}
+
+impl From<(f64, u64)> for LossSum {
+    fn from((sum, count): (f64, u64)) -> Self {
+        LossSum { sum, count }
+    }
+}
+
+impl From<LossSum> for (f64, u64) {
+    fn from(l: LossSum) -> Self {
+        (l.sum, l.count)
+    }
+}
+
+/// One periodic evaluation's figures, waiting for the metrics row they go in. Saved in a
+/// checkpoint as `[mean_return, success_rate, q_rmse]`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(from = "(f64, f64, Option<f64>)", into = "(f64, f64, Option<f64>)")]
+pub struct EvalFigures {
+    pub mean_return: f64,
+    pub success_rate: f64,
+    /// RMSE of the table against the planner's Q*, where there is one.
+    pub q_rmse: Option<f64>,
+}
+
+impl From<(f64, f64, Option<f64>)> for EvalFigures {
+    fn from((mean_return, success_rate, q_rmse): (f64, f64, Option<f64>)) -> Self {
+        EvalFigures {
+            mean_return,
+            success_rate,
+            q_rmse,
+        }
+    }
+}
+
+impl From<EvalFigures> for (f64, f64, Option<f64>) {
+    fn from(e: EvalFigures) -> Self {
+        (e.mean_return, e.success_rate, e.q_rmse)
+    }
+}

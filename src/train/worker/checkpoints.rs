@@ -103,16 +103,16 @@ impl Trainer {
             rng: self.rng.clone(),
             env_rng: env.rng_state(),
             episode,
-            last100: self.last100.clone(),
-            stop_window: self.stop_window.clone(),
-            row_chunk: self.row_chunk,
-            loss: self.loss,
+            last100: self.returns.last100.clone(),
+            stop_window: self.returns.stop_window.clone(),
+            row_chunk: self.returns.row,
+            loss: self.losses.row,
             pending_eval: self.pending_eval,
             next_eval: self.next_eval,
             next_change: self.next_change,
             last_success: self.last_success,
             train_s: self.train_seconds(),
-            wall_s: self.started.elapsed().as_secs_f64(),
+            wall_s: self.clocks.started.elapsed().as_secs_f64(),
             files: self.run.lengths()?,
         };
         ckp.save(self.run.path())
@@ -162,20 +162,20 @@ impl Trainer {
             || self.epsilon.spec().per_visit();
         self.rng = ckp.rng;
         env.set_rng_state(ckp.env_rng);
-        self.last100 = ckp.last100;
-        self.stop_window = ckp.stop_window;
-        self.row_chunk = ckp.row_chunk;
-        self.loss = ckp.loss;
+        self.returns.last100 = ckp.last100;
+        self.returns.stop_window = ckp.stop_window;
+        self.returns.row = ckp.row_chunk;
+        self.losses.row = ckp.loss;
         self.pending_eval = ckp.pending_eval;
         self.next_eval = ckp.next_eval;
         self.next_change = ckp.next_change;
         self.last_success = ckp.last_success;
-        self.train_clock.set(ckp.train_s);
+        self.clocks.train.set(ckp.train_s);
         let now = Instant::now();
-        self.started = now
+        self.clocks.started = now
             .checked_sub(Duration::from_secs_f64(ckp.wall_s.max(0.0)))
             .unwrap_or(now);
-        self.running.set(ckp.train_s);
+        self.clocks.running.set(ckp.train_s);
         let mut ep = Episode::default();
         if let Some(e) = ckp.episode {
             let obs = env

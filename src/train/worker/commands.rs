@@ -22,7 +22,7 @@ impl Trainer {
     /// At an episode boundary: every few dozen episodes, or when paused, look at the clock
     /// and the commands.
     pub(super) fn boundary<E: Env>(&mut self, env: &mut E) -> Result<()> {
-        if self.paused && !self.step_once
+        if self.control.paused && !self.control.step_once
             || self.paced()
             || self.since_check.0 >= self.check_every
             || self.since_check.1 >= CHECK_EVERY_STEPS
@@ -39,7 +39,7 @@ impl Trainer {
         let now = Instant::now();
         // Short runs report every look, so even a run that ends in a blink draws a curve of a
         // few hundred points; long ones a few dozen times a second.
-        if now.duration_since(self.last_progress) >= PROGRESS_PERIOD
+        if now.duration_since(self.clocks.last_progress) >= PROGRESS_PERIOD
             || self.unsent.is_some()
             || self.check_every < CHECK_EVERY_EPISODES
         {
@@ -47,20 +47,21 @@ impl Trainer {
         }
         // Whoever follows the folder from outside (`rltui watch`, another machine) sees the
         // rows within a second, not when a buffer happens to fill.
-        if now.duration_since(self.last_flush) >= FLUSH_PERIOD {
+        if now.duration_since(self.clocks.last_flush) >= FLUSH_PERIOD {
             self.run.flush()?;
-            self.last_flush = now;
+            self.clocks.last_flush = now;
         }
         loop {
             // At a step pace a pause holds mid-episode too: the person watches single steps.
             let holds = !mid_episode || self.pacer.pace().stretch().is_some();
-            let waiting = self.paused && !self.step_once && holds && self.stopped.is_none();
+            let waiting =
+                self.control.paused && !self.control.step_once && holds && self.stopped.is_none();
             let cmd = if waiting {
                 self.pause_clock();
-                self.running.hold();
+                self.clocks.running.hold();
                 let c = self.cmd.recv().unwrap_or(Command::Quit);
                 self.resume_clock();
-                self.running.start();
+                self.clocks.running.start();
                 self.pacer.restart();
                 c
             } else {
@@ -81,19 +82,19 @@ impl Trainer {
     pub(super) fn apply<E: Env>(&mut self, cmd: Command, env: &mut E) -> Result<()> {
         match cmd {
             Command::Pause => {
-                if !self.paused {
-                    self.paused = true;
+                if !self.control.paused {
+                    self.control.paused = true;
                     self.send_progress(true);
                 }
             }
             Command::Resume => {
-                self.paused = false;
-                self.step_once = false;
+                self.control.paused = false;
+                self.control.step_once = false;
                 self.send_progress(true);
             }
             Command::StepEpisode => {
-                if self.paused {
-                    self.step_once = true;
+                if self.control.paused {
+                    self.control.step_once = true;
                 }
             }
             Command::Set(param, value) => self.set_param(param, value)?,

@@ -42,7 +42,7 @@ impl Trainer {
 
     pub(super) fn finish(&mut self, planning: Option<PlanningSummary>) -> Result<Summary> {
         self.pause_clock();
-        if self.row_chunk.episodes > 0 {
+        if self.returns.row.episodes > 0 {
             self.write_row()?;
         }
         // The table first: what was learned is on disk before the test of it, which a stop
@@ -69,7 +69,7 @@ impl Trainer {
             } else {
                 0.0
             },
-            train_mean_return_last100: self.last100.mean(),
+            train_mean_return_last100: self.returns.last100.mean(),
             stopped: self.stopped.unwrap_or(StopReason::Budget),
             fault: self.fault.clone(),
             eval,
@@ -82,7 +82,7 @@ impl Trainer {
         self.run.flush()?;
         self.run
             .write_summary(&(serde_json::to_string_pretty(&summary)? + "\n"))?;
-        self.running.hold();
+        self.clocks.running.hold();
         self.send_progress(true);
         self.send_final();
         let _ = self.events.send(Event::Finished(Box::new(summary.clone())));

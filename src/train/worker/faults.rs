@@ -45,12 +45,12 @@ impl Trainer {
             }
         };
         self.record(EventKind::Fault, &what, "", "non-finite")?;
-        if self.linger {
+        if self.control.linger {
             let _ = self
                 .events
                 .try_send(Event::Log(format!("paused: {message}")));
-            if !self.paused {
-                self.paused = true;
+            if !self.control.paused {
+                self.control.paused = true;
                 self.send_progress(true);
             }
         } else {

@@ -36,7 +36,7 @@ use super::protocol::{
     Budget, Change, Command, EvalPoint, Event, EventKind, Format, Pace, Param, Progress, RunInfo,
     RunState,
 };
-use super::stats::{Chunk, Rolling};
+use super::stats::{Chunk, EvalFigures, LossSum, Rolling};
 use super::stop::{Quitter, StopFlag};
 use super::summary::{PlanningSummary, StopReason, Summary};
 use crate::agent::model::{Explore, Transition};
@@ -96,6 +96,62 @@ impl Default for Episode {
     }
 }
 
+/// A model agent's losses, added up for each place that reports their mean.
+#[derive(Clone, Copy, Debug, Default)]
+struct Losses {
+    /// Since the last metrics row (and saved in a checkpoint).
+    row: LossSum,
+    /// Since the last progress event.
+    progress: LossSum,
+    /// Since the last finished episode (for the curve).
+    curve: LossSum,
+}
+
+impl Losses {
+    #[inline]
+    fn add(&mut self, loss: f64) {
+        self.row.add(loss);
+        self.progress.add(loss);
+        self.curve.add(loss);
+    }
+}
+
+/// The episodes' returns, as each report gathers them.
+struct Returns {
+    /// The last 100 returns (the summary's mean).
+    last100: Rolling,
+    /// The returns `train.stop_mean` is judged on.
+    stop_window: Rolling,
+    /// Since the last progress event.
+    progress: Chunk,
+    /// Since the last metrics row.
+    row: Chunk,
+}
+
+/// The run's clocks.
+struct Clocks {
+    started: Instant,
+    /// Time spent training: held during waits, pauses, evaluations, checkpoints and after
+    /// the run ended.
+    train: Stopwatch,
+    /// Wall time less pauses and the time after the run ended: the screen's elapsed clock.
+    running: Stopwatch,
+    last_progress: Instant,
+    last_flush: Instant,
+}
+
+/// What the person at the screen asked for, kept between the commands that say it.
+#[derive(Default)]
+struct Control {
+    paused: bool,
+    /// Run one episode, then pause again.
+    step_once: bool,
+    /// Parameter changes asked for mid-episode, applied at its end.
+    deferred: Vec<Command>,
+    /// Stay after the run has finished, for a budget extension or a quit.
+    linger: bool,
+}
+
 /// Everything the training loop owns except the environment.
 struct Trainer {
     config: RunConfig,
@@ -103,10 +159,8 @@ struct Trainer {
     learner: Learner,
     /// Where the screen evaluates a model agent (model runs only).
     grid: Option<Grid>,
-    /// Sum and count of the model's update losses since the last metrics row.
-    loss: (f64, u64),
-    /// The same since the last progress event.
-    progress_loss: (f64, u64),
+    /// The model's update losses since the last metrics row, progress event and episode.
+    losses: Losses,
     map: StateMap,
     alpha: Schedule,
     epsilon: Schedule,
@@ -116,12 +170,10 @@ struct Trainer {
     episodes: u64,
     steps: u64,
     budget: Budget,
-    last100: Rolling,
-    stop_window: Rolling,
-    progress_chunk: Chunk,
-    row_chunk: Chunk,
+    /// The episodes' returns, gathered for each place that reports them.
+    returns: Returns,
     metrics_every: u64,
-    pending_eval: Option<(f64, f64, Option<f64>)>,
+    pending_eval: Option<EvalFigures>,
     next_eval: u64,
     q_star: Option<QTable>,
     eval_env: Box<dyn Env>,
@@ -131,27 +183,16 @@ struct Trainer {
     events: Sender<Event>,
     /// A progress event that did not fit in the channel, merged until it does.
     unsent: Option<Progress>,
-    started: Instant,
-    /// Time spent training: held during waits, pauses, evaluations, checkpoints and after
-    /// the run ended.
-    train_clock: Stopwatch,
-    /// Wall time less pauses and the time after the run ended: the screen's elapsed clock.
-    running: Stopwatch,
+    clocks: Clocks,
+    /// What the person at the screen asked for.
+    control: Control,
     pacer: Pacer,
     /// Raised with a quit: read by the stretches of work that do not take commands.
     stop: StopFlag,
-    /// Parameter changes asked for mid-episode, applied at its end.
-    deferred: Vec<Command>,
     /// The return curve at the chart's resolution, from episode 1.
     curve: History,
-    /// A model agent's loss since the last finished episode (for the curve).
-    curve_loss: (f64, u64),
     last_return: Option<f64>,
-    last_progress: Instant,
-    last_flush: Instant,
     since_check: (u64, u64),
-    paused: bool,
-    step_once: bool,
     stopped: Option<StopReason>,
     /// What went wrong with the numbers, said once (the summary's `fault`).
     fault: Option<String>,
@@ -163,8 +204,6 @@ struct Trainer {
     last_success: bool,
     /// The next of `config.train.changes` to apply.
     next_change: usize,
-    /// Stay after the run has finished, for a budget extension or a quit.
-    linger: bool,
     /// Episodes between looks: `CHECK_EVERY_EPISODES`, or fewer for short budgets.
     check_every: u64,
     /// The episode as it stood after the last stretch of steps: what a checkpoint records.
@@ -225,13 +264,17 @@ impl Trainer {
             rng: Rng::seed_from_u64(config.train.seed ^ AGENT_SALT),
             eval_seed: config.eval.seed_for(config.train.seed),
             next_eval: config.eval.every,
-            stop_window: Rolling::new(config.train.stop_window as usize),
+            returns: Returns {
+                last100: Rolling::new(100),
+                stop_window: Rolling::new(config.train.stop_window as usize),
+                progress: Chunk::default(),
+                row: Chunk::default(),
+            },
             config,
             spec,
             learner,
             grid,
-            loss: (0.0, 0),
-            progress_loss: (0.0, 0),
+            losses: Losses::default(),
             map,
             alpha,
             epsilon,
@@ -239,9 +282,6 @@ impl Trainer {
             episodes: 0,
             steps: 0,
             budget,
-            last100: Rolling::new(100),
-            progress_chunk: Chunk::default(),
-            row_chunk: Chunk::default(),
             metrics_every,
             pending_eval: None,
             q_star: None,
@@ -250,20 +290,19 @@ impl Trainer {
             cmd,
             events,
             unsent: None,
-            started: now,
-            train_clock: Stopwatch::started(),
-            running: Stopwatch::started(),
+            clocks: Clocks {
+                started: now,
+                train: Stopwatch::started(),
+                running: Stopwatch::started(),
+                last_progress: now,
+                last_flush: now,
+            },
+            control: Control::default(),
             pacer: Pacer::new(Pace::Max),
             stop: StopFlag::never(),
-            deferred: Vec::new(),
             curve: History::new(CURVE_POINTS, 1),
-            curve_loss: (0.0, 0),
             last_return: None,
-            last_progress: now,
-            last_flush: now,
             since_check: (0, 0),
-            paused: false,
-            step_once: false,
             stopped: None,
             fault: None,
             poisoned: false,
@@ -272,7 +311,6 @@ impl Trainer {
                 .and_then(|v| v.trim().parse().ok()),
             last_success: false,
             next_change: 0,
-            linger: false,
             check_every: match budget {
                 Budget::Episodes(e) => (e / 400).clamp(1, CHECK_EVERY_EPISODES),
                 _ => CHECK_EVERY_EPISODES,
@@ -304,7 +342,7 @@ impl Trainer {
             budget: self.budget,
             run_dir: self.run.path().to_path_buf(),
             seed: self.config.train.seed,
-            lingers: self.linger && !self.config.agent.kind.is_planning(),
+            lingers: self.control.linger && !self.config.agent.kind.is_planning(),
             params: super::panel::panel_params(&self.config),
             heat_title,
             heat_value,
@@ -329,7 +367,7 @@ impl Trainer {
         if self.config.agent.kind.is_planning() {
             let summary = self.plan()?;
             // A screen still asks for replays and saves of the plan.
-            if self.linger {
+            if self.control.linger {
                 self.wait_for_more(env)?;
             }
             return Ok(summary);
@@ -344,7 +382,10 @@ impl Trainer {
                     .try_send(Event::Log(format!("no checkpoint: {e:#}")));
             }
             let summary = self.finish(None)?;
-            if !self.linger || self.stopped == Some(StopReason::Quit) || !self.wait_for_more(env)? {
+            if !self.control.linger
+                || self.stopped == Some(StopReason::Quit)
+                || !self.wait_for_more(env)?
+            {
                 return Ok(summary);
             }
         }
@@ -367,9 +408,9 @@ impl Trainer {
                 Command::ExtendBudget(n) => {
                     self.apply(Command::ExtendBudget(n), env)?;
                     self.stopped = None;
-                    self.paused = false;
+                    self.control.paused = false;
                     self.resume_clock();
-                    self.running.start();
+                    self.clocks.running.start();
                     self.pacer.restart();
                     self.send_progress(true);
                     return Ok(true);

@@ -89,9 +89,13 @@ impl Trainer {
             result.mean_length,
             result.success_rate,
             q_rmse,
-            self.started.elapsed().as_secs_f64(),
+            self.clocks.started.elapsed().as_secs_f64(),
         )?;
-        self.pending_eval = Some((result.mean_return, result.success_rate, q_rmse));
+        self.pending_eval = Some(EvalFigures {
+            mean_return: result.mean_return,
+            success_rate: result.success_rate,
+            q_rmse,
+        });
         if let Some(target) = self.config.train.stop_eval
             && self.stopped.is_none()
             && result.mean_return >= target

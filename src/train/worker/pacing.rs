@@ -65,7 +65,7 @@ impl Trainer {
     /// for the episode's end.
     pub(super) fn take<E: Env>(&mut self, cmd: Command, env: &mut E, mid: bool) -> Result<()> {
         if mid && matches!(cmd, Command::Set(..)) {
-            self.deferred.push(cmd);
+            self.control.deferred.push(cmd);
             return Ok(());
         }
         self.apply(cmd, env)
@@ -73,7 +73,7 @@ impl Trainer {
 
     /// The changes that waited for an episode's end.
     pub(super) fn apply_deferred<E: Env>(&mut self, env: &mut E) -> Result<()> {
-        for cmd in std::mem::take(&mut self.deferred) {
+        for cmd in std::mem::take(&mut self.control.deferred) {
             self.apply(cmd, env)?;
         }
         Ok(())
@@ -99,7 +99,7 @@ impl Trainer {
                     if self.stopped.is_some() {
                         break;
                     }
-                    if self.paused && !self.step_once {
+                    if self.control.paused && !self.control.step_once {
                         self.look(env, mid)?;
                         self.pacer.restart();
                         break;
@@ -163,7 +163,7 @@ impl Trainer {
     /// A finished run's final state, for a screen: the table that was saved and a greedy
     /// episode of the final policy. Sent blocking, so neither is dropped.
     pub(super) fn send_final(&mut self) {
-        if !self.linger {
+        if !self.control.linger {
             return;
         }
         let q = Arc::new(self.shown_table());

@@ -13,7 +13,7 @@ impl Trainer {
         old: &str,
         new: &str,
     ) -> Result<()> {
-        let wall = self.started.elapsed().as_secs_f64();
+        let wall = self.clocks.started.elapsed().as_secs_f64();
         self.run
             .event(self.episodes, self.steps, kind.name(), key, old, new, wall)?;
         let change = Change {
@@ -29,15 +29,15 @@ impl Trainer {
     }
 
     pub(super) fn pause_clock(&mut self) {
-        self.train_clock.hold();
+        self.clocks.train.hold();
     }
 
     pub(super) fn resume_clock(&mut self) {
-        self.train_clock.start();
+        self.clocks.train.start();
     }
 
     pub(super) fn train_seconds(&self) -> f64 {
-        self.train_clock.seconds()
+        self.clocks.train.seconds()
     }
 
     pub(super) fn progress(&self, chunk: Chunk) -> Progress {
@@ -49,22 +49,22 @@ impl Trainer {
             epsilon: self.epsilon.value(),
             alpha: self.alpha.value(),
             gamma: self.learner.gamma(),
-            mean_last100: self.last100.mean(),
+            mean_last100: self.returns.last100.mean(),
             steps_per_s: if secs > 0.0 {
                 self.steps as f64 / secs
             } else {
                 0.0
             },
             loss: None,
-            wall_s: self.started.elapsed().as_secs_f64(),
+            wall_s: self.clocks.started.elapsed().as_secs_f64(),
             train_s: secs,
-            running_s: self.running.seconds(),
+            running_s: self.clocks.running.seconds(),
             pace: self.pacer.pace(),
             curve: None,
             last_return: self.last_return,
             state: if self.stopped.is_some() {
                 RunState::Done
-            } else if self.paused && !self.step_once {
+            } else if self.control.paused && !self.control.step_once {
                 RunState::Paused
             } else {
                 RunState::Running
@@ -78,17 +78,16 @@ impl Trainer {
     /// next try (so none are lost and training never waits). `state_change` sends even an
     /// empty chunk.
     pub(super) fn send_progress(&mut self, state_change: bool) {
-        let chunk = std::mem::take(&mut self.progress_chunk);
+        let chunk = std::mem::take(&mut self.returns.progress);
         let mut p = self.progress(chunk);
-        let (sum, n) = std::mem::take(&mut self.progress_loss);
-        p.loss = (n > 0).then(|| sum / n as f64);
+        p.loss = self.losses.progress.take_mean();
         if let Some(old) = self.unsent.take() {
             let mut merged = old.chunk;
             merged.merge(&p.chunk);
             p.chunk = merged;
         }
         if p.chunk.episodes == 0 && !state_change {
-            self.last_progress = Instant::now();
+            self.clocks.last_progress = Instant::now();
             return;
         }
         // The points changed since the event before (given back to the curve if it does not
@@ -104,11 +103,11 @@ impl Trainer {
             }
             Err(_) => {}
         }
-        self.last_progress = Instant::now();
+        self.clocks.last_progress = Instant::now();
     }
 
     pub(super) fn write_row(&mut self) -> Result<()> {
-        let c = std::mem::take(&mut self.row_chunk);
+        let c = std::mem::take(&mut self.returns.row);
         let eval = self.pending_eval.take();
         self.run.metrics_row(&MetricsRow {
             episode: self.episodes,
@@ -120,14 +119,11 @@ impl Trainer {
             success: c.success_rate(),
             epsilon: self.epsilon.value(),
             alpha: self.alpha.value(),
-            eval_return: eval.map(|e| e.0),
-            eval_success: eval.map(|e| e.1),
-            q_rmse: eval.and_then(|e| e.2),
-            loss: {
-                let (sum, n) = std::mem::take(&mut self.loss);
-                (n > 0).then(|| sum / n as f64)
-            },
-            wall_s: self.started.elapsed().as_secs_f64(),
+            eval_return: eval.map(|e| e.mean_return),
+            eval_success: eval.map(|e| e.success_rate),
+            q_rmse: eval.and_then(|e| e.q_rmse),
+            loss: self.losses.row.take_mean(),
+            wall_s: self.clocks.started.elapsed().as_secs_f64(),
         })
     }
 }

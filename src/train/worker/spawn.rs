@@ -135,7 +135,7 @@ impl EnvVisitor for Start {
             env.set_max_episode_steps((limit > 0).then_some(limit));
         }
         let mut t = Trainer::new(self.config, &env, self.run, self.cmd, self.events)?;
-        t.linger = self.linger;
+        t.control.linger = self.linger;
         t.pacer = Pacer::new(self.pace);
         t.stop = self.stop;
         if let Some(ckp) = self.resume {

@@ -11,7 +11,7 @@ impl Trainer {
         loop {
             if !ep.active {
                 self.scheduled_changes()?;
-                if !self.deferred.is_empty() {
+                if !self.control.deferred.is_empty() {
                     self.apply_deferred(env)?;
                 }
                 self.boundary(env)?;
@@ -117,7 +117,7 @@ impl Trainer {
         }
         self.episodes += 1;
         self.last_return = Some(ep.ret);
-        let loss = std::mem::take(&mut self.curve_loss);
+        let loss = std::mem::take(&mut self.losses.curve);
         self.curve.push_episode(
             self.episodes,
             ep.ret,
@@ -126,11 +126,11 @@ impl Trainer {
             loss,
         );
         let success = self.last_success;
-        self.progress_chunk.push(ep.ret, ep.len, success);
-        self.row_chunk.push(ep.ret, ep.len, success);
-        self.last100.push(ep.ret);
-        self.stop_window.push(ep.ret);
-        if self.row_chunk.episodes >= self.metrics_every {
+        self.returns.progress.push(ep.ret, ep.len, success);
+        self.returns.row.push(ep.ret, ep.len, success);
+        self.returns.last100.push(ep.ret);
+        self.returns.stop_window.push(ep.ret);
+        if self.returns.row.episodes >= self.metrics_every {
             self.write_row()?;
         }
         if let Budget::Episodes(total) = self.budget {
@@ -142,14 +142,14 @@ impl Trainer {
             }
         }
         if let Some(target) = self.config.train.stop_mean
-            && self.stop_window.is_full()
-            && self.stop_window.mean().is_some_and(|m| m >= target)
+            && self.returns.stop_window.is_full()
+            && self.returns.stop_window.mean().is_some_and(|m| m >= target)
         {
             self.stopped = Some(StopReason::StopMean);
         }
-        if self.step_once {
-            self.step_once = false;
-            self.paused = true;
+        if self.control.step_once {
+            self.control.step_once = false;
+            self.control.paused = true;
             self.send_progress(true);
         }
         self.since_check.0 += 1;
@@ -299,24 +299,14 @@ pub(super) fn advance_model<E: Env>(
         };
         let (a2, loss) = agent.step(&tr, &explore, &mut t.rng);
         if let Some(l) = loss {
-            t.loss.0 += l;
-            t.loss.1 += 1;
-            t.progress_loss.0 += l;
-            t.progress_loss.1 += 1;
-            t.curve_loss.0 += l;
-            t.curve_loss.1 += 1;
+            t.losses.add(l);
         }
         a = a2;
         std::mem::swap(&mut obs, &mut next);
         ep.obs = step.obs;
         if step.done() {
             if let Some(l) = agent.end_episode(&explore) {
-                t.loss.0 += l;
-                t.loss.1 += 1;
-                t.progress_loss.0 += l;
-                t.progress_loss.1 += 1;
-                t.curve_loss.0 += l;
-                t.curve_loss.1 += 1;
+                t.losses.add(l);
             }
             t.last_success = t.spec.success.judge(&step);
             break true;
