@@ -9,6 +9,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::best::BestActions;
+use super::memory::{Memory, RuleMemory};
 use super::spec::{AgentSpec, Section, SectionConfig};
 use super::td::{Rule, TdAgent, Transition};
 use super::{AgentSections, QTable};
@@ -68,29 +69,37 @@ impl Rule for McControl {
         _epsilon: f64,
         _rng: &mut Rng,
     ) {
-        if let Some(mc) = agent.mc.as_mut() {
+        if let Some((mc, _, _)) = agent.memory_mut::<McState>() {
             mc.episode.push((s, a, r));
         }
     }
 
     fn end_episode(&self, agent: &mut TdAgent, alpha: f64) {
-        if let Some(mc) = agent.mc.as_mut() {
-            mc.learn(&mut agent.q, &mut agent.best, agent.gamma, alpha);
+        let gamma = agent.gamma;
+        if let Some((mc, q, best)) = agent.memory_mut::<McState>() {
+            mc.learn(q, best, gamma, alpha);
         }
     }
 
-    fn keeps_episodes(&self) -> bool {
-        true
+    /// First-visit, constant-alpha until its section says otherwise.
+    fn new_memory(&self, q: &QTable) -> Option<Memory> {
+        let cells = q.n_states() * q.n_actions();
+        Some(Memory::new(McState::new(true, false, cells)))
+    }
+
+    fn load_memory(
+        &self,
+        key: &str,
+        value: serde_json::Value,
+    ) -> Option<serde_json::Result<Memory>> {
+        (key == McState::KEY).then(|| Memory::load::<McState>(value))
     }
 
     fn configure(&self, agent: &mut TdAgent, sections: &AgentSections) {
         let mc = sections.mc.clone().unwrap_or_default();
         let cells = agent.q.n_states() * agent.q.n_actions();
-        agent.mc = Some(Box::new(McState::new(
-            mc.first_visit,
-            mc.sample_average,
-            cells,
-        )));
+        let memory = McState::new(mc.first_visit, mc.sample_average, cells);
+        agent.set_memory(Memory::new(memory));
     }
 }
 
@@ -108,6 +117,15 @@ pub struct McState {
     pub counts: Vec<u32>,
 }
 
+/// Saved beside the table as `"mc"`.
+impl RuleMemory for McState {
+    const KEY: &'static str = "mc";
+
+    fn fits(&self, q: &QTable) -> bool {
+        self.is_consistent(q)
+    }
+}
+
 impl McState {
     pub fn new(first_visit: bool, sample_average: bool, cells: usize) -> McState {
         McState {
@@ -122,7 +140,7 @@ impl McState {
         }
     }
 
-    pub fn is_consistent(&self, q: &QTable) -> bool {
+    fn is_consistent(&self, q: &QTable) -> bool {
         let cells = q.n_states() * q.n_actions();
         (!self.sample_average || self.counts.len() == cells)
             && self
@@ -184,5 +202,22 @@ mod tests {
         assert_eq!((first.get(0, 0), first.get(1, 1)), (3.0, 2.0));
         let every = run(false);
         assert_eq!((every.get(0, 0), every.get(1, 1)), (2.5, 2.0));
+    }
+
+    #[test]
+    fn an_agent_saved_mid_episode_reads_back_with_its_episode_under_its_key() {
+        use crate::agent::{AgentKind, TdAgent};
+        use rand::SeedableRng;
+        let mut agent = TdAgent::new(AgentKind::McControl, 3, 2, 0.0, 1.0, false);
+        let mut rng = crate::env::Rng::seed_from_u64(0);
+        agent.learn((0, 1, 1.0, 2), 0, false, 0.1, 0.1, &mut rng);
+        let text = serde_json::to_string(&agent).unwrap();
+        assert!(text.contains(r#""mc":{"first_visit":true"#), "{text}");
+        let back: TdAgent = serde_json::from_str(&text).unwrap();
+        assert_eq!(back, agent);
+        assert!(back.is_consistent());
+        // A key no rule of this kind keeps is refused, not dropped.
+        let bad = text.replace(r#""mc":"#, r#""mcx":"#);
+        assert!(serde_json::from_str::<TdAgent>(&bad).is_err());
     }
 }

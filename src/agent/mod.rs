@@ -2,6 +2,7 @@
 //! counts only, never the channel or the screen.
 
 mod best;
+pub mod memory;
 pub mod model;
 pub mod nn;
 pub mod planning;

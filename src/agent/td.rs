@@ -5,8 +5,10 @@ use std::borrow::Cow;
 
 use rand::RngExt;
 
+use serde::ser::SerializeStruct;
+
 use super::best::BestActions;
-use super::mc_control::McState;
+use super::memory::Memory;
 use super::{AgentKind, AgentSections, QTable, q_learning, sarsa};
 use crate::env::Rng;
 
@@ -43,9 +45,19 @@ pub trait Rule: Sync {
         false
     }
 
-    /// Keeps each episode to learn from at its end (Monte Carlo control).
-    fn keeps_episodes(&self) -> bool {
-        false
+    /// What it keeps beside the table from the start (Monte Carlo control's episode), if
+    /// anything.
+    fn new_memory(&self, _q: &QTable) -> Option<Memory> {
+        None
+    }
+
+    /// Its memory read back from a saved agent: the value under `key`, if it is its key.
+    fn load_memory(
+        &self,
+        _key: &str,
+        _value: serde_json::Value,
+    ) -> Option<serde_json::Result<Memory>> {
+        None
     }
 
     /// Takes the rule's choices from its config section, if it has one.
@@ -59,8 +71,8 @@ pub trait Rule: Sync {
 }
 
 /// A tabular learner: a table, its greedy actions and the kind whose [`Rule`] updates it.
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(from = "Stored")]
+#[derive(Clone, Debug, PartialEq, serde::Deserialize)]
+#[serde(try_from = "Stored")]
 pub struct TdAgent {
     kind: AgentKind,
     pub(super) q: QTable,
@@ -70,9 +82,10 @@ pub struct TdAgent {
     visits: Vec<u32>,
     track_visits: bool,
     pub gamma: f64,
-    /// Monte Carlo control's episode and counts (absent for the TD rules).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub(super) mc: Option<Box<McState>>,
+    /// What the rule keeps beside the table (Monte Carlo control's episode), saved under
+    /// its own key.
+    #[serde(skip)]
+    pub(super) memory: Option<Memory>,
     /// The greedy action of each row of `q` (empty for Double Q, whose greedy action is on
     /// the sum of two tables). Derived from `q`, so not saved.
     #[serde(skip)]
@@ -91,13 +104,25 @@ struct Stored {
     visits: Vec<u32>,
     track_visits: bool,
     gamma: f64,
-    #[serde(default)]
-    mc: Option<Box<McState>>,
+    /// The rule's memory, under its key.
+    #[serde(flatten)]
+    rest: serde_json::Map<String, serde_json::Value>,
 }
 
-impl From<Stored> for TdAgent {
-    fn from(s: Stored) -> Self {
-        TdAgent {
+impl TryFrom<Stored> for TdAgent {
+    type Error = String;
+
+    fn try_from(s: Stored) -> Result<Self, String> {
+        let mut memory = None;
+        for (key, value) in s.rest {
+            let loaded = rule_of(s.kind).and_then(|r| r.load_memory(&key, value));
+            match loaded {
+                Some(Ok(m)) => memory = Some(m),
+                Some(Err(e)) => return Err(format!("`{key}`: {e}")),
+                None => return Err(format!("unknown field `{key}` in a table agent")),
+            }
+        }
+        Ok(TdAgent {
             // A table that does not fill its shape gets no greedy actions; `is_consistent`
             // then refuses the agent.
             best: if s.q2.is_none() && s.q.is_consistent() {
@@ -112,8 +137,29 @@ impl From<Stored> for TdAgent {
             visits: s.visits,
             track_visits: s.track_visits,
             gamma: s.gamma,
-            mc: s.mc,
+            memory,
+        })
+    }
+}
+
+/// The table and its counts, then the rule's memory under its own key; the greedy actions
+/// are derived, so not saved.
+impl serde::Serialize for TdAgent {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut st = s.serialize_struct("TdAgent", 6 + usize::from(self.memory.is_some()))?;
+        st.serialize_field("kind", &self.kind)?;
+        st.serialize_field("q", &self.q)?;
+        st.serialize_field("q2", &self.q2)?;
+        st.serialize_field("visits", &self.visits)?;
+        st.serialize_field("track_visits", &self.track_visits)?;
+        st.serialize_field("gamma", &self.gamma)?;
+        if let Some(m) = &self.memory {
+            let text = m.0.to_json().map_err(serde::ser::Error::custom)?;
+            let raw = serde_json::value::RawValue::from_string(text)
+                .map_err(serde::ser::Error::custom)?;
+            st.serialize_field(m.0.key(), &raw)?;
         }
+        st.end()
     }
 }
 
@@ -141,6 +187,7 @@ impl TdAgent {
                 BestActions::of(&q)
             },
             q2: double.then(|| QTable::new(n_states, n_actions, q_init)),
+            memory: rule.new_memory(&q),
             q,
             visits: if track_visits {
                 vec![0; n_states]
@@ -149,10 +196,20 @@ impl TdAgent {
             },
             track_visits,
             gamma,
-            mc: rule
-                .keeps_episodes()
-                .then(|| Box::new(McState::new(true, false, n_states * n_actions))),
         }
+    }
+
+    /// The rule's memory as its own type, with the table and its greedy actions beside it.
+    pub(super) fn memory_mut<M: 'static>(
+        &mut self,
+    ) -> Option<(&mut M, &mut QTable, &mut BestActions)> {
+        let memory = self.memory.as_mut()?.get_mut::<M>()?;
+        Some((memory, &mut self.q, &mut self.best))
+    }
+
+    /// Gives the rule's memory a new value (a choice read from its section).
+    pub(super) fn set_memory(&mut self, memory: Memory) {
+        self.memory = Some(memory);
     }
 
     /// The rule's choices from its section of the config (Monte Carlo control's first- or
@@ -183,7 +240,7 @@ impl TdAgent {
             visits: Vec::new(),
             track_visits: false,
             gamma,
-            mc: None,
+            memory: None,
         }
     }
 
@@ -197,7 +254,7 @@ impl TdAgent {
                     && (q2.n_states(), q2.n_actions()) == (q.n_states(), q.n_actions())
             })
             && (!self.track_visits || self.visits.len() == q.n_states())
-            && self.mc.as_ref().is_none_or(|mc| mc.is_consistent(q))
+            && self.memory.as_ref().is_none_or(|m| m.0.fits(q))
             && (self.q2.is_some() || self.best.fits(q))
             && self.gamma.is_finite()
     }
