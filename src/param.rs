@@ -52,6 +52,38 @@ impl Param {
         }
     }
 
+    /// The value one key press up (or down) from `v`: the discount by 0.01, a minibatch by
+    /// powers of two, a period by a quarter and at least one, a rate by a quarter (rounded
+    /// to six decimals), each within its range.
+    pub fn step(self, v: f64, up: bool) -> f64 {
+        match self {
+            Param::Gamma => (v + if up { 0.01 } else { -0.01 }).clamp(0.0, 1.0),
+            Param::Batch => {
+                if up {
+                    v * 2.0
+                } else {
+                    (v / 2.0).floor().max(1.0)
+                }
+            }
+            Param::TargetEvery => {
+                if up {
+                    (v * 1.25).round().max(v + 1.0)
+                } else {
+                    (v / 1.25).round().min(v - 1.0).max(1.0)
+                }
+            }
+            Param::Alpha | Param::Epsilon | Param::BaselineAlpha => {
+                let (lo, hi) = self.range();
+                let x = if up {
+                    if v <= 0.0 { 0.01 } else { v * 1.25 }
+                } else {
+                    v / 1.25
+                };
+                ((x * 1e6).round() / 1e6).clamp(lo.max(0.0), hi)
+            }
+        }
+    }
+
     /// Counts take whole values only.
     pub fn is_whole(self) -> bool {
         matches!(self, Param::Batch | Param::TargetEvery)

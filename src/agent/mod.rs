@@ -1,5 +1,6 @@
-//! Agents: what acts in an environment and learns from it. They see state indices and action
-//! counts only, never the channel or the screen.
+//! Agents: what acts in an environment and learns from it. They see state indices,
+//! observations and action counts only, never the channel or the screen. Each kind is one
+//! file (its spec, its behaviour, its config section) and one line of the list below.
 
 mod best;
 pub mod memory;
@@ -21,8 +22,9 @@ use crate::param::Param;
 
 /// The one registration list: each line is a kind's variant, its module (declared here: the
 /// file `src/agent/<module>.rs`) whose `SPEC` describes it ([`AgentSpec`]) and, in brackets,
-/// its config section and the type in that module that reads it. The enum, its names, the sections of a config and every question
-/// about a kind are made from this list; adding an agent is its file and one line here.
+/// its config section and the type in that module that reads it. The enum, its names, the
+/// sections of a config and every question about a kind are made from this list; adding an
+/// agent is its file and one line here.
 macro_rules! agents {
     ($($(#[$doc:meta])* $kind:ident => $module:ident $([$section:ident: $ty:ident])?,)*) => {
         $(pub mod $module;)*

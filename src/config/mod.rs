@@ -389,9 +389,6 @@ mod schema;
 mod tests;
 mod validate;
 
-pub use crate::agent::dqn::DqnConfig;
-pub use crate::agent::mc_control::McConfig;
-pub use crate::agent::reinforce::ReinforceConfig;
 pub use load::{Overrides, Source, apply_set, load, parse_toml};
 pub use models::{FeaturesConfig, FitFrom};
 use schema::*;

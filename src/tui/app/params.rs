@@ -126,7 +126,6 @@ impl App {
             return vec![];
         };
         let next = match self.slot(self.selected) {
-            Some(Param::Gamma) => (v + if up { 0.01 } else { -0.01 }).clamp(0.0, 1.0),
             None => {
                 if !up {
                     self.status = "the budget can only grow".into();
@@ -134,30 +133,7 @@ impl App {
                 }
                 v + (v / 10.0).max(1.0).round()
             }
-            // Minibatches go by powers of two.
-            Some(Param::Batch) => {
-                if up {
-                    v * 2.0
-                } else {
-                    (v / 2.0).floor().max(1.0)
-                }
-            }
-            Some(Param::TargetEvery) => {
-                if up {
-                    (v * 1.25).round().max(v + 1.0)
-                } else {
-                    (v / 1.25).round().min(v - 1.0).max(1.0)
-                }
-            }
-            Some(param) => {
-                let (lo, hi) = param.range();
-                let x = if up {
-                    if v <= 0.0 { 0.01 } else { v * 1.25 }
-                } else {
-                    v / 1.25
-                };
-                ((x * 1e6).round() / 1e6).clamp(lo.max(0.0), hi)
-            }
+            Some(param) => param.step(v, up),
         };
         self.set(self.selected, next)
     }
