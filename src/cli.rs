@@ -54,6 +54,28 @@ pub struct PlotArgs {
     /// The image to write: FILE.svg or FILE.png
     #[arg(short = 'o', long = "out", value_name = "FILE")]
     pub out: std::path::PathBuf,
+    /// What to draw: return (default), length, success, eval_return, eval_success, q_rmse,
+    /// loss, epsilon, alpha, or cumulative_ before one (the mean from episode 1)
+    #[arg(long, value_name = "NAME")]
+    pub metric: Option<String>,
+    /// Against what: episode (default), steps or wall_s
+    #[arg(long, value_name = "AXIS")]
+    pub x: Option<String>,
+    /// Draw from this x on
+    #[arg(long, value_name = "X", allow_negative_numbers = true)]
+    pub from: Option<f64>,
+    /// Draw up to this x
+    #[arg(long, value_name = "X", allow_negative_numbers = true)]
+    pub to: Option<f64>,
+    /// Points in the trailing mean (1: none; default: about a fiftieth of the curve)
+    #[arg(long, value_name = "N")]
+    pub smooth: Option<usize>,
+    /// The band around a curve: min-max (one run's returns), std (a sweep point's seeds) or none
+    #[arg(long, value_name = "KIND")]
+    pub band: Option<String>,
+    /// The highest and lowest value so far beside the cumulative mean (report 000's figures)
+    #[arg(long)]
+    pub extremes: bool,
 }
 
 #[derive(Debug, Args)]

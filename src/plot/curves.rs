@@ -1,10 +1,12 @@
-//! The numbers a plot draws, from run folders: a run's per-window return band and epsilon,
-//! and a sweep's curve per grid point (the mean over seeds with its spread), smoothed.
+//! The numbers a plot draws, from run folders: a run's curve of any metric with its band,
+//! several runs' curves, or a sweep's curve per grid point (the mean over seeds with its
+//! spread), smoothed. Every curve ends where its run's log ends.
 
 use std::path::Path;
 
 use anyhow::{Context, Result, bail};
 
+use super::select::{Band, Metric, PlotOptions, Series, XAxis, running_extremes, series};
 use crate::io::{MetricsRow, read_metrics};
 use crate::sweep::{Manifest, RUNS_CSV, table::read_runs};
 
@@ -18,17 +20,58 @@ pub struct Curve {
     pub band: Option<(Vec<f64>, Vec<f64>)>,
 }
 
+impl Curve {
+    /// Only the points whose x the options keep.
+    fn clipped(mut self, opts: &PlotOptions) -> Curve {
+        let keep: Vec<bool> = self.x.iter().map(|x| opts.keeps(*x)).collect();
+        let pick = |v: &[f64]| -> Vec<f64> {
+            v.iter()
+                .zip(&keep)
+                .filter(|(_, k)| **k)
+                .map(|(v, _)| *v)
+                .collect()
+        };
+        self.band = self.band.map(|(lo, hi)| (pick(&lo), pick(&hi)));
+        self.y = pick(&self.y);
+        self.x = pick(&self.x);
+        self
+    }
+}
+
 /// What one plot holds.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Figure {
     pub title: String,
+    pub x_label: String,
+    pub y_label: String,
     /// The smoothed curves (and their bands), one per run or grid point.
     pub curves: Vec<Curve>,
-    /// A single run's unsmoothed per-window mean, drawn thin under its smoothed curve.
+    /// A single run's unsmoothed per-window values, drawn thin under its smoothed curve.
     pub raw: Option<Curve>,
-    /// Epsilon over episodes, on a second axis (single runs).
+    /// Epsilon over episodes, on a second axis (single runs' returns).
     pub epsilon: Option<Curve>,
     pub smoothing: usize,
+}
+
+impl Figure {
+    /// The figure with only the points inside `--from`/`--to`; an error when none are left.
+    fn clipped(mut self, opts: &PlotOptions) -> Result<Figure> {
+        if opts.from.is_none() && opts.to.is_none() {
+            return Ok(self);
+        }
+        self.curves = self.curves.into_iter().map(|c| c.clipped(opts)).collect();
+        self.raw = self.raw.map(|c| c.clipped(opts));
+        self.epsilon = self.epsilon.map(|c| c.clipped(opts));
+        if self.curves.iter().all(|c| c.x.is_empty()) {
+            bail!(
+                "nothing to draw between --from {} and --to {} (the x axis is {})",
+                opts.from.map_or("the start".into(), |v| v.to_string()),
+                opts.to.map_or("the end".into(), |v| v.to_string()),
+                self.x_label
+            );
+        }
+        Ok(self)
+    }
 }
 
 /// Points a sweep's curves are resampled to (so seeds with different logging windows line up).
@@ -74,130 +117,236 @@ fn name_of(dir: &Path) -> String {
     )
 }
 
-/// One run: the min-max band per logging window, the mean, its smoothed line, and epsilon.
-pub fn run_figure(dir: &Path) -> Result<Figure> {
+fn series_of(dir: &Path, opts: &PlotOptions) -> Result<(Vec<MetricsRow>, Series)> {
     let rows = rows_of(dir)?;
-    let x: Vec<f64> = rows.iter().map(|r| r.episode as f64).collect();
-    let mean: Vec<f64> = rows.iter().map(|r| r.ret).collect();
-    let w = window(rows.len());
-    // Logged per episode, min and max are the mean: no band to draw.
-    let band = rows.iter().any(|r| r.ret_max > r.ret_min).then(|| {
-        (
-            rows.iter().map(|r| r.ret_min).collect(),
-            rows.iter().map(|r| r.ret_max).collect(),
-        )
-    });
-    let raw_label = if band.is_some() {
-        "mean return per window (band: min to max)"
-    } else {
-        "return per episode"
-    };
-    Ok(Figure {
-        title: name_of(dir),
-        curves: vec![Curve {
-            label: format!("mean return, smoothed over {w} windows"),
-            x: x.clone(),
-            y: smooth(&mean, w),
-            band,
-        }],
-        raw: Some(Curve {
-            label: raw_label.into(),
-            x: x.clone(),
-            y: mean,
-            band: None,
-        }),
-        epsilon: Some(Curve {
-            label: "epsilon".into(),
-            x,
-            y: rows.iter().map(|r| r.epsilon).collect(),
-            band: None,
-        }),
-        smoothing: w,
-    })
+    let s = series(&rows, opts.metric(), opts.x, &dir.display().to_string())?;
+    Ok((rows, s))
 }
 
-/// Mean return of the rows falling in each of `bins` equal episode ranges up to `last`
-/// (weighted by episodes; an empty bin repeats the one before).
-fn resample(rows: &[MetricsRow], last: u64, bins: usize) -> Vec<f64> {
+fn curve(label: String, x: &[f64], y: Vec<f64>) -> Curve {
+    Curve {
+        label,
+        x: x.to_vec(),
+        y,
+        band: None,
+    }
+}
+
+/// One run: its metric smoothed, the unsmoothed values under it, the min-max band of its
+/// returns, and epsilon beside its returns. With `extremes`, report 000's three curves.
+pub fn run_figure(dir: &Path, opts: &PlotOptions) -> Result<Figure> {
+    let (rows, s) = series_of(dir, opts)?;
+    let metric = opts.metric();
+    let title = metric.title();
+    let mut fig = Figure {
+        title: name_of(dir),
+        x_label: opts.x.title().to_string(),
+        y_label: title.clone(),
+        curves: Vec::new(),
+        raw: None,
+        epsilon: None,
+        smoothing: 1,
+    };
+    if opts.extremes {
+        let mean = Metric {
+            cumulative: true,
+            ..metric
+        };
+        let cum = series(&rows, mean, opts.x, &dir.display().to_string())?;
+        let (max, min) = running_extremes(&s);
+        fig.curves = vec![
+            curve(
+                format!("maximum {} so far", metric.column.name()),
+                &s.x,
+                max,
+            ),
+            curve(mean.title(), &cum.x, cum.y),
+            curve(
+                format!("minimum {} so far", metric.column.name()),
+                &s.x,
+                min,
+            ),
+        ];
+        return fig.clipped(opts);
+    }
+    let band = match opts.band {
+        Some(Band::Std) => bail!(
+            "--band std is the spread over a sweep point's seeds, and one run has none; use min-max or none"
+        ),
+        Some(Band::None) => None,
+        Some(Band::MinMax) | None => s.min_max.clone(),
+    };
+    let w = opts.smooth.unwrap_or_else(|| window(s.y.len()));
+    fig.smoothing = w;
+    let what = if metric == Metric::RETURN {
+        "mean return".to_string()
+    } else {
+        title.clone()
+    };
+    let smoothed = if w > 1 {
+        format!("{what}, smoothed over {w} windows")
+    } else {
+        what
+    };
+    fig.curves = vec![Curve {
+        label: smoothed,
+        x: s.x.clone(),
+        y: smooth(&s.y, w),
+        band: band.clone(),
+    }];
+    if w > 1 || band.is_some() {
+        let raw_label = match (&band, metric == Metric::RETURN) {
+            (Some(_), _) => "mean return per window (band: min to max)".to_string(),
+            (None, true) => "return per episode".to_string(),
+            (None, false) => format!("{title} per row"),
+        };
+        fig.raw = Some(curve(raw_label, &s.x, s.y.clone()));
+    }
+    if metric == Metric::RETURN {
+        let x: Vec<f64> = rows.iter().map(|r| opts.x.value(r)).collect();
+        fig.epsilon = Some(curve(
+            "epsilon".into(),
+            &x,
+            rows.iter().map(|r| r.epsilon).collect(),
+        ));
+    }
+    fig.clipped(opts)
+}
+
+/// The mean of a run's values falling in each of `bins` equal stretches of x up to `last`,
+/// weighted by the episodes each row stands for. An empty stretch repeats the one before; a
+/// stretch past the run's own end has no value (the run stopped there).
+fn resample(
+    rows: &[MetricsRow],
+    s: &Series,
+    opts: &PlotOptions,
+    last: f64,
+    bins: usize,
+) -> Vec<Option<f64>> {
     let mut sum = vec![0.0; bins];
     let mut weight = vec![0.0; bins];
+    // Episodes and steps are counts: the row at x stands for the stretch up to x, and a
+    // stretch holds the counts from its start; seconds are a position.
+    let bin_of = |x: f64| {
+        let pos = if opts.x == XAxis::WallS {
+            x
+        } else {
+            (x - 1.0).max(0.0)
+        };
+        ((pos * bins as f64 / last.max(f64::MIN_POSITIVE)).floor() as usize).min(bins - 1)
+    };
+    let per_episode = opts.metric().column.per_episode();
+    // The episodes each kept row stands for, by its x.
     let mut prev_episode = 0u64;
+    let mut episodes_at = Vec::with_capacity(rows.len());
     for r in rows {
-        let n = r.episode.saturating_sub(prev_episode).max(1) as f64;
+        episodes_at.push((
+            opts.x.value(r),
+            r.episode.saturating_sub(prev_episode).max(1) as f64,
+        ));
         prev_episode = r.episode;
-        let b = (((r.episode.max(1) - 1) * bins as u64) / last.max(1)).min(bins as u64 - 1);
-        sum[b as usize] += r.ret * n;
-        weight[b as usize] += n;
     }
-    let mut out = Vec::with_capacity(bins);
-    let mut last_value = rows.first().map_or(0.0, |r| r.ret);
-    for (s, w) in sum.iter().zip(&weight) {
-        if *w > 0.0 {
-            last_value = s / w;
+    let mut rows_i = 0;
+    for (x, y) in s.x.iter().zip(&s.y) {
+        while rows_i < episodes_at.len() && episodes_at[rows_i].0 < *x {
+            rows_i += 1;
         }
-        out.push(last_value);
+        let n = if per_episode {
+            episodes_at.get(rows_i).map_or(1.0, |e| e.1)
+        } else {
+            1.0
+        };
+        let b = bin_of(*x);
+        sum[b] += y * n;
+        weight[b] += n;
+    }
+    let end = s.x.last().map_or(0, |x| bin_of(*x));
+    let mut out = Vec::with_capacity(bins);
+    let mut last_value = s.y.first().copied();
+    for (b, (total, w)) in sum.iter().zip(&weight).enumerate() {
+        if *w > 0.0 {
+            last_value = Some(total / w);
+        }
+        out.push(if b <= end { last_value } else { None });
     }
     out
 }
 
-/// A sweep: per grid point, each seed's curve resampled to common episodes, then the mean
-/// over seeds (smoothed) with a band of one standard deviation.
-pub fn sweep_figure(dir: &Path) -> Result<Figure> {
+/// A sweep: per grid point, each seed's curve resampled to common stretches of x, then the
+/// mean over the seeds that reached each stretch (smoothed) with a band of one standard
+/// deviation. A point's curve ends where its last seed's run ended.
+pub fn sweep_figure(dir: &Path, opts: &PlotOptions) -> Result<Figure> {
+    if opts.extremes {
+        bail!("--extremes draws one run; give a run folder of the sweep (its runs/ folder)");
+    }
+    if opts.band == Some(Band::MinMax) {
+        bail!("--band min-max is one run's; a sweep point's band is std (or none)");
+    }
     let manifest = Manifest::read(dir)?;
     let spec = &manifest.sweep;
-    let rows = read_runs(&dir.join(RUNS_CSV), spec).with_context(|| {
+    let table = read_runs(&dir.join(RUNS_CSV), spec).with_context(|| {
         format!(
             "{} has no sweep table yet; plot it when the sweep has finished",
             dir.display()
         )
     })?;
-    let mut per_point: Vec<(usize, Vec<Vec<MetricsRow>>)> = Vec::new();
-    for r in &rows {
-        let metrics = rows_of(&dir.join(&r.run_dir))?;
+    type Run = (Vec<MetricsRow>, Series);
+    let mut per_point: Vec<(usize, Vec<Run>)> = Vec::new();
+    for r in &table {
+        let run = series_of(&dir.join(&r.run_dir), opts)?;
         match per_point.iter_mut().find(|(p, _)| *p == r.point) {
-            Some((_, runs)) => runs.push(metrics),
-            None => per_point.push((r.point, vec![metrics])),
+            Some((_, runs)) => runs.push(run),
+            None => per_point.push((r.point, vec![run])),
         }
     }
     let last = per_point
         .iter()
         .flat_map(|(_, runs)| runs.iter())
-        .filter_map(|m| m.last().map(|r| r.episode))
-        .max()
-        .unwrap_or(1);
-    let bins = BINS.min(last as usize).max(1);
+        .filter_map(|(_, s)| s.x.last().copied())
+        .fold(0.0f64, f64::max);
+    let span = if opts.x == XAxis::Episode {
+        last as usize
+    } else {
+        BINS
+    };
+    let bins = BINS.min(span).max(1);
     let x: Vec<f64> = (0..bins)
-        .map(|b| ((b + 1) as f64 * last as f64 / bins as f64).round())
+        .map(|b| {
+            let v = (b + 1) as f64 * last / bins as f64;
+            if opts.x == XAxis::WallS { v } else { v.round() }
+        })
         .collect();
-    let w = window(bins);
+    let w = opts.smooth.unwrap_or_else(|| window(bins));
     let points = spec.points();
     let mut curves = Vec::new();
     for (point, runs) in &per_point {
-        let resampled: Vec<Vec<f64>> = runs.iter().map(|m| resample(m, last, bins)).collect();
-        let n = resampled.len() as f64;
-        let mean: Vec<f64> = (0..bins)
-            .map(|b| resampled.iter().map(|r| r[b]).sum::<f64>() / n)
+        let resampled: Vec<Vec<Option<f64>>> = runs
+            .iter()
+            .map(|(rows, s)| resample(rows, s, opts, last, bins))
             .collect();
-        let std: Vec<f64> = (0..bins)
-            .map(|b| {
-                let var = resampled
-                    .iter()
-                    .map(|r| (r[b] - mean[b]).powi(2))
-                    .sum::<f64>()
-                    / n;
-                var.sqrt()
-            })
-            .collect();
+        let mut mean = Vec::new();
+        let mut std = Vec::new();
+        for b in 0..bins {
+            let here: Vec<f64> = resampled.iter().filter_map(|r| r[b]).collect();
+            if here.is_empty() {
+                break;
+            }
+            let n = here.len() as f64;
+            let m = here.iter().sum::<f64>() / n;
+            mean.push(m);
+            std.push((here.iter().map(|v| (v - m).powi(2)).sum::<f64>() / n).sqrt());
+        }
         let (m, s) = (smooth(&mean, w), smooth(&std, w));
         let label = spec.point_label(&points[*point]);
+        let banded = runs.len() > 1 && opts.band != Some(Band::None);
         curves.push(Curve {
             label: if runs.len() > 1 {
                 format!("{label} ({} seeds)", runs.len())
             } else {
                 label
             },
-            x: x.clone(),
-            band: (runs.len() > 1).then(|| {
+            x: x[..m.len()].to_vec(),
+            band: banded.then(|| {
                 (
                     m.iter().zip(&s).map(|(a, b)| a - b).collect(),
                     m.iter().zip(&s).map(|(a, b)| a + b).collect(),
@@ -206,22 +355,30 @@ pub fn sweep_figure(dir: &Path) -> Result<Figure> {
             y: m,
         });
     }
-    Ok(Figure {
+    Figure {
         title: format!("{} · mean over seeds ± 1 std", spec.name),
+        x_label: opts.x.title().to_string(),
+        y_label: opts.metric().title(),
         curves,
         raw: None,
         epsilon: None,
         smoothing: w,
-    })
+    }
+    .clipped(opts)
 }
 
-/// Several run folders in one figure: each run's smoothed mean.
-pub fn runs_figure(dirs: &[&Path]) -> Result<Figure> {
+/// Several run folders in one figure: each run's smoothed metric, ending where it ends.
+pub fn runs_figure(dirs: &[&Path], opts: &PlotOptions) -> Result<Figure> {
+    if opts.extremes {
+        bail!("--extremes draws one run; give one run folder");
+    }
     let mut curves = Vec::new();
     let mut smoothing = 1;
+    let mut labels = (String::new(), String::new());
     for d in dirs {
-        let one = run_figure(d)?;
+        let one = run_figure(d, opts)?;
         smoothing = smoothing.max(one.smoothing);
+        labels = (one.x_label.clone(), one.y_label.clone());
         let mut c = one
             .curves
             .into_iter()
@@ -233,6 +390,8 @@ pub fn runs_figure(dirs: &[&Path]) -> Result<Figure> {
     }
     Ok(Figure {
         title: format!("{} runs", dirs.len()),
+        x_label: labels.0,
+        y_label: labels.1,
         curves,
         raw: None,
         epsilon: None,
@@ -269,14 +428,26 @@ mod tests {
         }
     }
 
+    fn resampled(rows: &[MetricsRow], last: f64, bins: usize) -> Vec<Option<f64>> {
+        let opts = PlotOptions::default();
+        let s = series(rows, Metric::RETURN, XAxis::Episode, "r").unwrap();
+        resample(rows, &s, &opts, last, bins)
+    }
+
     #[test]
     fn resampling_weights_windows_by_their_episodes() {
         // One window of 3 episodes at -3, then single episodes.
         let rows = [row(3, -3.0), row(4, 1.0), row(5, 2.0), row(6, 3.0)];
-        let r = resample(&rows, 6, 2);
-        assert_eq!(r, [-3.0, 2.0]);
+        assert_eq!(resampled(&rows, 6.0, 2), [Some(-3.0), Some(2.0)]);
         // Empty bins repeat the value before.
-        let r = resample(&[row(1, 5.0), row(4, 1.0)], 4, 4);
-        assert_eq!(r, [5.0, 5.0, 5.0, 1.0]);
+        let r = resampled(&[row(1, 5.0), row(4, 1.0)], 4.0, 4);
+        assert_eq!(r, [Some(5.0), Some(5.0), Some(5.0), Some(1.0)]);
+    }
+
+    #[test]
+    fn a_run_that_stopped_early_has_no_values_past_its_end() {
+        // The sweep's longest run went to episode 8; this one stopped at 4.
+        let r = resampled(&[row(2, 1.0), row(4, 3.0)], 8.0, 4);
+        assert_eq!(r, [Some(1.0), Some(3.0), None, None]);
     }
 }

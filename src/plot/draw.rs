@@ -25,6 +25,16 @@ fn color(i: usize) -> RGBColor {
     COLORS[i % COLORS.len()]
 }
 
+/// How the `i`-th curve's line is drawn: the ten colours solid, then dashed, then dotted, so
+/// thirty curves stay apart. `(dash, gap)` in pixels; none for a solid line.
+pub(super) fn dashes(i: usize) -> Option<(u32, u32)> {
+    match (i / COLORS.len()) % 3 {
+        0 => None,
+        1 => Some((12, 6)),
+        _ => Some((3, 5)),
+    }
+}
+
 fn range(curves: &[&Curve]) -> (f64, f64, f64, f64) {
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     for c in curves {
@@ -81,7 +91,15 @@ where
     let y_decimals = if y1 - y0 >= 20.0 { 0 } else { 2 };
     chart
         .configure_mesh()
-        .x_label_formatter(&|x| format!("{x:.0}"))
+        .x_label_formatter(&|x| {
+            if x.abs() >= 1e6 {
+                format!("{x:.1e}")
+            } else if x1 - x0 < 20.0 {
+                format!("{x:.1}")
+            } else {
+                format!("{x:.0}")
+            }
+        })
         .y_label_formatter(&|y| {
             // Huge returns as powers of ten, not three hundred digits.
             if y.abs() >= 1e6 {
@@ -90,8 +108,8 @@ where
                 format!("{y:.*}", y_decimals)
             }
         })
-        .x_desc("episode")
-        .y_desc("return")
+        .x_desc(fig.x_label.as_str())
+        .y_desc(fig.y_label.as_str())
         .label_style(("sans-serif", 16))
         .axis_desc_style(("sans-serif", 20))
         .light_line_style(RGBColor(235, 235, 235))
@@ -122,14 +140,21 @@ where
     }
     for (i, c) in fig.curves.iter().enumerate() {
         let style = color(i).stroke_width(3);
-        chart
-            .draw_series(LineSeries::new(
-                c.x.iter().copied().zip(c.y.iter().copied()),
-                style,
-            ))
-            .map_err(err)?
-            .label(&c.label)
-            .legend(move |(x, y)| PathElement::new([(x, y), (x + 24, y)], style));
+        let points = c.x.iter().copied().zip(c.y.iter().copied());
+        let drawn = match dashes(i) {
+            None => chart.draw_series(LineSeries::new(points, style)),
+            Some((dash, gap)) => chart.draw_series(DashedLineSeries::new(points, dash, gap, style)),
+        };
+        drawn.map_err(err)?.label(&c.label).legend(move |(x, y)| {
+            // The legend's sample is drawn in the curve's own dashes.
+            let segments: [(i32, i32); 3] = match dashes(i) {
+                None => [(0, 8), (8, 16), (16, 24)],
+                Some((dash, _)) if dash > 6 => [(0, 10), (15, 24), (24, 24)],
+                Some(_) => [(0, 3), (10, 13), (20, 23)],
+            };
+            let seg = |(a, b): (i32, i32)| PathElement::new(vec![(a, 0), (b, 0)], style);
+            EmptyElement::at((x, y)) + seg(segments[0]) + seg(segments[1]) + seg(segments[2])
+        });
     }
     if let Some(eps) = &fig.epsilon {
         chart
@@ -159,4 +184,21 @@ where
         .map_err(err)?;
     root.present().map_err(err)?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn thirty_curves_each_have_their_own_colour_and_dash() {
+        type Style = ((u8, u8, u8), Option<(u32, u32)>);
+        let styles: std::collections::HashSet<Style> = (0..30)
+            .map(|i| {
+                let c = color(i);
+                ((c.0, c.1, c.2), dashes(i))
+            })
+            .collect();
+        assert_eq!(styles.len(), 30);
+    }
 }

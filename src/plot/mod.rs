@@ -2,6 +2,7 @@
 
 mod curves;
 mod draw;
+mod select;
 
 use std::path::Path;
 use std::sync::Once;
@@ -10,6 +11,7 @@ use anyhow::{Context, Result, bail};
 use plotters::prelude::*;
 
 pub use curves::{Curve, Figure, run_figure, runs_figure, smooth, sweep_figure};
+pub use select::{Band, Column, Metric, PlotOptions, XAxis};
 
 use crate::io::write_atomic;
 
@@ -29,12 +31,13 @@ fn register_font() {
 }
 
 /// The figure for the folders given: one run (its band and epsilon), one sweep (a curve per
-/// grid point), or several runs (a curve each).
-pub fn figure(dirs: &[&Path]) -> Result<Figure> {
+/// grid point), or several runs (a curve each), of the metric and stretch the options ask.
+pub fn figure(dirs: &[&Path], opts: &PlotOptions) -> Result<Figure> {
+    opts.check()?;
     match dirs {
         [] => bail!("give a run or sweep folder to plot: rltui plot DIR -o FILE.svg"),
-        [one] if crate::sweep::is_sweep_dir(one) => sweep_figure(one),
-        [one] => run_figure(one),
+        [one] if crate::sweep::is_sweep_dir(one) => sweep_figure(one, opts),
+        [one] => run_figure(one, opts),
         many => {
             if let Some(s) = many.iter().find(|d| crate::sweep::is_sweep_dir(d)) {
                 bail!(
@@ -42,14 +45,14 @@ pub fn figure(dirs: &[&Path]) -> Result<Figure> {
                     s.display()
                 );
             }
-            runs_figure(many)
+            runs_figure(many, opts)
         }
     }
 }
 
 /// Writes the figure of `dirs` to `out`, as SVG or PNG by its extension, replacing the file
 /// only once the image is complete.
-pub fn plot(dirs: &[&Path], out: &Path) -> Result<()> {
+pub fn plot(dirs: &[&Path], out: &Path, opts: &PlotOptions) -> Result<()> {
     let ext = out
         .extension()
         .map(|e| e.to_string_lossy().to_lowercase())
@@ -60,7 +63,7 @@ pub fn plot(dirs: &[&Path], out: &Path) -> Result<()> {
             out.display()
         );
     }
-    let fig = figure(dirs)?;
+    let fig = figure(dirs, opts)?;
     // Both backends lay text out with the font's metrics.
     register_font();
     if ext == "svg" {
