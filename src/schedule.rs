@@ -16,6 +16,23 @@ pub enum Unit {
     Steps,
 }
 
+/// What a visit-count schedule counts: a state's visits over the whole run, or in the
+/// current episode only (report 004's adaptive epsilon: "the number of times a state was
+/// visited in that episode").
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum VisitCount {
+    #[default]
+    Run,
+    Episode,
+}
+
+impl VisitCount {
+    fn is_run(&self) -> bool {
+        *self == VisitCount::Run
+    }
+}
+
 /// How a value changes over training, as written in a config.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
@@ -44,6 +61,9 @@ pub enum ScheduleSpec {
         n0: f64,
         #[serde(default)]
         min: f64,
+        /// Visits over the run (absent) or in the episode.
+        #[serde(default, skip_serializing_if = "VisitCount::is_run")]
+        count: VisitCount,
     },
 }
 
@@ -78,6 +98,17 @@ impl ScheduleSpec {
     /// Whether the value depends on the state's visit count (so it is computed per step).
     pub fn per_visit(&self) -> bool {
         matches!(self, ScheduleSpec::Visits { .. })
+    }
+
+    /// Whether its visit counts start again with each episode.
+    pub fn counts_per_episode(&self) -> bool {
+        matches!(
+            self,
+            ScheduleSpec::Visits {
+                count: VisitCount::Episode,
+                ..
+            }
+        )
     }
 
     /// Whether the value changes within an episode (linear over steps).
@@ -117,7 +148,14 @@ impl ScheduleSpec {
                 from,
                 to,
             } => format!("{start} -> {end} from episode {from} to {to}"),
-            ScheduleSpec::Visits { n0, min } => format!("{n0}/({n0}+visits), min {min}"),
+            ScheduleSpec::Visits { n0, min, count } => format!(
+                "{n0}/({n0}+visits{}), min {min}",
+                if *count == VisitCount::Episode {
+                    " this episode"
+                } else {
+                    ""
+                }
+            ),
         }
     }
 }
@@ -195,7 +233,7 @@ impl Schedule {
     #[inline]
     pub fn at_visits(&self, visits: u32) -> f64 {
         match &self.spec {
-            ScheduleSpec::Visits { n0, min } => (n0 / (n0 + visits as f64)).max(*min),
+            ScheduleSpec::Visits { n0, min, .. } => (n0 / (n0 + visits as f64)).max(*min),
             _ => self.current,
         }
     }
@@ -288,6 +326,7 @@ mod tests {
         let v = Schedule::new(ScheduleSpec::Visits {
             n0: 100.0,
             min: 0.0,
+            count: VisitCount::Run,
         });
         assert_eq!(v.at_visits(0), 1.0);
         assert_eq!(v.at_visits(100), 0.5);

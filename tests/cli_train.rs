@@ -340,3 +340,37 @@ fn blackjack_mc_learns_the_policy_of_sutton_and_bartos_figure_5_2() {
         );
     }
 }
+
+#[test]
+fn a_visit_count_schedule_counts_per_run_or_per_episode_as_asked() {
+    let dir = temp_dir("visits-per-episode");
+    let run_of = |name: &str, count: &[&str]| {
+        let out = dir.join(name);
+        let mut args = vec!["--set", "train.steps=3000"];
+        args.extend_from_slice(count);
+        run("maze_q_visits", &out, &args);
+        out
+    };
+    let per_run = run_of("run", &[]);
+    let per_episode = run_of("episode", &["--set", "agent.epsilon.count=\"episode\""]);
+    let per_run_again = run_of("run-again", &["--set", "agent.epsilon.count=\"run\""]);
+    let config = std::fs::read_to_string(per_episode.join("config.toml")).unwrap();
+    assert!(config.contains("count = \"episode\""), "{config}");
+    // Counting over the run is the default, and an unchanged config says nothing of it.
+    let plain = std::fs::read_to_string(per_run.join("config.toml")).unwrap();
+    assert!(!plain.contains("count ="), "{plain}");
+    let metrics = |d: &Path| without_wall(&std::fs::read_to_string(d.join("metrics.csv")).unwrap());
+    assert_eq!(metrics(&per_run), metrics(&per_run_again));
+    // Counts that start again each episode explore again each episode: another run.
+    assert_ne!(metrics(&per_run), metrics(&per_episode));
+    refused(
+        &[
+            "--headless",
+            "--preset",
+            "maze_q_visits",
+            "--set",
+            "agent.epsilon.count=\"weekly\"",
+        ],
+        &["agent.epsilon.count", "run", "episode"],
+    );
+}

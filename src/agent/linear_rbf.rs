@@ -8,7 +8,7 @@
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
-use super::model::{Explore, Model, ModelInputs, ModelKind, ModelObject, Transition};
+use super::model::{Explore, Model, ModelInputs, ModelKind, ModelAgent, Transition};
 use super::spec::AgentSpec;
 use crate::env::Rng;
 use crate::features::RbfFeatures;
@@ -26,29 +26,19 @@ pub const SPEC: AgentSpec = AgentSpec {
 pub struct LinearQKind;
 
 impl ModelKind for LinearQKind {
-    fn tag(&self) -> &'static str {
-        "LinearQ"
-    }
-
     /// One linear model per action on the run's fitted features, all weights zero.
-    fn build(&self, inputs: ModelInputs) -> Result<Box<dyn ModelObject>, String> {
+    fn build(&self, inputs: ModelInputs) -> Result<ModelAgent, String> {
         let features = inputs.features.ok_or("rbf_q needs fitted features")?;
-        Ok(Box::new(LinearQ::new(
+        Ok(ModelAgent::LinearQ(Box::new(LinearQ::new(
             features,
             inputs.n_actions,
             inputs.gamma,
-        )))
+        ))))
     }
 
-    fn load(&self, value: serde_json::Value) -> serde_json::Result<Box<dyn ModelObject>> {
-        Ok(Box::new(serde_json::from_value::<LinearQ>(value)?))
-    }
 }
 
 impl Model for LinearQ {
-    fn tag(&self) -> &'static str {
-        LinearQKind.tag()
-    }
     fn n_actions(&self) -> usize {
         LinearQ::n_actions(self)
     }

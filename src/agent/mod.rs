@@ -21,13 +21,49 @@ pub use td::{Rule, TdAgent, Transition as TdTransition};
 use crate::param::Param;
 
 /// The one registration list: each line is a kind's variant, its module (declared here: the
-/// file `src/agent/<module>.rs`) whose `SPEC` describes it ([`AgentSpec`]) and, in brackets,
-/// its config section and the type in that module that reads it. The enum, its names, the
+/// file `src/agent/<module>.rs`) whose `SPEC` describes it ([`AgentSpec`]), in brackets its
+/// config section and the type in that module that reads it, and after `model` the type of
+/// a model agent's model (the tag of its saved form). The enum, its names, the
 /// sections of a config and every question about a kind are made from this list; adding an
 /// agent is its file and one line here.
 macro_rules! agents {
-    ($($(#[$doc:meta])* $kind:ident => $module:ident $([$section:ident: $ty:ident])?,)*) => {
+    ($($(#[$doc:meta])* $kind:ident => $module:ident $([$section:ident: $ty:ident])? $(model $model:ident)?,)*) => {
         $(pub mod $module;)*
+
+        /// The model of a run, whichever model agent's it is: saved as `{"Dqn": {...}}`
+        /// (the variant is the model's type), its behaviour through [`model::Model`].
+        #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+        pub enum ModelAgent {
+            $($($model(Box<$module::$model>),)?)*
+        }
+
+        impl ModelAgent {
+            /// The model, whichever it is.
+            pub fn get(&self) -> &(dyn model::Model + 'static) {
+                match self {
+                    $($(ModelAgent::$model(m) => m.as_ref(),)?)*
+                }
+            }
+
+            pub fn get_mut(&mut self) -> &mut (dyn model::Model + 'static) {
+                match self {
+                    $($(ModelAgent::$model(m) => m.as_mut(),)?)*
+                }
+            }
+        }
+
+        impl std::ops::Deref for ModelAgent {
+            type Target = dyn model::Model;
+            fn deref(&self) -> &Self::Target {
+                self.get()
+            }
+        }
+
+        impl std::ops::DerefMut for ModelAgent {
+            fn deref_mut(&mut self) -> &mut Self::Target {
+                self.get_mut()
+            }
+        }
 
         /// The agents a config can name (`agent.kind`), serialized by their spec's name.
         #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -102,9 +138,9 @@ agents! {
     McControl => mc_control [mc: McConfig],
     PolicyIteration => policy_iteration,
     ValueIteration => value_iteration,
-    RbfQ => linear_rbf,
-    Dqn => dqn [dqn: DqnConfig],
-    Reinforce => reinforce [reinforce: ReinforceConfig],
+    RbfQ => linear_rbf model LinearQ,
+    Dqn => dqn [dqn: DqnConfig] model Dqn,
+    Reinforce => reinforce [reinforce: ReinforceConfig] model Reinforce,
 }
 
 impl AgentKind {

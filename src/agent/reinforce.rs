@@ -10,7 +10,7 @@ use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
 use super::model::{
-    Cost, Explore, JSON_NUMBER, Model, ModelInputs, ModelKind, ModelNeeds, ModelObject, Transition,
+    Cost, Explore, JSON_NUMBER, Model, ModelInputs, ModelKind, ModelNeeds, ModelAgent, Transition,
     mul,
 };
 use super::spec::{AgentSpec, LiveParam, Note, Section, SectionConfig};
@@ -98,12 +98,8 @@ impl SectionConfig for ReinforceConfig {
 pub struct ReinforceKind;
 
 impl ModelKind for ReinforceKind {
-    fn tag(&self) -> &'static str {
-        "Reinforce"
-    }
-
     /// A uniform policy and a zero baseline on the run's fitted features.
-    fn build(&self, inputs: ModelInputs) -> Result<Box<dyn ModelObject>, String> {
+    fn build(&self, inputs: ModelInputs) -> Result<ModelAgent, String> {
         let features = inputs.features.ok_or("reinforce needs fitted features")?;
         let r = inputs.sections.reinforce.clone().unwrap_or_default();
         let mut agent = Reinforce::new(
@@ -114,11 +110,7 @@ impl ModelKind for ReinforceKind {
             r.baseline_alpha,
         );
         agent.normalize = r.normalize;
-        Ok(Box::new(agent))
-    }
-
-    fn load(&self, value: serde_json::Value) -> serde_json::Result<Box<dyn ModelObject>> {
-        Ok(Box::new(serde_json::from_value::<Reinforce>(value)?))
+        Ok(ModelAgent::Reinforce(Box::new(agent)))
     }
 
     /// Every decision of an episode is kept until its end (its features, action and
@@ -146,9 +138,6 @@ impl ModelKind for ReinforceKind {
 }
 
 impl Model for Reinforce {
-    fn tag(&self) -> &'static str {
-        ReinforceKind.tag()
-    }
     fn n_actions(&self) -> usize {
         Reinforce::n_actions(self)
     }

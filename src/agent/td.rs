@@ -263,6 +263,11 @@ impl TdAgent {
         self.kind
     }
 
+    /// Starts every state's visit count again (for schedules that count visits per episode).
+    pub fn forget_visits(&mut self) {
+        self.visits.fill(0);
+    }
+
     /// Visits of state `s` so far (0 when not tracked).
     #[inline]
     pub fn visits(&self, s: usize) -> u32 {

@@ -68,6 +68,7 @@ pub(super) const SCHEDULE_KEYS: &[(&str, Ty)] = &[
     ("from", Ty::Int),
     ("to", Ty::Int),
     ("n0", Ty::Float),
+    ("count", Ty::Choice(&["run", "episode"])),
 ];
 
 /// Which schedule keys each kind takes (besides `kind`).
@@ -77,7 +78,7 @@ pub(super) fn schedule_fields(kind: &str) -> &'static [&'static str] {
         "exponential" => &["start", "decay", "min"],
         "linear" => &["start", "end", "over", "unit"],
         "window" => &["start", "end", "from", "to"],
-        _ => &["n0", "min"],
+        _ => &["n0", "min", "count"],
     }
 }
 
@@ -367,7 +368,10 @@ pub(super) fn check_schedule(path: &str, t: &mut toml::Table) -> Result<(), Conf
         }
     }
     for key in allowed {
-        let optional = matches!((kind, *key), ("linear", "unit") | ("visits", "min"));
+        let optional = matches!(
+            (kind, *key),
+            ("linear", "unit") | ("visits", "min") | ("visits", "count")
+        );
         if !optional && !t.contains_key(*key) {
             return err(format!(
                 "`{path}` is a {kind} schedule and needs `{key}` (it takes: {})",

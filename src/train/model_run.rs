@@ -60,10 +60,7 @@ pub fn build(config: &RunConfig, env: &mut dyn Env) -> Result<ModelRun> {
         }
     };
     let grid = Grid::over(&samples, low, high, [0, 1.min(low.len() - 1)]);
-    Ok(ModelRun {
-        agent: ModelAgent::new(model),
-        grid,
-    })
+    Ok(ModelRun { agent: model, grid })
 }
 
 /// RBF features fitted on the space's uniform draws or on random episodes' observations

@@ -3,7 +3,7 @@
 
 use super::{Dqn, DqnConfig, DqnParams};
 use crate::agent::model::{
-    Cost, Explore, JSON_NUMBER, Model, ModelInputs, ModelKind, ModelNeeds, ModelObject, Transition,
+    Cost, Explore, JSON_NUMBER, Model, ModelInputs, ModelKind, ModelNeeds, ModelAgent, Transition,
     mul,
 };
 use crate::env::Rng;
@@ -12,12 +12,8 @@ use crate::param::Param;
 pub struct DqnKind;
 
 impl ModelKind for DqnKind {
-    fn tag(&self) -> &'static str {
-        "Dqn"
-    }
-
     /// The config's network, its weights drawn from the run's generator.
-    fn build(&self, inputs: ModelInputs) -> Result<Box<dyn ModelObject>, String> {
+    fn build(&self, inputs: ModelInputs) -> Result<ModelAgent, String> {
         let d = inputs.sections.dqn.clone().unwrap_or_default();
         let params = DqnParams {
             hidden: d.hidden.iter().map(|w| *w as usize).collect(),
@@ -32,17 +28,13 @@ impl ModelKind for DqnKind {
             loss: d.loss,
             gamma: inputs.gamma,
         };
-        Ok(Box::new(Dqn::new(
+        Ok(ModelAgent::Dqn(Box::new(Dqn::new(
             inputs.obs_dims,
             inputs.n_actions,
             params,
             inputs.lr,
             inputs.rng,
-        )))
-    }
-
-    fn load(&self, value: serde_json::Value) -> serde_json::Result<Box<dyn ModelObject>> {
-        Ok(Box::new(serde_json::from_value::<Dqn>(value)?))
+        ))))
     }
 
     /// The network (weights, gradients, Adam's two moments, the target copy), the batch's
@@ -78,9 +70,6 @@ impl ModelKind for DqnKind {
 }
 
 impl Model for Dqn {
-    fn tag(&self) -> &'static str {
-        DqnKind.tag()
-    }
     fn n_actions(&self) -> usize {
         Dqn::n_actions(self)
     }

@@ -177,6 +177,9 @@ pub(super) fn advance<E: Env, const RULE: u8>(
         let obs = env.reset(seed);
         ep.s = t.map.index(&obs);
         if dynamic {
+            if t.epsilon.spec().counts_per_episode() || t.alpha.spec().counts_per_episode() {
+                agent.forget_visits();
+            }
             eps = schedule_at(&t.epsilon, agent.visits(ep.s), t.steps);
         }
         ep.a = agent.act(ep.s, eps, &mut t.rng);
