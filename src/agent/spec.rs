@@ -24,7 +24,7 @@ pub enum Family {
     Tabular(&'static dyn Rule),
     /// A table computed from the environment's transition model.
     Planner(Solve),
-    /// A model of the observations (features or a network), built, loaded and sized by
+    /// A model of the observations (features or a network), built and sized by
     /// its kind.
     Model(&'static dyn ModelKind),
 }
