@@ -6,7 +6,7 @@ mod common;
 
 use std::path::Path;
 
-use common::{metrics_but_wall, rltui, stderr, temp_dir, train_json};
+use common::{metrics_but_wall, refused, rltui, stderr, temp_dir, train_json, trained_run};
 
 fn strs(v: &[String]) -> Vec<&str> {
     v.iter().map(String::as_str).collect()
@@ -268,4 +268,41 @@ fn a_dqn_takes_batch_and_target_changes_at_their_episodes() {
         serde_json::from_str(&std::fs::read_to_string(dir.join("model.json")).unwrap()).unwrap();
     assert_eq!(model["Dqn"]["params"]["batch"], 100);
     assert_eq!(model["Dqn"]["params"]["target_every"], 3);
+}
+
+#[test]
+fn reinforce_takes_the_running_mean_of_returns_as_its_baseline_when_asked() {
+    let dir = temp_dir("reinforce-running-mean");
+    let run = dir.join("run");
+    trained_run(
+        &run,
+        "acrobot_reinforce",
+        3,
+        &[
+            "--set",
+            "reinforce.baseline=\"running_mean\"",
+            "--set",
+            "eval.episodes=1",
+        ],
+    );
+    let config = std::fs::read_to_string(run.join("config.toml")).unwrap();
+    assert!(config.contains("baseline = \"running_mean\""), "{config}");
+    let model: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("model.json")).unwrap()).unwrap();
+    let running = &model["Reinforce"]["running"];
+    assert_eq!(running["episodes"], 3, "{running}");
+    assert!(
+        running["mean"].as_f64().unwrap() < 0.0,
+        "Acrobot pays -1 a step: {running}"
+    );
+    refused(
+        &[
+            "--headless",
+            "--preset",
+            "acrobot_reinforce",
+            "--set",
+            "reinforce.baseline=\"median\"",
+        ],
+        &["reinforce.baseline", "learned", "running_mean"],
+    );
 }

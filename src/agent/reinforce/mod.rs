@@ -9,11 +9,14 @@
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
-use super::model::{
-    Cost, Explore, JSON_NUMBER, Model, ModelInputs, ModelKind, ModelNeeds, ModelAgent, Transition,
-    mul,
-};
-use super::spec::{AgentSpec, LiveParam, Note, Section, SectionConfig};
+mod kind;
+mod settings;
+
+pub use kind::ReinforceKind;
+pub use settings::{Baseline, ReinforceConfig};
+
+use super::model::{Explore, Transition};
+use super::spec::{AgentSpec, LiveParam, Note, Section};
 use crate::env::Rng;
 use crate::features::RbfFeatures;
 use crate::key_type::KeyType;
@@ -33,6 +36,7 @@ pub const SPEC: AgentSpec = AgentSpec {
             ("hold", KeyType::Int),
             ("baseline_alpha", KeyType::Float),
             ("normalize", KeyType::Bool),
+            ("baseline", KeyType::Choice(&["learned", "running_mean"])),
         ],
     }),
     uses_features: true,
@@ -43,140 +47,6 @@ pub const SPEC: AgentSpec = AgentSpec {
         &ReinforceKind,
     )
 };
-
-/// A REINFORCE agent's own settings (its policy's learning rate is `agent.alpha`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ReinforceConfig {
-    /// Steps each sampled action is held for (one decision).
-    #[serde(default = "one")]
-    pub hold: i64,
-    /// Learning rate of the state-value baseline.
-    #[serde(default = "default_baseline_alpha")]
-    pub baseline_alpha: f64,
-    /// Scale each episode's advantages to zero mean and unit deviation.
-    #[serde(default)]
-    pub normalize: bool,
-}
-
-fn default_baseline_alpha() -> f64 {
-    0.01
-}
-
-impl Default for ReinforceConfig {
-    fn default() -> Self {
-        ReinforceConfig {
-            hold: 1,
-            baseline_alpha: default_baseline_alpha(),
-            normalize: false,
-        }
-    }
-}
-
-fn one() -> i64 {
-    1
-}
-
-impl SectionConfig for ReinforceConfig {
-    fn check(&self) -> Result<(), String> {
-        if !(1..=1000).contains(&self.hold) {
-            return Err(format!(
-                "`reinforce.hold` is {}; hold each action for 1 to 1000 steps",
-                self.hold
-            ));
-        }
-        if !(self.baseline_alpha > 0.0 && self.baseline_alpha <= 1.0) {
-            return Err(format!(
-                "`reinforce.baseline_alpha` is {}, outside (0, 1]",
-                self.baseline_alpha
-            ));
-        }
-        Ok(())
-    }
-}
-
-pub struct ReinforceKind;
-
-impl ModelKind for ReinforceKind {
-    /// A uniform policy and a zero baseline on the run's fitted features.
-    fn build(&self, inputs: ModelInputs) -> Result<ModelAgent, String> {
-        let features = inputs.features.ok_or("reinforce needs fitted features")?;
-        let r = inputs.sections.reinforce.clone().unwrap_or_default();
-        let mut agent = Reinforce::new(
-            features,
-            inputs.n_actions,
-            inputs.gamma,
-            r.hold as u32,
-            r.baseline_alpha,
-        );
-        agent.normalize = r.normalize;
-        Ok(ModelAgent::Reinforce(Box::new(agent)))
-    }
-
-    /// Every decision of an episode is kept until its end (its features, action and
-    /// reward), in memory and in a checkpoint taken mid-episode: the time limit bounds it.
-    /// An episode without a limit cannot be estimated and is not counted.
-    fn footprint(&self, need: &ModelNeeds) -> Vec<Cost> {
-        let Some(limit) = need.episode_limit else {
-            return Vec::new();
-        };
-        let hold = need
-            .sections
-            .reinforce
-            .as_ref()
-            .map_or(1, |r| r.hold.max(1) as u64);
-        let decisions = limit.div_ceil(hold);
-        let each = need.features.saturating_add(3);
-        vec![Cost {
-            what: format!(
-                "an episode's decisions (up to {decisions}, env.max_episode_steps = {limit})"
-            ),
-            memory: mul(&[decisions, each, 8]),
-            files: mul(&[decisions, each, JSON_NUMBER]),
-        }]
-    }
-}
-
-impl Model for Reinforce {
-    fn n_actions(&self) -> usize {
-        Reinforce::n_actions(self)
-    }
-    fn obs_dims(&self) -> usize {
-        Reinforce::obs_dims(self)
-    }
-    fn gamma(&self) -> f64 {
-        self.gamma
-    }
-    fn set_gamma(&mut self, gamma: f64) {
-        self.gamma = gamma;
-    }
-    /// The softmax explores by itself: no epsilon.
-    fn start(&mut self, obs: &[f64], _explore: &Explore, rng: &mut Rng) -> usize {
-        Reinforce::start(self, obs, rng)
-    }
-    fn step(&mut self, tr: &Transition, explore: &Explore, rng: &mut Rng) -> (usize, Option<f64>) {
-        (Reinforce::step(self, tr, explore, rng), None)
-    }
-    fn end_episode(&mut self, explore: &Explore) -> Option<f64> {
-        Reinforce::end_episode(self, explore)
-    }
-    fn greedy(&mut self, obs: &[f64]) -> usize {
-        Reinforce::greedy(self, obs)
-    }
-    fn values(&mut self, obs: &[f64], out: &mut [f64]) {
-        Reinforce::values(self, obs, out);
-    }
-    fn is_consistent(&self) -> bool {
-        Reinforce::is_consistent(self)
-    }
-    fn live(&self) -> Vec<(Param, f64)> {
-        vec![(Param::BaselineAlpha, self.baseline_alpha)]
-    }
-    fn set_live(&mut self, param: Param, value: f64) -> Option<(f64, f64)> {
-        (param == Param::BaselineAlpha)
-            .then(|| (std::mem::replace(&mut self.baseline_alpha, value), value))
-    }
-}
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Reinforce {
@@ -194,12 +64,23 @@ pub struct Reinforce {
     /// grows with the episode's length and the size of its returns.
     #[serde(default)]
     pub normalize: bool,
+    /// The running mean of past episodes' returns, when that is the baseline (absent: the
+    /// learned one in `w`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub running: Option<RunningMean>,
     /// This episode's decisions: features, action, rewards collected until the next one.
     episode: Vec<Decision>,
     /// The action being held and for how many more steps.
     held: Option<(usize, u32)>,
     #[serde(skip)]
     scratch: Vec<f64>,
+}
+
+/// The mean of the returns of the episodes so far, each from its start.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RunningMean {
+    pub mean: f64,
+    pub episodes: u64,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -227,6 +108,7 @@ impl Reinforce {
             hold: hold.max(1),
             baseline_alpha,
             normalize: false,
+            running: None,
             episode: Vec::new(),
             held: None,
             scratch: Vec::new(),
@@ -258,6 +140,7 @@ impl Reinforce {
                 .all(|d| d.phi.len() == width && d.action < self.n_actions)
             && self.held.is_none_or(|(a, _)| a < self.n_actions)
             && self.gamma.is_finite()
+            && self.running.is_none_or(|r| r.mean.is_finite())
             && self.baseline_alpha.is_finite()
     }
 
@@ -376,7 +259,7 @@ impl Reinforce {
             let deltas: Vec<f64> = episode
                 .iter()
                 .zip(&returns)
-                .map(|(d, g)| g - dot(&self.w, &d.phi))
+                .map(|(d, g)| g - self.baseline_at(&d.phi))
                 .collect();
             let n = deltas.len() as f64;
             let mean = deltas.iter().sum::<f64>() / n;
@@ -384,10 +267,12 @@ impl Reinforce {
             deltas.iter().map(|x| (x - mean) / (std + 1e-8)).collect()
         });
         for (i, (d, g)) in episode.iter().zip(&returns).enumerate() {
-            let v = dot(&self.w, &d.phi);
+            let v = self.baseline_at(&d.phi);
             let delta = g - v;
-            for (w, f) in self.w.iter_mut().zip(&d.phi) {
-                *w += self.baseline_alpha * delta * f;
+            if self.running.is_none() {
+                for (w, f) in self.w.iter_mut().zip(&d.phi) {
+                    *w += self.baseline_alpha * delta * f;
+                }
             }
             let advantage = scaled.as_ref().map_or(delta, |s| s[i]);
             self.probs(&d.phi, &mut p);
@@ -403,7 +288,20 @@ impl Reinforce {
                 }
             }
         }
+        // The running mean takes this episode in only now: no return is its own baseline.
+        if let Some(r) = self.running.as_mut() {
+            r.episodes += 1;
+            r.mean += (returns[0] - r.mean) / r.episodes as f64;
+        }
         Some(loss / episode.len() as f64)
+    }
+
+    /// What a decision's return is measured against.
+    fn baseline_at(&self, phi: &[f64]) -> f64 {
+        match &self.running {
+            Some(r) => r.mean,
+            None => dot(&self.w, phi),
+        }
     }
 }
 
@@ -523,5 +421,46 @@ mod tests {
         }
         assert_eq!(agent.episode.len(), 1);
         assert_eq!(agent.episode[0].reward, -4.0);
+    }
+
+    /// With the running-mean baseline the returns are measured against the mean of the
+    /// episodes before, and no baseline weight is learned.
+    #[test]
+    fn the_running_mean_baseline_is_the_mean_of_earlier_returns() {
+        let samples: Vec<Vec<f64>> = (0..50).map(|i| vec![i as f64 / 50.0]).collect();
+        let f = RbfFeatures::fit(&samples, &[(20, 1.0)], &mut Rng::seed_from_u64(1)).unwrap();
+        let mut agent = Reinforce::new(f, 2, 1.0, 1, 0.1);
+        agent.running = Some(RunningMean::default());
+        let mut rng = Rng::seed_from_u64(2);
+        let explore = Explore {
+            epsilon: 0.0,
+            alpha: 0.1,
+        };
+        let s = [0.5];
+        for reward in [3.0, 1.0, 2.0] {
+            let a = agent.start(&s, &mut rng);
+            let tr = Transition {
+                obs: &s,
+                action: a,
+                reward,
+                next: &s,
+                terminated: true,
+            };
+            agent.step(&tr, &explore, &mut rng);
+            agent.end_episode(&explore);
+        }
+        assert_eq!(
+            agent.running,
+            Some(RunningMean {
+                mean: 2.0,
+                episodes: 3
+            })
+        );
+        assert!(agent.w.iter().all(|w| *w == 0.0));
+        assert!(agent.is_consistent());
+        let text = serde_json::to_string(&agent).unwrap();
+        assert!(text.contains(r#""running":{"mean":2.0,"episodes":3}"#), "{text}");
+        let back: Reinforce = serde_json::from_str(&text).unwrap();
+        assert_eq!(serde_json::to_string(&back).unwrap(), text);
     }
 }
