@@ -55,9 +55,10 @@ pub struct PlotArgs {
     #[arg(short = 'o', long = "out", value_name = "FILE")]
     pub out: std::path::PathBuf,
     /// What to draw: return (default), length, success, eval_return, eval_success, q_rmse,
-    /// loss, epsilon, alpha, or cumulative_ before one (the mean from episode 1)
+    /// loss, epsilon, alpha, or cumulative_ before one (the mean from episode 1); repeat it
+    /// for one panel per metric, one under the other
     #[arg(long, value_name = "NAME")]
-    pub metric: Option<String>,
+    pub metric: Vec<String>,
     /// Against what: episode (default), steps or wall_s
     #[arg(long, value_name = "AXIS")]
     pub x: Option<String>,

@@ -155,6 +155,39 @@ fn from_and_to_keep_their_stretch_and_curves_end_where_their_runs_end() {
 }
 
 #[test]
+fn several_metrics_make_one_panel_each_one_under_the_other() {
+    let dir = temp_dir("plot-panels");
+    let run = evaluated_run(&dir);
+    let flags = [
+        "--metric",
+        "return",
+        "--metric",
+        "length",
+        "--metric",
+        "eval_return",
+    ];
+    let svg = plotted(&run, &dir.join("p.svg"), &flags);
+    for title in [
+        "run · return",
+        "run · steps per episode",
+        "run · evaluation return",
+    ] {
+        assert!(svg.contains(title), "{title}");
+    }
+    let png = dir.join("p.png");
+    let args = [
+        &["plot", run.to_str().unwrap(), "-o", png.to_str().unwrap()][..],
+        &flags[..],
+    ]
+    .concat();
+    let o = rltui(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let bytes = std::fs::read(&png).unwrap();
+    let height = u32::from_be_bytes(bytes[20..24].try_into().unwrap());
+    assert_eq!(height, 3 * 480, "three panels of 480 pixels");
+}
+
+#[test]
 fn choices_that_do_not_fit_are_refused_in_one_line() {
     let dir = temp_dir("plot-refused");
     let run = evaluated_run(&dir);

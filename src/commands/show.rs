@@ -11,8 +11,19 @@ pub(crate) fn run_watch(args: WatchArgs) -> Result<()> {
 pub(crate) fn run_plot(args: PlotArgs) -> Result<()> {
     use rltui::plot::{Band, Metric, PlotOptions, XAxis};
     let dirs: Vec<&std::path::Path> = args.dirs.iter().map(|d| d.as_path()).collect();
+    let metrics = args
+        .metric
+        .iter()
+        .map(|m| Metric::parse(m))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    if metrics.len() > 8 {
+        anyhow::bail!(
+            "{} panels are too many for one image; give at most 8 --metric",
+            metrics.len()
+        );
+    }
     let opts = PlotOptions {
-        metric: args.metric.as_deref().map(Metric::parse).transpose()?,
+        metric: metrics.first().copied(),
         x: args
             .x
             .as_deref()
@@ -25,7 +36,7 @@ pub(crate) fn run_plot(args: PlotArgs) -> Result<()> {
         band: args.band.as_deref().map(Band::parse).transpose()?,
         extremes: args.extremes,
     };
-    rltui::plot::plot(&dirs, &args.out, &opts)?;
+    rltui::plot::plot(&dirs, &args.out, &opts, &metrics)?;
     say!("plot: {}", args.out.display());
     Ok(())
 }

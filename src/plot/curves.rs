@@ -176,7 +176,14 @@ pub fn run_figure(dir: &Path, opts: &PlotOptions) -> Result<Figure> {
         Some(Band::None) => None,
         Some(Band::MinMax) | None => s.min_max.clone(),
     };
-    let w = opts.smooth.unwrap_or_else(|| window(s.y.len()));
+    // A cumulative mean is smooth already.
+    let w = opts.smooth.unwrap_or_else(|| {
+        if metric.cumulative {
+            1
+        } else {
+            window(s.y.len())
+        }
+    });
     fig.smoothing = w;
     let what = if metric == Metric::RETURN {
         "mean return".to_string()

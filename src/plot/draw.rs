@@ -66,21 +66,42 @@ fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
     anyhow!("cannot draw the plot: {e:?}")
 }
 
-/// Draws the figure filling `root`.
-pub fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure) -> Result<()>
+/// Draws the figures one under the other, filling `root`: one panel per figure.
+pub fn draw_panels<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, figs: &[Figure]) -> Result<()>
 where
     DB::ErrorType: 'static,
 {
     root.fill(&WHITE).map_err(err)?;
+    for (area, fig) in root.split_evenly((figs.len().max(1), 1)).iter().zip(figs) {
+        draw(area, fig)?;
+    }
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// Draws the figure filling `root`.
+fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
     let mut all: Vec<&Curve> = fig.curves.iter().collect();
     all.extend(fig.raw.iter());
     let (x0, x1, y0, y1) = range(&all);
+    // Enough decimals that neighbouring ticks differ: two for spans down to about 1, more
+    // for a success rate that moves in the third decimal.
+    let span = y1 - y0;
+    let y_decimals = if span >= 20.0 {
+        0
+    } else {
+        (2.0 - span.log10().floor()).clamp(2.0, 8.0) as usize
+    };
     let mut builder = ChartBuilder::on(root);
     builder
         .caption(&fig.title, ("sans-serif", 26))
         .margin(16)
         .x_label_area_size(48)
-        .y_label_area_size(72);
+        // Room for the longest tick label beside the axis's name.
+        .y_label_area_size(72 + 9 * y_decimals.saturating_sub(2) as u32);
     if fig.epsilon.is_some() {
         builder.right_y_label_area_size(64);
     }
@@ -88,7 +109,6 @@ where
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(err)?
         .set_secondary_coord(x0..x1, 0.0..1.05);
-    let y_decimals = if y1 - y0 >= 20.0 { 0 } else { 2 };
     chart
         .configure_mesh()
         .x_label_formatter(&|x| {
@@ -182,7 +202,6 @@ where
         .border_style(RGBColor(180, 180, 180))
         .draw()
         .map_err(err)?;
-    root.present().map_err(err)?;
     Ok(())
 }
 

@@ -51,8 +51,9 @@ pub fn figure(dirs: &[&Path], opts: &PlotOptions) -> Result<Figure> {
 }
 
 /// Writes the figure of `dirs` to `out`, as SVG or PNG by its extension, replacing the file
-/// only once the image is complete.
-pub fn plot(dirs: &[&Path], out: &Path, opts: &PlotOptions) -> Result<()> {
+/// only once the image is complete. Several metrics make several panels, one under the
+/// other, as the reports' figures with more than one plot have them.
+pub fn plot(dirs: &[&Path], out: &Path, opts: &PlotOptions, metrics: &[Metric]) -> Result<()> {
     let ext = out
         .extension()
         .map(|e| e.to_string_lossy().to_lowercase())
@@ -63,23 +64,51 @@ pub fn plot(dirs: &[&Path], out: &Path, opts: &PlotOptions) -> Result<()> {
             out.display()
         );
     }
-    let fig = figure(dirs, opts)?;
+    let figs: Vec<Figure> = if metrics.len() <= 1 {
+        let mut one = opts.clone();
+        one.metric = metrics.first().copied().or(opts.metric);
+        vec![figure(dirs, &one)?]
+    } else {
+        metrics
+            .iter()
+            .map(|m| {
+                figure(
+                    dirs,
+                    &PlotOptions {
+                        metric: Some(*m),
+                        ..opts.clone()
+                    },
+                )
+            })
+            .map(|f| {
+                f.map(|mut f| {
+                    f.title = format!("{} · {}", f.title, f.y_label);
+                    f
+                })
+            })
+            .collect::<Result<_>>()?
+    };
+    // A panel is a little shorter than a lone figure, so a stack of them stays readable.
+    let size = match figs.len() {
+        1 => SIZE,
+        n => (SIZE.0, 480 * n as u32),
+    };
     // Both backends lay text out with the font's metrics.
     register_font();
     if ext == "svg" {
         let mut text = String::new();
         {
-            let root = SVGBackend::with_string(&mut text, SIZE).into_drawing_area();
-            draw::draw(&root, &fig)?;
+            let root = SVGBackend::with_string(&mut text, size).into_drawing_area();
+            draw::draw_panels(&root, &figs)?;
         }
         return write_atomic(out, text.as_bytes());
     }
-    let mut rgb = vec![0u8; (SIZE.0 * SIZE.1 * 3) as usize];
+    let mut rgb = vec![0u8; (size.0 * size.1 * 3) as usize];
     {
-        let root = BitMapBackend::with_buffer(&mut rgb, SIZE).into_drawing_area();
-        draw::draw(&root, &fig)?;
+        let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
+        draw::draw_panels(&root, &figs)?;
     }
-    let png = encode_png(&rgb, SIZE.0, SIZE.1)?;
+    let png = encode_png(&rgb, size.0, size.1)?;
     write_atomic(out, &png).with_context(|| format!("cannot write {}", out.display()))
 }
 
