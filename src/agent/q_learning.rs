@@ -20,10 +20,7 @@ impl Rule for QLearning {
         _epsilon: f64,
         _rng: &mut Rng,
     ) {
-        let (s, a, r, s2) = tr;
-        let best_next = agent.q.get(s2, agent.best.get(s2));
-        let t = target(r, best_next, terminated, agent.gamma);
-        agent.best.nudge(&mut agent.q, s, a, t, alpha);
+        update(agent, tr, terminated, alpha);
     }
 
     fn fast_path(&self) -> u8 {
@@ -38,22 +35,28 @@ pub fn target(r: f64, best_next: f64, terminated: bool, gamma: f64) -> f64 {
     if terminated { r } else { r + gamma * best_next }
 }
 
+/// The update of one transition; gives the next state's greedy action after it. That action
+/// is read before the update and taken from the update itself when it touched that row, so
+/// no load waits on a store.
+#[inline(always)]
+fn update(agent: &mut TdAgent, (s, a, r, s2): Transition, terminated: bool, alpha: f64) -> usize {
+    let next_best = agent.best.get(s2);
+    let best_next = agent.q.get(s2, next_best);
+    let t = target(r, best_next, terminated, agent.gamma);
+    let updated = agent.best.nudge(&mut agent.q, s, a, t, alpha);
+    if s == s2 { updated } else { next_best }
+}
+
 /// One step of the loop compiled for Q-learning: learns and gives the next action.
 #[inline(always)]
 pub(super) fn step(
     agent: &mut TdAgent,
-    (s, a, r, s2): Transition,
+    tr: Transition,
     terminated: bool,
     alpha: f64,
     epsilon: f64,
     rng: &mut Rng,
 ) -> usize {
-    // The next state's greedy action is read before the update and taken from the update
-    // itself when it touched that row, so no load waits on a store.
-    let next_best = agent.best.get(s2);
-    let best_next = agent.q.get(s2, next_best);
-    let t = target(r, best_next, terminated, agent.gamma);
-    let updated = agent.best.nudge(&mut agent.q, s, a, t, alpha);
-    let best = if s == s2 { updated } else { next_best };
-    agent.choose(s2, best, epsilon, rng)
+    let best = update(agent, tr, terminated, alpha);
+    agent.choose(tr.3, best, epsilon, rng)
 }

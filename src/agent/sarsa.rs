@@ -10,7 +10,7 @@ pub const SPEC: AgentSpec = AgentSpec::tabular("sarsa", "SARSA", &Sarsa);
 pub struct Sarsa;
 
 impl Rule for Sarsa {
-    #[inline]
+    #[inline(always)]
     fn learn(
         &self,
         agent: &mut TdAgent,
@@ -58,7 +58,6 @@ pub(super) fn step(
     rng: &mut Rng,
 ) -> usize {
     let a2 = agent.act(tr.3, epsilon, rng);
-    let t = target(&agent.q, tr, a2, terminated, agent.gamma);
-    agent.best.nudge(&mut agent.q, tr.0, tr.1, t, alpha);
+    Sarsa.learn(agent, tr, a2, terminated, alpha, epsilon, rng);
     a2
 }

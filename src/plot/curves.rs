@@ -221,51 +221,25 @@ pub fn run_figure(dir: &Path, opts: &PlotOptions) -> Result<Figure> {
 }
 
 /// The mean of a run's values falling in each of `bins` equal stretches of x up to `last`,
-/// weighted by the episodes each row stands for. An empty stretch repeats the one before; a
-/// stretch past the run's own end has no value (the run stopped there).
-fn resample(
-    rows: &[MetricsRow],
-    s: &Series,
-    opts: &PlotOptions,
-    last: f64,
-    bins: usize,
-) -> Vec<Option<f64>> {
+/// each weighed as its series says. An empty stretch repeats the one before; a stretch past
+/// the run's own end has no value (the run stopped there).
+fn resample(s: &Series, x_axis: XAxis, last: f64, bins: usize) -> Vec<Option<f64>> {
     let mut sum = vec![0.0; bins];
     let mut weight = vec![0.0; bins];
     // Episodes and steps are counts: the row at x stands for the stretch up to x, and a
     // stretch holds the counts from its start; seconds are a position.
     let bin_of = |x: f64| {
-        let pos = if opts.x == XAxis::WallS {
+        let pos = if x_axis == XAxis::WallS {
             x
         } else {
             (x - 1.0).max(0.0)
         };
         ((pos * bins as f64 / last.max(f64::MIN_POSITIVE)).floor() as usize).min(bins - 1)
     };
-    let per_episode = opts.metric().column.per_episode();
-    // The episodes each kept row stands for, by its x.
-    let mut prev_episode = 0u64;
-    let mut episodes_at = Vec::with_capacity(rows.len());
-    for r in rows {
-        episodes_at.push((
-            opts.x.value(r),
-            r.episode.saturating_sub(prev_episode).max(1) as f64,
-        ));
-        prev_episode = r.episode;
-    }
-    let mut rows_i = 0;
-    for (x, y) in s.x.iter().zip(&s.y) {
-        while rows_i < episodes_at.len() && episodes_at[rows_i].0 < *x {
-            rows_i += 1;
-        }
-        let n = if per_episode {
-            episodes_at.get(rows_i).map_or(1.0, |e| e.1)
-        } else {
-            1.0
-        };
+    for ((x, y), w) in s.x.iter().zip(&s.y).zip(&s.weight) {
         let b = bin_of(*x);
-        sum[b] += y * n;
-        weight[b] += n;
+        sum[b] += y * w;
+        weight[b] += w;
     }
     let end = s.x.last().map_or(0, |x| bin_of(*x));
     let mut out = Vec::with_capacity(bins);
@@ -297,10 +271,9 @@ pub fn sweep_figure(dir: &Path, opts: &PlotOptions) -> Result<Figure> {
             dir.display()
         )
     })?;
-    type Run = (Vec<MetricsRow>, Series);
-    let mut per_point: Vec<(usize, Vec<Run>)> = Vec::new();
+    let mut per_point: Vec<(usize, Vec<Series>)> = Vec::new();
     for r in &table {
-        let run = series_of(&dir.join(&r.run_dir), opts)?;
+        let (_, run) = series_of(&dir.join(&r.run_dir), opts)?;
         match per_point.iter_mut().find(|(p, _)| *p == r.point) {
             Some((_, runs)) => runs.push(run),
             None => per_point.push((r.point, vec![run])),
@@ -309,7 +282,7 @@ pub fn sweep_figure(dir: &Path, opts: &PlotOptions) -> Result<Figure> {
     let last = per_point
         .iter()
         .flat_map(|(_, runs)| runs.iter())
-        .filter_map(|(_, s)| s.x.last().copied())
+        .filter_map(|s| s.x.last().copied())
         .fold(0.0f64, f64::max);
     let span = if opts.x == XAxis::Episode {
         last as usize
@@ -329,7 +302,7 @@ pub fn sweep_figure(dir: &Path, opts: &PlotOptions) -> Result<Figure> {
     for (point, runs) in &per_point {
         let resampled: Vec<Vec<Option<f64>>> = runs
             .iter()
-            .map(|(rows, s)| resample(rows, s, opts, last, bins))
+            .map(|s| resample(s, opts.x, last, bins))
             .collect();
         let mut mean = Vec::new();
         let mut std = Vec::new();
@@ -436,9 +409,8 @@ mod tests {
     }
 
     fn resampled(rows: &[MetricsRow], last: f64, bins: usize) -> Vec<Option<f64>> {
-        let opts = PlotOptions::default();
         let s = series(rows, Metric::RETURN, XAxis::Episode, "r").unwrap();
-        resample(rows, &s, &opts, last, bins)
+        resample(&s, XAxis::Episode, last, bins)
     }
 
     #[test]

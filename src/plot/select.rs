@@ -81,7 +81,7 @@ impl Column {
 
     /// A mean over the episodes of each row's window (so a cumulative mean weighs a row by
     /// its episodes); evaluations and losses are one figure per row.
-    pub(super) fn per_episode(self) -> bool {
+    fn per_episode(self) -> bool {
         matches!(
             self,
             Column::Return | Column::Length | Column::Success | Column::Epsilon | Column::Alpha
@@ -253,6 +253,9 @@ impl PlotOptions {
 pub struct Series {
     pub x: Vec<f64>,
     pub y: Vec<f64>,
+    /// What each point weighs in a mean over several of them: the episodes of its row's
+    /// window for per-episode columns, 1 for evaluations and losses.
+    pub weight: Vec<f64>,
     /// The lowest and highest return of each row's window (return rows only).
     pub min_max: Option<(Vec<f64>, Vec<f64>)>,
 }
@@ -264,6 +267,7 @@ pub fn series(rows: &[MetricsRow], metric: Metric, x: XAxis, run: &str) -> Resul
     let mut out = Series {
         x: Vec::new(),
         y: Vec::new(),
+        weight: Vec::new(),
         min_max: None,
     };
     let (mut sum, mut weight) = (0.0, 0.0);
@@ -276,8 +280,8 @@ pub fn series(rows: &[MetricsRow], metric: Metric, x: XAxis, run: &str) -> Resul
         let Some(v) = column.value(r) else {
             continue;
         };
+        let w = if column.per_episode() { episodes } else { 1.0 };
         let y = if metric.cumulative {
-            let w = if column.per_episode() { episodes } else { 1.0 };
             sum += v * w;
             weight += w;
             sum / weight
@@ -286,6 +290,7 @@ pub fn series(rows: &[MetricsRow], metric: Metric, x: XAxis, run: &str) -> Resul
         };
         out.x.push(x.value(r));
         out.y.push(y);
+        out.weight.push(w);
         lo.push(r.ret_min);
         hi.push(r.ret_max);
     }
