@@ -402,27 +402,36 @@ pub fn bench_tensorboard(preset: &str, repeats: usize) -> anyhow::Result<Tensorb
         load(Source::Preset(preset), &overrides)
     };
     let (plain, with) = (config(false)?, config(true)?);
-    let (mut a, mut b) = (Vec::new(), Vec::new());
+    let (mut a, mut b, mut ratios) = (Vec::new(), Vec::new(), Vec::new());
     for i in 0..repeats.max(1) {
-        a.push(
-            run_once(&plain, &format!("{preset}-p{i}"), false)?
+        let rate = |c, tag: &str| -> anyhow::Result<f64> {
+            Ok(run_once(c, &format!("{preset}-{tag}{i}"), false)?
                 .0
-                .steps_per_s,
-        );
-        b.push(
-            run_once(&with, &format!("{preset}-tb{i}"), false)?
-                .0
-                .steps_per_s,
-        );
+                .steps_per_s)
+        };
+        // Which goes first alternates, so neither gains from going second.
+        let (p, t) = if i % 2 == 0 {
+            let p = rate(&plain, "p")?;
+            (p, rate(&with, "tb")?)
+        } else {
+            let t = rate(&with, "tb")?;
+            (rate(&plain, "p")?, t)
+        };
+        a.push(p);
+        b.push(t);
+        ratios.push(t / p);
     }
-    a.sort_by(f64::total_cmp);
-    b.sort_by(f64::total_cmp);
-    let (p, t) = (a[a.len() / 2], b[b.len() / 2]);
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    // The ratio is the median of each pair's (runs side by side): a machine whose speed
+    // drifts over the sitting moves both runs of a pair alike.
     Ok(TensorboardBench {
         preset: preset.to_string(),
-        plain_steps_per_s: p,
-        tensorboard_steps_per_s: t,
-        ratio: t / p,
+        plain_steps_per_s: median(&mut a),
+        tensorboard_steps_per_s: median(&mut b),
+        ratio: median(&mut ratios),
     })
 }
 

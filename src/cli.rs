@@ -65,9 +65,21 @@ pub struct FigureArgs {
 
 #[derive(Debug, Args)]
 pub struct WatchArgs {
-    /// Run folders or sweep folders
+    /// Run or sweep folders, or log folders other programs write (TensorBoard event files,
+    /// as for `tensorboard --logdir`, and Stable-Baselines3 monitor.csv files)
     #[arg(required = true)]
     pub dirs: Vec<std::path::PathBuf>,
+    /// Mark a log run stale once it has not been written to for this many seconds (default
+    /// 180: PyTorch's SummaryWriter flushes every 120)
+    #[arg(long, value_name = "SECS", value_parser = stale_secs)]
+    pub stale: Option<f64>,
+}
+
+fn stale_secs(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 && v <= 1e9 => Ok(v),
+        _ => Err(format!("{s} is not a number of seconds above 0 (say 60)")),
+    }
 }
 
 #[derive(Debug, Args)]

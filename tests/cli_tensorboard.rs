@@ -36,7 +36,7 @@ fn scalars(events: &[tf_event::Event], tag: &str) -> Vec<(i64, f32)> {
         .iter()
         .flat_map(|e| {
             e.values.iter().filter_map(move |(t, v)| match v {
-                Value::Scalar(x) if t == tag => Some((e.step, *x)),
+                Value::Scalar(x) if t == tag => Some((e.step, *x as f32)),
                 _ => None,
             })
         })
@@ -163,29 +163,9 @@ fn a_resumed_run_starts_another_event_file_and_a_plain_run_writes_none() {
     assert_eq!(returns, column(&run, "return"));
 }
 
-/// A Python with TensorBoard: `RLTUI_PYTHON`, else `.venv-bench/bin/python` (as
-/// benches/python's README sets it up), else `python3`; `None` when none can import it.
-fn python_with_tensorboard() -> Option<String> {
-    let venv = Path::new(env!("CARGO_MANIFEST_DIR")).join(".venv-bench/bin/python");
-    let candidates = std::env::var("RLTUI_PYTHON")
-        .ok()
-        .into_iter()
-        .chain([venv.display().to_string(), "python3".to_string()]);
-    for p in candidates {
-        let ok = std::process::Command::new(&p)
-            .args(["-c", "import tensorboard"])
-            .output()
-            .is_ok_and(|o| o.status.success());
-        if ok {
-            return Some(p);
-        }
-    }
-    None
-}
-
 #[test]
 fn tensorboard_itself_reads_every_row_bit_for_bit() {
-    let Some(python) = python_with_tensorboard() else {
+    let Some(python) = common::python_with("tensorboard") else {
         println!(
             "skipped: no Python that can import tensorboard (set RLTUI_PYTHON, or make \
              .venv-bench as benches/python/README.md says, with `pip install tensorboard`)"

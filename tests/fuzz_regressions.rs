@@ -71,3 +71,38 @@ fn checkpoint_inputs_that_broke_the_loader_are_refused() {
         assert!(read.is_err(), "{name} was read");
     }
 }
+
+/// The event-file reader `rltui watch` uses, in its fuzz target's framing (a form byte, two
+/// bytes of where to cut, the file); this folder also keeps hand-made edge cases (a length
+/// with a good checksum claiming 2^60 bytes, a tensor shape nesting a bad length).
+#[test]
+fn event_file_inputs_are_read_quietly_and_alike_in_two_pieces() {
+    use rltui::io::tfrecord::push_record;
+    use rltui::watch::event_log::{Damage, ingest};
+    use rltui::watch::series::Tags;
+    for (name, data) in inputs("event_file") {
+        let Some((&[form, c0, c1], rest)) = data.split_first_chunk::<3>() else {
+            continue;
+        };
+        let file = if form % 2 == 0 {
+            rest.to_vec()
+        } else {
+            let mut out = Vec::new();
+            for record in rest.split(|&b| b == 0xFF) {
+                push_record(&mut out, record);
+            }
+            out
+        };
+        let cut = usize::from(u16::from_le_bytes([c0, c1])) % (file.len() + 1);
+        let (mut whole, mut dw) = (Tags::new(), Damage::default());
+        let all = ingest(&file, &mut whole, &mut dw);
+        assert!(all.consumed <= file.len(), "{name}");
+        let (mut parts, mut dp) = (Tags::new(), Damage::default());
+        let first = ingest(&file[..cut], &mut parts, &mut dp);
+        if dp.unframed_at.is_none() {
+            ingest(&file[first.consumed..], &mut parts, &mut dp);
+        }
+        assert_eq!(whole.len(), parts.len(), "{name}");
+        assert_eq!(dw.bad_checksums, dp.bad_checksums, "{name}");
+    }
+}

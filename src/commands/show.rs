@@ -5,7 +5,11 @@ use anyhow::Result;
 use crate::cli::{PlotArgs, WatchArgs};
 
 pub(crate) fn run_watch(args: WatchArgs) -> Result<()> {
-    rltui::watch::run(rltui::watch::screen_for(&args.dirs)?, None)
+    let stale = args.stale.map_or(
+        rltui::watch::STALE_AFTER,
+        std::time::Duration::from_secs_f64,
+    );
+    rltui::watch::run(rltui::watch::screen_for(&args.dirs, stale)?, None)
 }
 
 pub(crate) fn run_plot(args: PlotArgs) -> Result<()> {

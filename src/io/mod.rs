@@ -9,6 +9,7 @@ pub mod npy;
 mod run_dir;
 mod strict_json;
 pub mod table_file;
+mod tb_encoder;
 mod tb_writer;
 pub mod tf_event;
 pub mod tfrecord;
@@ -21,5 +22,6 @@ pub use metrics_row::{
 };
 pub use run_dir::{FileLengths, RunDir, claim_empty};
 pub use strict_json::check_no_duplicate_keys;
-pub use tb_writer::{TB_DIR, TbWriter};
+pub use tb_encoder::{TB_DIR, row_scalars};
+pub use tb_writer::TbWriter;
 pub use timestamp::utc_stamp;

@@ -3,240 +3,183 @@
 //! CleanRL and Stable-Baselines3 write, the evaluations, a model agent's loss, each change
 //! made by key as text, and the config as text. So `tensorboard --logdir runs/` shows rltui's
 //! runs beside PyTorch ones, and a sweep's runs overlay.
+//!
+//! The encoding and writing run on a thread of the file's own, as PyTorch's `SummaryWriter`
+//! does: training hands it each row (a copy of 130 bytes), in batches, and waits for it only
+//! at a flush. Encoded on the training thread, a row cost about 200 ns, 6% of Taxi's
+//! training, which writes a row every 160 steps.
 
-use std::collections::VecDeque;
-use std::fs::{self, File};
-use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::mpsc::{Receiver, Sender, SyncSender, channel, sync_channel};
+use std::thread::JoinHandle;
 
-use anyhow::{Context, Result};
+use anyhow::{Result, anyhow};
 
 use super::metrics_row::MetricsRow;
-use super::tf_event::{self, Event, Value};
-use super::tfrecord::{frame_in_place, push_record};
+use super::tb_encoder::{Encoder, now};
 
-/// The folder of the event files inside a run folder.
-pub const TB_DIR: &str = "tb";
+/// Rows handed over at once.
+const BATCH: usize = 1024;
+/// Batches that may wait for the thread before a hand-over waits (bounded memory).
+const QUEUE: usize = 16;
 
-/// Episodes Stable-Baselines3's `rollout/ep_rew_mean` averages over.
-const SB3_WINDOW: f64 = 100.0;
-
-/// The scalars of every row, then those a row may hold, in the order they are written.
-const ROW_TAGS: [&str; 8] = [
-    "charts/episodic_return",
-    "charts/episodic_length",
-    "charts/epsilon",
-    "charts/learning_rate",
-    "charts/success_rate",
-    "rollout/ep_rew_mean",
-    "rollout/ep_len_mean",
-    "rollout/exploration_rate",
-];
-const OPTIONAL_TAGS: [&str; 6] = [
-    "losses/td_loss",
-    "eval/mean_reward",
-    "eval/mean_ep_length",
-    "eval/success_rate",
-    "eval/q_rmse",
-    "eval/q_rmse_reachable",
-];
+enum Job {
+    Rows(Vec<MetricsRow>),
+    Text {
+        wall_time: f64,
+        step: u64,
+        tag: String,
+        text: String,
+    },
+    CountFrom(u64),
+    /// The Unix time of the run clock's zero (sent before the first row).
+    EpochOffset(f64),
+    /// Write what is buffered to the file, and say how that went.
+    Flush(Sender<Result<(), String>>),
+}
 
 pub struct TbWriter {
     path: PathBuf,
-    file: BufWriter<File>,
-    event: Vec<u8>,
-    record: Vec<u8>,
-    /// [`ROW_TAGS`]' values encoded once, their floats zero, and where each float goes: a
-    /// row copies it and writes its numbers in.
-    template: Vec<u8>,
-    slots: [usize; ROW_TAGS.len()],
-    /// [`OPTIONAL_TAGS`]' encoded heads.
-    heads: Vec<Vec<u8>>,
-    /// The latest rows (episodes, return sum, length sum) covering the last 100 episodes,
-    /// and their totals.
-    recent: VecDeque<(f64, f64, f64)>,
-    totals: (f64, f64, f64),
-    prev_episode: u64,
-}
-
-fn now() -> f64 {
-    std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0.0, |d| d.as_secs_f64())
-}
-
-fn host() -> String {
-    let mut buf = [0u8; 256];
-    // SAFETY: the buffer is valid for its length; gethostname writes at most that.
-    let ok = unsafe { libc::gethostname(buf.as_mut_ptr().cast(), buf.len()) } == 0;
-    let end = buf.iter().position(|&b| b == 0).unwrap_or(buf.len());
-    let name = String::from_utf8_lossy(&buf[..end]).to_string();
-    if ok && !name.is_empty() {
-        name.replace(['/', '\\'], "_")
-    } else {
-        "localhost".into()
-    }
+    rows: Vec<MetricsRow>,
+    jobs: Option<SyncSender<Job>>,
+    thread: Option<JoinHandle<()>>,
+    /// The Unix time of the run clock's zero, taken at the first row.
+    epoch_offset: Option<f64>,
 }
 
 impl TbWriter {
     /// A new event file in `run_dir/tb` (a resumed run starts another one: TensorBoard reads
     /// every file of the folder, and drops a step written twice), with the config as text.
+    /// The file is made here, so a folder that cannot take it fails the run at its start.
     pub fn create(run_dir: &Path, config_toml: &str) -> Result<TbWriter> {
-        let dir = run_dir.join(TB_DIR);
-        fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
-        let started = now();
-        // TensorBoard reads a folder's event files in name order: a resumed run's file must
-        // sort after the one before it, also within the same second.
-        let latest = fs::read_dir(&dir)
-            .into_iter()
-            .flatten()
-            .flatten()
-            .filter_map(|e| {
-                let name = e.file_name().to_string_lossy().to_string();
-                name.strip_prefix("events.out.tfevents.")?
-                    .split('.')
-                    .next()?
-                    .parse::<u64>()
-                    .ok()
-            })
-            .max();
-        let secs = match latest {
-            Some(t) => (started as u64).max(t + 1),
-            None => started as u64,
-        };
-        let path = dir.join(format!("events.out.tfevents.{secs}.{}.rltui", host()));
-        let file =
-            File::create(&path).with_context(|| format!("cannot create {}", path.display()))?;
-        let mut w = TbWriter {
+        let encoder = Encoder::create(run_dir, config_toml)?;
+        let path = encoder.path().to_path_buf();
+        let (jobs, inbox) = sync_channel(QUEUE);
+        let thread = std::thread::Builder::new()
+            .name("rltui-tensorboard".into())
+            .spawn(move || work(encoder, inbox))
+            .map_err(|e| anyhow!("cannot start the TensorBoard writer: {e}"))?;
+        Ok(TbWriter {
             path,
-            file: BufWriter::with_capacity(1 << 16, file),
-            event: Vec::new(),
-            record: Vec::new(),
-            template: Vec::new(),
-            slots: [0; ROW_TAGS.len()],
-            heads: OPTIONAL_TAGS
-                .iter()
-                .map(|t| tf_event::scalar_head(t))
-                .collect(),
-            recent: VecDeque::new(),
-            totals: (0.0, 0.0, 0.0),
-            prev_episode: 0,
-        };
-        for (i, tag) in ROW_TAGS.iter().enumerate() {
-            w.template.extend_from_slice(&tf_event::scalar_head(tag));
-            w.slots[i] = w.template.len();
-            w.template.extend_from_slice(&[0; 4]);
-        }
-        w.write(&Event {
-            wall_time: started,
-            step: 0,
-            file_version: Some(tf_event::FILE_VERSION.into()),
-            values: vec![],
-        })?;
-        w.text(0, "config", &format!("```\n{config_toml}\n```"))?;
-        Ok(w)
-    }
-
-    fn write(&mut self, e: &Event) -> Result<()> {
-        self.event = tf_event::encode(e);
-        self.write_event()
-    }
-
-    /// Frames `self.event` as a record and writes it.
-    fn write_event(&mut self) -> Result<()> {
-        self.record.clear();
-        push_record(&mut self.record, &self.event);
-        self.file
-            .write_all(&self.record)
-            .with_context(|| format!("cannot write {}", self.path.display()))
-    }
-
-    /// A text at `step` (a change made by key, the config).
-    pub fn text(&mut self, step: u64, tag: &str, text: &str) -> Result<()> {
-        self.write(&Event {
-            wall_time: now(),
-            step: step as i64,
-            file_version: None,
-            values: vec![(tag.to_string(), Value::Text(text.to_string()))],
+            rows: Vec::with_capacity(BATCH),
+            jobs: Some(jobs),
+            thread: Some(thread),
+            epoch_offset: None,
         })
     }
 
-    /// One metrics row's scalars at its step (environment steps, as CleanRL's `global_step`).
+    fn send(&mut self, job: Job) -> Result<()> {
+        let gone = || anyhow!("cannot write {}: its writer stopped", self.path.display());
+        self.jobs
+            .as_ref()
+            .ok_or_else(gone)?
+            .send(job)
+            .map_err(|_| gone())
+    }
+
+    fn hand_over(&mut self) -> Result<()> {
+        if self.rows.is_empty() {
+            return Ok(());
+        }
+        let rows = std::mem::replace(&mut self.rows, Vec::with_capacity(BATCH));
+        self.send(Job::Rows(rows))
+    }
+
+    /// One metrics row's scalars at its step (environment steps, as CleanRL's `global_step`),
+    /// at the wall time of the row's `wall_s`.
     pub fn row(&mut self, r: &MetricsRow) -> Result<()> {
-        let episodes = r.episode.saturating_sub(self.prev_episode).max(1) as f64;
-        self.prev_episode = r.episode;
-        let add = (episodes, r.ret * episodes, r.length * episodes);
-        self.recent.push_back(add);
-        self.totals = (
-            self.totals.0 + add.0,
-            self.totals.1 + add.1,
-            self.totals.2 + add.2,
-        );
-        while self.recent.len() > 1 && self.totals.0 - self.recent[0].0 >= SB3_WINDOW {
-            let (a, b, c) = self.recent.pop_front().expect("more than one");
-            self.totals = (self.totals.0 - a, self.totals.1 - b, self.totals.2 - c);
+        if self.epoch_offset.is_none() {
+            let offset = now() - r.wall_s;
+            self.epoch_offset = Some(offset);
+            self.hand_over()?;
+            self.send(Job::EpochOffset(offset))?;
         }
-        let (n, ret, len) = self.totals;
-        let always = [
-            r.ret,
-            r.length,
-            r.epsilon,
-            r.alpha,
-            r.success,
-            ret / n,
-            len / n,
-            r.epsilon,
-        ];
-        let optional = [
-            r.loss,
-            r.eval_return,
-            r.eval_length,
-            r.eval_success,
-            r.q_rmse,
-            r.q_rmse_reachable,
-        ];
-        // Encoded and framed in one buffer from a template: a row costs a few hundred
-        // instructions, about what its metrics.csv line costs.
-        let optional_len: usize = optional
-            .iter()
-            .zip(&self.heads)
-            .filter(|(v, _)| v.is_some())
-            .map(|(_, h)| h.len() + 4)
-            .sum();
-        let buf = &mut self.record;
-        buf.clear();
-        buf.extend_from_slice(&[0; 12]);
-        tf_event::begin_summary(
-            buf,
-            now(),
-            r.steps as i64,
-            self.template.len() + optional_len,
-        );
-        let at = buf.len();
-        buf.extend_from_slice(&self.template);
-        for (slot, v) in self.slots.iter().zip(always) {
-            buf[at + slot..at + slot + 4].copy_from_slice(&(v as f32).to_le_bytes());
+        self.rows.push(r.clone());
+        if self.rows.len() >= BATCH {
+            self.hand_over()?;
         }
-        for (v, head) in optional.iter().zip(&self.heads) {
-            if let Some(v) = v {
-                buf.extend_from_slice(head);
-                buf.extend_from_slice(&(*v as f32).to_le_bytes());
-            }
-        }
-        frame_in_place(buf, 0);
-        self.file
-            .write_all(&self.record)
-            .with_context(|| format!("cannot write {}", self.path.display()))
+        Ok(())
+    }
+
+    /// A text at `step` (a change made by key), after the rows before it.
+    pub fn text(&mut self, step: u64, tag: &str, text: &str) -> Result<()> {
+        self.hand_over()?;
+        self.send(Job::Text {
+            wall_time: now(),
+            step,
+            tag: tag.to_string(),
+            text: text.to_string(),
+        })
     }
 
     /// The episodes done before the next row (a resumed run's).
     pub fn count_from(&mut self, episodes: u64) {
-        self.prev_episode = episodes;
+        let _ = self.hand_over();
+        let _ = self.send(Job::CountFrom(episodes));
     }
 
+    /// Every row so far encoded and written to the file (the thread is waited for).
     pub fn flush(&mut self) -> Result<()> {
-        self.file
-            .flush()
-            .with_context(|| format!("cannot write {}", self.path.display()))
+        self.hand_over()?;
+        let (tx, rx) = channel();
+        self.send(Job::Flush(tx))?;
+        rx.recv()
+            .map_err(|_| anyhow!("cannot write {}: its writer stopped", self.path.display()))?
+            .map_err(|e| anyhow!(e))
+    }
+}
+
+impl Drop for TbWriter {
+    /// The rows not handed over yet go, and the thread finishes writing them (a run that ends
+    /// well has flushed; a failed one drops what it cannot write).
+    fn drop(&mut self) {
+        let _ = self.hand_over();
+        self.jobs = None;
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+/// The thread: jobs in the order they were sent. After a failed write it writes nothing more
+/// and says so at every flush.
+fn work(mut encoder: Encoder, inbox: Receiver<Job>) {
+    let mut failed: Option<String> = None;
+    for job in inbox {
+        if let Job::Flush(reply) = job {
+            let flushed = match &failed {
+                Some(e) => Err(e.clone()),
+                None => encoder.flush().map_err(|e| format!("{e:#}")),
+            };
+            if let Err(e) = &flushed {
+                failed.get_or_insert_with(|| e.clone());
+            }
+            let _ = reply.send(flushed);
+            continue;
+        }
+        if failed.is_some() {
+            continue;
+        }
+        let done = match job {
+            Job::Rows(rows) => rows.iter().try_for_each(|r| encoder.row(r)),
+            Job::Text {
+                wall_time,
+                step,
+                tag,
+                text,
+            } => encoder.text(wall_time, step, &tag, &text),
+            Job::CountFrom(n) => {
+                encoder.count_from(n);
+                Ok(())
+            }
+            Job::EpochOffset(t) => {
+                encoder.epoch_offset = t;
+                Ok(())
+            }
+            Job::Flush(_) => Ok(()),
+        };
+        if let Err(e) = done {
+            failed = Some(format!("{e:#}"));
+        }
     }
 }

@@ -16,7 +16,9 @@ pub struct Event {
 /// A summary value of the kinds rltui writes and reads.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Value {
-    Scalar(f32),
+    /// A scalar: written as a float32 `simple_value` (what PyTorch writes); read from that or
+    /// a float or double tensor (TensorFlow 2, `new_style` PyTorch), a double kept whole.
+    Scalar(f64),
     Text(String),
 }
 
@@ -65,7 +67,7 @@ pub fn encode(e: &Event) -> Vec<u8> {
             match value {
                 Value::Scalar(x) => {
                     key(&mut v, 2, 5);
-                    v.extend_from_slice(&x.to_le_bytes());
+                    v.extend_from_slice(&(*x as f32).to_le_bytes());
                 }
                 Value::Text(text) => {
                     let mut tensor = Vec::new();
@@ -103,14 +105,29 @@ pub fn encode_scalars(out: &mut Vec<u8>, wall_time: f64, step: i64, values: &[(&
 /// An event's time and step and the head of its summary of `summary_len` bytes, which the
 /// caller appends next (scalar values as [`scalar_head`] and the float each).
 pub fn begin_summary(out: &mut Vec<u8>, wall_time: f64, step: i64, summary_len: usize) {
-    key(out, 1, 1);
-    out.extend_from_slice(&wall_time.to_le_bytes());
-    if step != 0 {
-        key(out, 2, 0);
-        varint(out, step as u64);
+    // Made on the stack and appended once: this runs for every metrics row.
+    fn put_varint(buf: &mut [u8; 32], at: &mut usize, mut v: u64) {
+        while v >= 0x80 {
+            buf[*at] = (v as u8) | 0x80;
+            *at += 1;
+            v >>= 7;
+        }
+        buf[*at] = v as u8;
+        *at += 1;
     }
-    key(out, 5, 2);
-    varint(out, summary_len as u64);
+    let mut buf = [0u8; 32];
+    buf[0] = (1 << 3) | 1;
+    buf[1..9].copy_from_slice(&wall_time.to_le_bytes());
+    let mut at = 9;
+    if step != 0 {
+        buf[at] = 2 << 3;
+        at += 1;
+        put_varint(&mut buf, &mut at, step as u64);
+    }
+    buf[at] = (5 << 3) | 2;
+    at += 1;
+    put_varint(&mut buf, &mut at, summary_len as u64);
+    out.extend_from_slice(&buf[..at]);
 }
 
 /// A scalar summary value's bytes up to its float: the value's key and length, its tag, and
@@ -185,9 +202,12 @@ fn tensor_value(data: &[u8]) -> Option<Value> {
     let mut float: Option<f32> = None;
     let mut double: Option<f64> = None;
     let mut text: Option<String> = None;
+    // A histogram or an image is a tensor too: only one of a single element is a scalar.
+    let mut scalar_shape = true;
     for (n, f) in fields(data)? {
         match (n, f) {
             (1, Field::Varint(d)) => dtype = d,
+            (2, Field::Bytes(shape)) => scalar_shape = is_single(shape)?,
             (4, Field::Bytes(b)) => content = Some(b),
             (5, Field::Fixed32(b)) => float = Some(f32::from_le_bytes(b)),
             (5, Field::Bytes(b)) if b.len() >= 4 => {
@@ -202,15 +222,35 @@ fn tensor_value(data: &[u8]) -> Option<Value> {
         }
     }
     match dtype {
+        _ if !scalar_shape => None,
         DT_FLOAT => float
             .or_else(|| Some(f32::from_le_bytes(content?.get(..4)?.try_into().ok()?)))
-            .map(Value::Scalar),
+            .map(|x| Value::Scalar(f64::from(x))),
         DT_DOUBLE => double
             .or_else(|| Some(f64::from_le_bytes(content?.get(..8)?.try_into().ok()?)))
-            .map(|d| Value::Scalar(d as f32)),
+            .map(Value::Scalar),
         DT_STRING => text.map(Value::Text),
         _ => None,
     }
+}
+
+/// Whether a `TensorShapeProto` is of one element (no dimensions, or all of size 1).
+fn is_single(shape: &[u8]) -> Option<bool> {
+    let mut single = true;
+    for (n, f) in fields(shape)? {
+        match (n, f) {
+            (2, Field::Bytes(dim)) => {
+                for (n, f) in fields(dim)? {
+                    if let (1, Field::Varint(size)) = (n, f) {
+                        single &= size == 1;
+                    }
+                }
+            }
+            (3, Field::Varint(unknown_rank)) => single &= unknown_rank == 0,
+            _ => {}
+        }
+    }
+    Some(single)
 }
 
 /// The event in `data`, or `None` where it is not one. Values of kinds rltui does not read
@@ -238,7 +278,7 @@ pub fn decode(data: &[u8]) -> Option<Event> {
                         match (n, f) {
                             (1, Field::Bytes(b)) => tag = String::from_utf8_lossy(b).into_owned(),
                             (2, Field::Fixed32(b)) => {
-                                v = Some(Value::Scalar(f32::from_le_bytes(b)))
+                                v = Some(Value::Scalar(f64::from(f32::from_le_bytes(b))))
                             }
                             (8, Field::Bytes(t)) => v = v.or_else(|| tensor_value(t)),
                             _ => {}
@@ -274,7 +314,7 @@ mod tests {
                 file_version: None,
                 values: vec![
                     ("charts/episodic_return".into(), Value::Scalar(-199.5)),
-                    ("charts/epsilon".into(), Value::Scalar(0.01)),
+                    ("charts/epsilon".into(), Value::Scalar(0.015625)),
                     ("changes".into(), Value::Text("alpha 0.1 → 0.2".into())),
                 ],
             },

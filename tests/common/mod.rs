@@ -233,3 +233,24 @@ pub fn jitter() -> f64 {
     x ^= x >> 33;
     (x >> 11) as f64 / (1u64 << 53) as f64
 }
+
+/// A Python that can `import` all of `modules` (comma-separated, as Python's `import` takes
+/// them): `RLTUI_PYTHON`, else `.venv-bench/bin/python` (as benches/python's README sets it
+/// up), else `python3`; `None` when none can.
+pub fn python_with(modules: &str) -> Option<String> {
+    let venv = Path::new(env!("CARGO_MANIFEST_DIR")).join(".venv-bench/bin/python");
+    let candidates = std::env::var("RLTUI_PYTHON")
+        .ok()
+        .into_iter()
+        .chain([venv.display().to_string(), "python3".to_string()]);
+    for p in candidates {
+        let ok = Command::new(&p)
+            .args(["-c", &format!("import {modules}")])
+            .output()
+            .is_ok_and(|o| o.status.success());
+        if ok {
+            return Some(p);
+        }
+    }
+    None
+}

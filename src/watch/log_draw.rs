@@ -1,0 +1,413 @@
+//! Drawing [`LogWatch`]: one run's chart and its panel of scalars, or the table of runs and
+//! their curves overlaid.
+
+use std::time::SystemTime;
+
+use ratatui::Frame;
+use ratatui::layout::{Constraint, Layout, Rect};
+use ratatui::style::{Color, Modifier, Style};
+use ratatui::symbols::Marker;
+use ratatui::text::{Line, Span};
+use ratatui::widgets::{Axis, Chart, Dataset, GraphType, Paragraph, Row, Table};
+
+use super::log_run::{Freshness, LogRun, Source};
+use super::log_view::{LogWatch, freshness_text};
+use super::series::Series;
+use crate::fmt::short;
+use crate::tui::widgets::panel;
+
+const COLORS: [Color; 8] = [
+    Color::Cyan,
+    Color::Yellow,
+    Color::Green,
+    Color::Magenta,
+    Color::LightRed,
+    Color::LightBlue,
+    Color::White,
+    Color::LightGreen,
+];
+
+pub fn draw(f: &mut Frame, w: &LogWatch) {
+    let [head, body, foot] = Layout::vertical([
+        Constraint::Length(1),
+        Constraint::Min(6),
+        Constraint::Length(1),
+    ])
+    .areas(f.area());
+    let now = SystemTime::now();
+    let (title, hints) = match w.shown() {
+        Some(i) => {
+            let run = &w.runs[i];
+            draw_run(f, w, run, body);
+            let back = if w.runs.len() > 1 { " · esc back" } else { "" };
+            (
+                run_title(w, run, now),
+                format!("↑↓ tag · , . smoothing · q quit{back}"),
+            )
+        }
+        None => {
+            draw_table(f, w, body, now);
+            (
+                table_title(w, now),
+                "↑↓ run · ←→ tag · enter open · , . smoothing · q quit".to_string(),
+            )
+        }
+    };
+    f.render_widget(
+        Paragraph::new(Line::styled(
+            title,
+            Style::default().add_modifier(Modifier::BOLD),
+        )),
+        head,
+    );
+    f.render_widget(
+        Paragraph::new(Line::styled(
+            format!(" {}", footer(w, now, &hints)),
+            Style::default().fg(Color::Gray),
+        )),
+        foot,
+    );
+    w.drawn();
+}
+
+/// The status line: what reading skipped or is still doing, then the keys.
+fn footer(w: &LogWatch, now: SystemTime, hints: &str) -> String {
+    let mut parts = Vec::new();
+    if w.runs.is_empty() {
+        let dirs: Vec<String> = w.roots.iter().map(|r| r.display().to_string()).collect();
+        parts.push(format!(
+            "waiting for runs in {} (TensorBoard event files, monitor.csv, rltui runs)",
+            dirs.join(", ")
+        ));
+    }
+    if w.reading > 0 {
+        parts.push(format!("reading {} of {} runs…", w.reading, w.runs.len()));
+    }
+    if w.truncated {
+        parts.push(format!(
+            "stopped looking after {} files: give a narrower folder",
+            crate::fmt::count(super::discover::MAX_ENTRIES as u64)
+        ));
+    }
+    let run = w.shown().or(Some(w.selected)).and_then(|i| w.runs.get(i));
+    if let Some(run) = run {
+        let stale = matches!(w.freshness(run, now), Freshness::Stale(_));
+        if let Some(s) = run.skipped(stale) {
+            parts.push(format!("{}: {s}", run.name));
+        }
+    }
+    if !w.status.is_empty() {
+        parts.push(w.status.clone());
+    }
+    parts.push(hints.to_string());
+    parts.join(" · ")
+}
+
+fn source_text(run: &LogRun) -> String {
+    match &run.source {
+        Source::Events(files) if files.len() > 1 => format!("TensorBoard, {} files", files.len()),
+        Source::Monitor(m) => match &m.env_id {
+            Some(env) => format!("monitor.csv, {env}"),
+            None => "monitor.csv".into(),
+        },
+        s => s.kind().to_string(),
+    }
+}
+
+fn run_title(w: &LogWatch, run: &LogRun, now: SystemTime) -> String {
+    let step = run
+        .step()
+        .map_or("-".into(), |s| crate::fmt::count(s.max(0.0) as u64));
+    format!(
+        " rltui watch · {} · {} · step {step} · {} · {} tags",
+        run.name,
+        source_text(run),
+        freshness_text(w.freshness(run, now)),
+        run.tags.len()
+    )
+}
+
+fn table_title(w: &LogWatch, now: SystemTime) -> String {
+    let (mut live, mut stale) = (0, 0);
+    for r in &w.runs {
+        match w.freshness(r, now) {
+            Freshness::Live => live += 1,
+            Freshness::Stale(_) => stale += 1,
+            _ => {}
+        }
+    }
+    format!(
+        " rltui watch · {} runs · {live} live · {stale} stale · {}",
+        w.runs.len(),
+        w.chosen.as_ref().map_or("no scalars yet", |c| c.label())
+    )
+}
+
+/// The chosen tag's chart: its raw points faint, the smoothed curve bright, as TensorBoard.
+fn draw_run(f: &mut Frame, w: &LogWatch, run: &LogRun, area: Rect) {
+    let side = (area.width * 2 / 5).clamp(24, 60);
+    let [chart_area, tags_area] =
+        Layout::horizontal([Constraint::Min(20), Constraint::Length(side)]).areas(area);
+    let tag = w
+        .chosen
+        .as_ref()
+        .and_then(|c| c.of(run))
+        .map_or("", |t| t.as_str());
+    let curve = w.curves.get(&run.path);
+    let title = format!(" {tag} · smoothed {} ", w.smoothing);
+    match curve.filter(|c| !c.raw.is_empty()) {
+        Some(c) => {
+            let data = [
+                (c.raw.as_slice(), Color::DarkGray),
+                (c.smooth.as_slice(), Color::LightYellow),
+            ];
+            chart(f, chart_area, title, &data);
+        }
+        None => f.render_widget(
+            Paragraph::new(" no points of this tag yet").block(panel(title)),
+            chart_area,
+        ),
+    }
+    let block = panel(format!(" scalars ({}) ", run.tags.len()));
+    let inner = block.inner(tags_area);
+    f.render_widget(block, tags_area);
+    let rows = inner.height as usize;
+    let at = run.tags.keys().position(|t| t == tag).unwrap_or(0);
+    let first = (at + 1).saturating_sub(rows.max(1));
+    let width = inner.width as usize;
+    let lines: Vec<Line> = run
+        .tags
+        .iter()
+        .enumerate()
+        .skip(first)
+        .take(rows)
+        .map(|(i, (name, series))| tag_line(name, series, width, i == at))
+        .collect();
+    f.render_widget(Paragraph::new(lines), inner);
+}
+
+/// A tag's row of the panel: its name, last value and a sparkline of its whole history.
+fn tag_line(name: &str, s: &Series, width: usize, chosen: bool) -> Line<'static> {
+    const VALUE_W: usize = 7;
+    let spark_w = (width / 4).clamp(4, 16);
+    let value = s.last().map_or(String::new(), |p| crate::fmt::value(p.1));
+    let name_w = width.saturating_sub(spark_w + VALUE_W + 2);
+    let mut shown: String = name.chars().take(name_w).collect();
+    if name.chars().count() > name_w && name_w > 1 {
+        shown.pop();
+        shown.push('…');
+    }
+    let style = if chosen {
+        Style::default().fg(Color::Black).bg(Color::Yellow)
+    } else {
+        Style::default()
+    };
+    Line::from(vec![
+        Span::styled(format!("{shown:<name_w$}{value:>VALUE_W$}"), style),
+        Span::raw(" "),
+        Span::styled(
+            sparkline(&s.points(), spark_w),
+            Style::default().fg(Color::Green),
+        ),
+    ])
+}
+
+/// Block heights of `points`' values (means over `width` stretches), lowest to highest.
+pub fn sparkline(points: &[(f64, f64)], width: usize) -> String {
+    const BARS: [char; 8] = ['▁', '▂', '▃', '▄', '▅', '▆', '▇', '█'];
+    if points.is_empty() || width == 0 {
+        return String::new();
+    }
+    let n = points.len().min(width);
+    let means: Vec<f64> = (0..n)
+        .map(|k| {
+            let (a, b) = (
+                k * points.len() / n,
+                ((k + 1) * points.len() / n).max(k * points.len() / n + 1),
+            );
+            let part = &points[a..b.min(points.len())];
+            part.iter().map(|p| p.1).sum::<f64>() / part.len() as f64
+        })
+        .collect();
+    let finite = means.iter().copied().filter(|v| v.is_finite());
+    let lo = finite.clone().fold(f64::INFINITY, f64::min);
+    let hi = finite.fold(f64::NEG_INFINITY, f64::max);
+    means
+        .iter()
+        .map(|v| {
+            if !v.is_finite() {
+                ' '
+            } else if hi - lo < 1e-12 {
+                BARS[3]
+            } else {
+                BARS[(((v - lo) / (hi - lo)) * 7.0).round() as usize]
+            }
+        })
+        .collect()
+}
+
+fn draw_table(f: &mut Frame, w: &LogWatch, area: Rect, now: SystemTime) {
+    // The table as wide as its names need (up to 55%), the chart the rest.
+    let visible = (area.height.saturating_sub(3) as usize).max(1);
+    let first = (w.selected + 1).saturating_sub(visible);
+    let longest = w.runs[first.min(w.runs.len())..]
+        .iter()
+        .take(visible)
+        .map(|r| r.name.chars().count())
+        .max()
+        .unwrap_or(3)
+        .max(12) as u16;
+    let width = (longest + 45).clamp(area.width * 2 / 5, area.width * 55 / 100);
+    let [table_area, chart_area] =
+        Layout::horizontal([Constraint::Length(width), Constraint::Min(10)]).areas(area);
+    w.view.set((first, visible));
+    let label = w.chosen.as_ref().map_or("", |c| c.label());
+    // The last raw value too where there is room (TensorBoard's tooltip: smoothed, value,
+    // step).
+    let wide = table_area.width >= 64;
+    let rows: Vec<Row> = w
+        .runs
+        .iter()
+        .enumerate()
+        .skip(first)
+        .take(visible)
+        .map(|(i, r)| {
+            // The selected row in its curve's colour, as a bar.
+            let color = COLORS[i % COLORS.len()];
+            let style = if i == w.selected {
+                Style::default().fg(Color::Black).bg(color)
+            } else {
+                Style::default().fg(color)
+            };
+            let last = w
+                .chosen
+                .as_ref()
+                .and_then(|c| c.of(r))
+                .and_then(|t| r.tags.get(t))
+                .and_then(Series::last);
+            let smooth = w
+                .curves
+                .get(&r.path)
+                .and_then(|c| c.smooth.last())
+                .map_or(String::new(), |p| short(p.1));
+            let mut status = freshness_text(w.freshness(r, now));
+            if r.skipped(false).is_some() {
+                status.push('!');
+            }
+            let mut cells = vec![
+                r.name.clone(),
+                status,
+                last.map_or(String::new(), |p| crate::fmt::human(p.0.max(0.0))),
+                smooth,
+            ];
+            if wide {
+                cells.push(last.map_or(String::new(), |p| short(p.1)));
+            }
+            Row::new(cells).style(style)
+        })
+        .collect();
+    let mut widths = vec![
+        Constraint::Min(12),
+        Constraint::Length(10),
+        Constraint::Length(6),
+        Constraint::Length(8),
+    ];
+    let mut header = vec!["run", "status", "step", "smoothed"];
+    if wide {
+        widths.push(Constraint::Length(8));
+        header.push("value");
+    }
+    let table = Table::new(rows, widths)
+        .column_spacing(1)
+        .header(Row::new(header).style(Style::default().add_modifier(Modifier::BOLD)))
+        .block(panel(format!(" runs ({}) ", w.runs.len())));
+    f.render_widget(table, table_area);
+    // The selected run's curve is drawn last, over the others.
+    let data: Vec<(&[(f64, f64)], Color)> = w
+        .runs
+        .iter()
+        .enumerate()
+        .skip(first)
+        .take(visible)
+        .filter(|(i, _)| *i != w.selected)
+        .chain(w.runs.get(w.selected).map(|r| (w.selected, r)))
+        .filter_map(|(i, r)| {
+            let c = w.curves.get(&r.path)?;
+            Some((c.smooth.as_slice(), COLORS[i % COLORS.len()]))
+        })
+        .collect();
+    let title = format!(" {label} · smoothed {} ", w.smoothing);
+    if data.iter().all(|(d, _)| d.is_empty()) {
+        f.render_widget(
+            Paragraph::new(" no points of this tag yet").block(panel(title)),
+            chart_area,
+        );
+    } else {
+        chart(f, chart_area, title, &data);
+    }
+}
+
+/// A chart of `lines` (points and colour), bounds from all of them.
+fn chart(f: &mut Frame, area: Rect, title: String, lines: &[(&[(f64, f64)], Color)]) {
+    let (mut x0, mut x1) = (f64::INFINITY, f64::NEG_INFINITY);
+    let (mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY);
+    for (pts, _) in lines {
+        for &(x, y) in pts.iter().filter(|p| p.0.is_finite() && p.1.is_finite()) {
+            (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
+        }
+    }
+    if !x0.is_finite() {
+        (x0, x1, y0, y1) = (0.0, 1.0, 0.0, 1.0);
+    }
+    if x1 - x0 < 1e-9 {
+        x1 = x0 + 1.0;
+    }
+    if y1 - y0 < 1e-9 {
+        (y0, y1) = (y0 - 1.0, y1 + 1.0);
+    }
+    let datasets: Vec<Dataset> = lines
+        .iter()
+        .map(|(pts, color)| {
+            Dataset::default()
+                .marker(Marker::Braille)
+                .graph_type(GraphType::Line)
+                .style(Style::default().fg(*color))
+                .data(pts)
+        })
+        .collect();
+    let axis_style = Style::default().fg(Color::DarkGray);
+    let chart = Chart::new(datasets)
+        .block(panel(title))
+        .x_axis(
+            Axis::default()
+                .bounds([x0, x1])
+                .labels([
+                    crate::fmt::human(x0.max(0.0)),
+                    crate::fmt::human(x1.max(0.0)),
+                ])
+                .style(axis_style),
+        )
+        .y_axis(
+            Axis::default()
+                .bounds([y0, y1])
+                .labels([short(y0), short((y0 + y1) / 2.0), short(y1)])
+                .style(axis_style),
+        )
+        .legend_position(None);
+    f.render_widget(chart, area);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_sparkline_rises_with_its_values() {
+        let pts: Vec<(f64, f64)> = (0..100).map(|i| (i as f64, i as f64)).collect();
+        let s = sparkline(&pts, 8);
+        assert_eq!(s.chars().count(), 8);
+        assert!(s.starts_with('▁') && s.ends_with('█'), "{s}");
+        assert_eq!(sparkline(&[(0.0, 5.0)], 8), "▄");
+        assert_eq!(sparkline(&[], 8), "");
+    }
+}
