@@ -2,11 +2,11 @@
 //! tensorboardX, TensorFlow 2, rltui): each poll reads only the bytes appended since the
 //! last, takes the whole records, and keeps count of what it had to skip.
 
-use std::io::{Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 use std::time::SystemTime;
 
 use super::series::Tags;
+use super::tail::{Tail, read_tail};
 use crate::io::tf_event::{self, Value};
 use crate::io::tfrecord::read_records;
 
@@ -107,40 +107,29 @@ impl EventFile {
     /// is waiting. A file cut shorter than what was
     /// read (rewritten from the start) is read again from its start into fresh tags.
     pub fn poll(&mut self, tags: &mut Tags) -> Poll {
-        // One stat a poll for a file that has not grown (a folder of thousands stays cheap).
-        let meta = match std::fs::metadata(&self.path) {
-            Ok(m) => m,
-            Err(e) => {
-                self.error = Some(format!("cannot read {}: {e}", self.path.display()));
+        // A record longer than a piece is read in pieces twice as long each time; past
+        // broken framing nothing is read (but a rewritten file is noticed).
+        let (offset, pending) = (self.offset, self.pending);
+        let unframed = self.damage.unframed_at.is_some();
+        let want = |len: u64| {
+            let piece = (len - offset).min(READ_PIECE.max(pending.saturating_mul(2)));
+            if unframed { 0 } else { piece }
+        };
+        let (modified, tail) = read_tail(&self.path, offset, pending, want);
+        self.modified = modified;
+        let (bytes, len) = match tail {
+            Tail::Unreadable(e) => {
+                self.error = Some(e);
                 return Poll::Idle;
             }
-        };
-        self.modified = meta.modified().ok();
-        let len = meta.len();
-        if len < self.offset {
-            *self = EventFile::new(&self.path);
-            return Poll::Rewritten;
-        }
-        if self.damage.unframed_at.is_some() || len == self.offset + self.pending {
-            return Poll::Idle;
-        }
-        let mut file = match std::fs::File::open(&self.path) {
-            Ok(f) => f,
-            Err(e) => {
-                self.error = Some(format!("cannot open {}: {e}", self.path.display()));
-                return Poll::Idle;
+            Tail::Shorter => {
+                *self = EventFile::new(&self.path);
+                return Poll::Rewritten;
             }
+            Tail::Same => return Poll::Idle,
+            Tail::Grown { .. } if unframed => return Poll::Idle,
+            Tail::Grown { bytes, len } => (bytes, len),
         };
-        // A record longer than a piece is read in pieces twice as long each time.
-        let want = (len - self.offset).min(READ_PIECE.max(self.pending.saturating_mul(2)));
-        let mut bytes = Vec::with_capacity(want as usize);
-        let read = file
-            .seek(SeekFrom::Start(self.offset))
-            .and_then(|_| file.take(want).read_to_end(&mut bytes));
-        if let Err(e) = read {
-            self.error = Some(format!("cannot read {}: {e}", self.path.display()));
-            return Poll::Idle;
-        }
         self.error = None;
         let got = ingest(&bytes, tags, &mut self.damage);
         if let Some(at) = self.damage.unframed_at.as_mut() {

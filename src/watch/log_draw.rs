@@ -13,19 +13,9 @@ use ratatui::widgets::{Axis, Chart, Dataset, GraphType, Paragraph, Row, Table};
 use super::log_run::{Freshness, LogRun, Source};
 use super::log_view::{LogWatch, freshness_text};
 use super::series::Series;
+use super::sweep_view::COLORS;
 use crate::fmt::short;
 use crate::tui::widgets::panel;
-
-const COLORS: [Color; 8] = [
-    Color::Cyan,
-    Color::Yellow,
-    Color::Green,
-    Color::Magenta,
-    Color::LightRed,
-    Color::LightBlue,
-    Color::White,
-    Color::LightGreen,
-];
 
 pub fn draw(f: &mut Frame, w: &LogWatch) {
     let [head, body, foot] = Layout::vertical([

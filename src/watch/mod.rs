@@ -12,6 +12,7 @@ pub mod log_view;
 pub mod monitor_log;
 pub mod series;
 pub mod sweep_view;
+pub mod tail;
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;

@@ -6,12 +6,12 @@
 //! `episode/length`, `t` `episode/time_s`), at the timesteps done when the episode ended,
 //! the step Stable-Baselines3's own TensorBoard logs use.
 
-use std::io::{Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 use std::time::SystemTime;
 
 use super::event_log::Poll;
 use super::series::Tags;
+use super::tail::{Tail, read_tail};
 
 /// Whether `name` is a monitor file's (`monitor.csv`, or `<k>.monitor.csv` from a vector of
 /// environments).
@@ -64,39 +64,22 @@ impl MonitorFile {
     /// what was read (a new run over it) starts again: [`Poll::Rewritten`] asks the caller to
     /// clear its tags.
     pub fn poll(&mut self, tags: &mut Tags) -> Poll {
-        let meta = match std::fs::metadata(&self.path) {
-            Ok(m) => m,
-            Err(e) => {
-                self.error = Some(format!("cannot read {}: {e}", self.path.display()));
-                return Poll::Idle;
-            }
-        };
-        self.modified = meta.modified().ok();
-        let len = meta.len();
-        if len < self.offset {
-            *self = MonitorFile::new(&self.path);
-            return Poll::Rewritten;
-        }
-        if len == self.offset {
-            return Poll::Idle;
-        }
-        let mut file = match std::fs::File::open(&self.path) {
-            Ok(f) => f,
-            Err(e) => {
-                self.error = Some(format!("cannot open {}: {e}", self.path.display()));
-                return Poll::Idle;
-            }
-        };
-        let mut bytes = Vec::new();
         let start = self.offset;
-        let want = (len - start).min(super::event_log::READ_PIECE);
-        let read = file
-            .seek(SeekFrom::Start(self.offset))
-            .and_then(|_| file.take(want).read_to_end(&mut bytes));
-        if let Err(e) = read {
-            self.error = Some(format!("cannot read {}: {e}", self.path.display()));
-            return Poll::Idle;
-        }
+        let want = |len: u64| (len - start).min(super::event_log::READ_PIECE);
+        let (modified, tail) = read_tail(&self.path, start, 0, want);
+        self.modified = modified;
+        let (bytes, len) = match tail {
+            Tail::Unreadable(e) => {
+                self.error = Some(e);
+                return Poll::Idle;
+            }
+            Tail::Shorter => {
+                *self = MonitorFile::new(&self.path);
+                return Poll::Rewritten;
+            }
+            Tail::Same => return Poll::Idle,
+            Tail::Grown { bytes, len } => (bytes, len),
+        };
         self.error = None;
         let Some(end) = bytes.iter().rposition(|&b| b == b'\n') else {
             return Poll::Idle;
@@ -108,7 +91,7 @@ impl MonitorFile {
             any |= self.line(line.trim_end_matches('\r'), tags);
         }
         // More waits where a whole piece was read and the file goes on past it.
-        match (want < len - start, any) {
+        match ((bytes.len() as u64) < len - start, any) {
             (true, _) => Poll::More,
             (false, true) => Poll::Read,
             (false, false) => Poll::Idle,

@@ -19,7 +19,8 @@ use crate::tui::widgets::{panel, short};
 
 /// Points each run's curve is thinned to on screen.
 const CURVE_POINTS: usize = 160;
-const COLORS: [Color; 8] = [
+/// The colours of runs' curves and rows, in turn (the log screen's too).
+pub const COLORS: [Color; 8] = [
     Color::Cyan,
     Color::Yellow,
     Color::Green,
