@@ -254,7 +254,7 @@ fn draw_table(f: &mut Frame, w: &LogWatch, area: Rect, now: SystemTime) {
     let label = w.chosen.as_ref().map_or("", |c| c.label());
     // The last raw value too where there is room (TensorBoard's tooltip: smoothed, value,
     // step).
-    let wide = table_area.width >= 64;
+    let wide = table_area.width >= 56;
     let rows: Vec<Row> = w
         .runs
         .iter()

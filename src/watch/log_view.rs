@@ -374,6 +374,8 @@ impl LogWatch {
             KeyCode::Down | KeyCode::Char('j') => {
                 self.selected = (self.selected + 1).min(self.runs.len().saturating_sub(1))
             }
+            KeyCode::Home => self.selected = 0,
+            KeyCode::End => self.selected = self.runs.len().saturating_sub(1),
             KeyCode::PageUp => self.selected = self.selected.saturating_sub(10),
             KeyCode::PageDown => {
                 self.selected = (self.selected + 10).min(self.runs.len().saturating_sub(1))
