@@ -78,6 +78,8 @@ pub struct Encoder {
     /// Records not written to the file yet: rows are framed straight into it, and it goes
     /// to the file when it fills or at a flush (as `BufWriter` would, one copy fewer).
     out: Vec<u8>,
+    /// Bytes of whole records in the file.
+    whole: u64,
     event: Vec<u8>,
     /// Seconds between the Unix epoch and the run clock's zero: a row's wall time is this
     /// plus its `wall_s`, with no clock read a row.
@@ -147,6 +149,7 @@ impl Encoder {
             path,
             file,
             out: Vec::with_capacity(OUT_BUFFER + 4096),
+            whole: 0,
             event: Vec::new(),
             epoch_offset: started,
             template: Vec::new(),
@@ -197,8 +200,16 @@ impl Encoder {
         Ok(())
     }
 
+    /// Writes the buffer. A write that fails part-way (a full disk) is cut back to the last
+    /// whole record, so the file stays readable to its end, as the run's other files do.
     fn write_out(&mut self) -> Result<()> {
         let written = self.file.write_all(&self.out);
+        match &written {
+            Ok(()) => self.whole += self.out.len() as u64,
+            Err(_) => {
+                let _ = self.file.set_len(self.whole);
+            }
+        }
         self.out.clear();
         written.with_context(|| format!("cannot write {}", self.path.display()))
     }
@@ -288,6 +299,8 @@ impl Drop for Encoder {
     /// What is buffered goes to the file, as a `BufWriter`'s would (errors cannot be told
     /// here: a run that ends well has flushed, a failed one drops what it cannot write).
     fn drop(&mut self) {
-        let _ = self.file.write_all(&self.out);
+        if !self.out.is_empty() {
+            let _ = self.write_out();
+        }
     }
 }
