@@ -35,7 +35,8 @@ pub enum Command {
     Sweep(SweepArgs),
     /// Draw the learning curves of run or sweep folders as an SVG or PNG image
     Plot(PlotArgs),
-    /// Watch run or sweep folders other processes write, following them as they grow
+    /// Watch what other processes write, following it as it grows: run and sweep folders,
+    /// and TensorBoard logs and Stable-Baselines3 monitor.csv files (a terminal TensorBoard)
     Watch(WatchArgs),
     /// List every figure and table of the five reports that `rltui figure` makes again
     Figures,
