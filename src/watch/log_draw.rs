@@ -182,11 +182,7 @@ fn tag_line(name: &str, s: &Series, width: usize, chosen: bool) -> Line<'static>
     let spark_w = (width / 4).clamp(4, 16);
     let value = s.last().map_or(String::new(), |p| crate::fmt::value(p.1));
     let name_w = width.saturating_sub(spark_w + VALUE_W + 2);
-    let mut shown: String = name.chars().take(name_w).collect();
-    if name.chars().count() > name_w && name_w > 1 {
-        shown.pop();
-        shown.push('…');
-    }
+    let shown = shorten(name, name_w);
     let style = if chosen {
         Style::default().fg(Color::Black).bg(Color::Yellow)
     } else {
@@ -196,10 +192,25 @@ fn tag_line(name: &str, s: &Series, width: usize, chosen: bool) -> Line<'static>
         Span::styled(format!("{shown:<name_w$}{value:>VALUE_W$}"), style),
         Span::raw(" "),
         Span::styled(
-            sparkline(&s.points(), spark_w),
+            sparkline(&s.view(), spark_w),
             Style::default().fg(Color::Green),
         ),
     ])
+}
+
+/// `name` in `width` characters: cut in the middle, so tags that share a prefix
+/// (`charts/episodic_length`, `charts/episodic_return`) still differ by their ends.
+fn shorten(name: &str, width: usize) -> String {
+    let chars: Vec<char> = name.chars().collect();
+    if chars.len() <= width || width < 4 {
+        return chars.into_iter().take(width).collect();
+    }
+    let head = (width - 1) / 3;
+    let tail = width - 1 - head;
+    let mut out: String = chars[..head].iter().collect();
+    out.push('…');
+    out.extend(&chars[chars.len() - tail..]);
+    out
 }
 
 /// Block heights of `points`' values (means over `width` stretches), lowest to highest.
@@ -399,5 +410,8 @@ mod tests {
         assert!(s.starts_with('▁') && s.ends_with('█'), "{s}");
         assert_eq!(sparkline(&[(0.0, 5.0)], 8), "▄");
         assert_eq!(sparkline(&[], 8), "");
+        assert_eq!(shorten("charts/episodic_return", 14), "char…ic_return");
+        assert_eq!(shorten("charts/episodic_length", 14), "char…ic_length");
+        assert_eq!(shorten("loss", 14), "loss");
     }
 }

@@ -19,6 +19,8 @@ pub enum Source {
     Rltui {
         follower: Box<Follower>,
         rows: usize,
+        /// When its `metrics.csv` was last written, as of the last poll.
+        modified: Option<SystemTime>,
     },
 }
 
@@ -65,6 +67,7 @@ impl LogRun {
             Found::Rltui(dir) => Source::Rltui {
                 follower: Box::new(Follower::new(dir)),
                 rows: 0,
+                modified: None,
             },
         };
         LogRun {
@@ -124,8 +127,15 @@ impl LogRun {
                     (changed, more) = (true, true);
                 }
             },
-            Source::Rltui { follower, rows } => {
+            Source::Rltui {
+                follower,
+                rows,
+                modified,
+            } => {
                 let _ = follower.poll();
+                *modified = std::fs::metadata(follower.dir().join("metrics.csv"))
+                    .and_then(|m| m.modified())
+                    .ok();
                 let all = follower.rows();
                 if all.len() < *rows {
                     self.tags.clear();
@@ -149,13 +159,13 @@ impl LogRun {
         more
     }
 
-    /// When any of its files was last written.
+    /// When any of its files was last written, as of the last poll (the screen asks this
+    /// for every run each time it draws: no file is looked at here).
     pub fn modified(&self) -> Option<SystemTime> {
-        let of = |p: &std::path::Path| std::fs::metadata(p).and_then(|m| m.modified()).ok();
         match &self.source {
             Source::Events(files) => files.iter().filter_map(|f| f.modified).max(),
             Source::Monitor(m) => m.modified,
-            Source::Rltui { follower, .. } => of(&follower.dir().join("metrics.csv")),
+            Source::Rltui { modified, .. } => *modified,
         }
     }
 

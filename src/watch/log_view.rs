@@ -170,7 +170,7 @@ impl LogWatch {
             }
             let points = tag
                 .and_then(|t| run.tags.get(t))
-                .map(|s| s.points())
+                .map(|s| s.view())
                 .unwrap_or_default();
             let ys: Vec<f64> = points.iter().map(|p| p.1).collect();
             let smooth: Vec<(f64, f64)> = points

@@ -47,14 +47,23 @@ impl Series {
 
     /// The stored points, with the newest read at the end where thinning left it out.
     pub fn points(&self) -> Vec<(f64, f64)> {
-        let mut out = self.points.clone();
-        if let Some(last) = self.last
-            && out.last() != Some(&last)
-            && out.last().is_none_or(|p| p.0 <= last.0)
-        {
-            out.push(last);
+        self.view().into_owned()
+    }
+
+    /// [`Series::points`] without a copy unless the newest point must be added: what the
+    /// screen draws from.
+    pub fn view(&self) -> std::borrow::Cow<'_, [(f64, f64)]> {
+        let stored = self.points.as_slice();
+        match self.last {
+            Some(last)
+                if stored.last() != Some(&last) && stored.last().is_none_or(|p| p.0 <= last.0) =>
+            {
+                let mut out = stored.to_vec();
+                out.push(last);
+                std::borrow::Cow::Owned(out)
+            }
+            _ => std::borrow::Cow::Borrowed(stored),
         }
-        out
     }
 
     pub fn last(&self) -> Option<(f64, f64)> {
