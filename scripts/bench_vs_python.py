@@ -53,26 +53,42 @@ def python_json(args, python, cwd):
 
 
 def train_main(args):
-    first = {r["preset"]: r for r in json.loads(subprocess.run(
-        [args.rltui, "bench", "--train", "--json"], check=True, capture_output=True,
-        text=True).stdout)}
-    rows = []
-    for preset, script, key, target, ours_key in TRAIN:
-        py = python_json(script, args.python, args.bench_dir)
-        rows.append((preset, script[0], py[key], target, ours_key))
-    second = {r["preset"]: r for r in json.loads(subprocess.run(
-        [args.rltui, "bench", "--train", "--json"], check=True, capture_output=True,
-        text=True).stdout)}
+    """Alternates: rltui, every Python loop, rltui, ... for --rounds rounds. Each Python
+    figure is set against the mean of the rltui runs just before and just after it, and the
+    median of those ratios over the rounds is printed, so a change in the machine's load
+    during the sitting falls on both sides."""
+    def ours():
+        return {r["preset"]: r for r in json.loads(subprocess.run(
+            [args.rltui, "bench", "--train", "--json"], check=True, capture_output=True,
+            text=True).stdout)}
+
+    runs = [ours()]
+    pythons = []
+    for _ in range(args.rounds):
+        pythons.append([python_json(script, args.python, args.bench_dir)[key]
+                        for _, script, key, _, _ in TRAIN])
+        runs.append(ours())
+
+    def median(xs):
+        xs = sorted(xs)
+        return xs[len(xs) // 2]
+
     print(f"{'preset':<14} {'python loop':<26} {'python/s':>10} {'rltui/s':>10} {'ratio':>8} "
-          f"{'target':>7} {'raw env/s':>10} {'train/raw':>9}")
-    for preset, script, py, target, ours_key in rows:
-        ours = (first[preset][ours_key] + second[preset][ours_key]) / 2
-        train = (first[preset]["train_steps_per_s_median"]
-                 + second[preset]["train_steps_per_s_median"]) / 2
-        raw = (first[preset]["raw_steps_per_s"] + second[preset]["raw_steps_per_s"]) / 2
-        t = f"{target}x" if target else "above"
-        print(f"{preset:<14} {script:<26} {py:>10.3e} {ours:>10.3e} {ours / py:>7.1f}x {t:>7} "
-              f"{raw:>10.3e} {train / raw:>9.2f}")
+          f"{'range':>13} {'target':>7} {'train/raw':>9} {'/floor':>6}")
+    for i, (preset, script, _, target, ours_key) in enumerate(TRAIN):
+        ratios, pys, oursv = [], [], []
+        for k in range(args.rounds):
+            side = (runs[k][preset][ours_key] + runs[k + 1][preset][ours_key]) / 2
+            ratios.append(side / pythons[k][i])
+            pys.append(pythons[k][i])
+            oursv.append(side)
+        raw = median([r[preset]["ratio_to_raw"] for r in runs])
+        floor = [r[preset].get("ratio_to_floor") for r in runs]
+        floor = f"{median(floor):.2f}" if None not in floor else "-"
+        t = f"{target}x" if target else "1.2x"
+        print(f"{preset:<14} {script[0]:<26} {median(pys):>10.3e} {median(oursv):>10.3e} "
+              f"{median(ratios):>7.2f}x {min(ratios):>6.2f}-{max(ratios):<6.2f} {t:>7} "
+              f"{raw:>9.2f} {floor:>6}")
     return 0
 
 
@@ -83,6 +99,8 @@ def main():
     ap.add_argument("--rltui", default=os.path.join(ROOT, "target", "release", "rltui"))
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--envs", nargs="*", default=list(TARGETS))
+    ap.add_argument("--rounds", type=int, default=3,
+                    help="with --train: rounds of rltui and the Python loops, alternating")
     ap.add_argument("--train", action="store_true",
                     help="compare headless training with the reports' Python loops instead")
     args = ap.parse_args()

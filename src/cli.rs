@@ -268,7 +268,7 @@ pub struct BenchArgs {
     /// Environments to measure (repeatable); default: one of each family
     #[arg(long = "env", value_name = "ID")]
     pub envs: Vec<String>,
-    /// Measure headless training of presets instead (beside raw stepping of their envs)
+    /// Measure headless training of presets instead, beside raw stepping of their envs and, for cartpole_q, mountaincar_q and taxi_q, their hand-written floors (run alternately)
     #[arg(long)]
     pub train: bool,
     /// Measure training with the screen attached (on a test backend) against headless

@@ -48,3 +48,46 @@ fn bench_table_lists_every_env() {
         );
     }
 }
+
+/// `bench --train` runs a preset's hand-written floor beside it and gives the ratio; a
+/// preset without a floor says so with a dash, and no ratio in its JSON.
+#[test]
+fn train_bench_sets_each_preset_beside_its_floor() {
+    let out = rltui(&[
+        "bench",
+        "--train",
+        "--json",
+        "--preset",
+        "cartpole_q",
+        "--preset",
+        "frozenlake_q",
+        "--repeats",
+        "2",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = v.as_array().unwrap();
+    let cartpole = &rows[0];
+    assert_eq!(cartpole["preset"], "cartpole_q");
+    assert!(cartpole["floor_steps_per_s_median"].as_f64().unwrap() > 1000.0);
+    let ratio = cartpole["ratio_to_floor"].as_f64().unwrap();
+    assert!(ratio > 0.0 && ratio.is_finite(), "{ratio}");
+    assert!(rows[1]["ratio_to_floor"].is_null(), "{}", rows[1]);
+
+    let table = rltui(&[
+        "bench",
+        "--train",
+        "--preset",
+        "frozenlake_q",
+        "--repeats",
+        "1",
+    ]);
+    let text = String::from_utf8(table.stdout).unwrap();
+    assert!(text.lines().next().unwrap().contains("/floor"), "{text}");
+    let row = text.lines().nth(1).unwrap();
+    assert!(row.split_whitespace().any(|c| c == "-"), "{text}");
+}

@@ -108,16 +108,28 @@ fn cpu() -> String {
     }
 }
 
+/// The presets `rltui bench --train` times against their floors, also kept at their whole
+/// budgets and seed 0, exactly the runs the benchmark times: a faster training loop must
+/// still learn every bit of them.
+const BENCHED: &[(&str, u64)] = &[
+    ("cartpole_q", 2000),
+    ("mountaincar_q", 6000),
+    ("taxi_q", 100_000),
+];
+
 fn outputs(preset: &str, root: &Path) -> BTreeMap<String, String> {
-    let run = root.join(preset);
-    common::trained_run(
-        &run,
+    outputs_of(
         preset,
+        &root.join(preset),
         budget(preset).parse().unwrap(),
-        &["--seed", "1"],
-    );
+        "1",
+    )
+}
+
+fn outputs_of(preset: &str, run: &Path, episodes: u64, seed: &str) -> BTreeMap<String, String> {
+    common::trained_run(run, preset, episodes, &["--seed", seed]);
     let mut files = BTreeMap::new();
-    for e in std::fs::read_dir(&run).unwrap() {
+    for e in std::fs::read_dir(run).unwrap() {
         let e = e.unwrap();
         let name = e.file_name().to_string_lossy().to_string();
         if name.starts_with('.') {
@@ -146,6 +158,13 @@ fn every_preset_writes_what_it_wrote_before() {
     let mut now = BTreeMap::new();
     for p in &presets {
         now.insert(p.clone(), outputs(p, &root));
+    }
+    for &(p, episodes) in BENCHED {
+        let run = root.join(format!("{p}-whole"));
+        now.insert(
+            format!("{p} ({episodes} episodes, seed 0)"),
+            outputs_of(p, &run, episodes, "0"),
+        );
     }
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(GOLDEN);
     if std::env::var_os("RLTUI_BLESS").is_some() {

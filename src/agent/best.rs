@@ -5,6 +5,9 @@
 use super::QTable;
 use super::qtable::argmax;
 
+/// Rows up to this wide are scanned after every update of their greedy action.
+const SCAN_ALWAYS: usize = 4;
+
 /// The first maximum of every row of one table (exactly what [`argmax`] of the row gives,
 /// NaN included), maintained by [`BestActions::nudge`].
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -39,6 +42,12 @@ impl BestActions {
     /// `Q[s,a] += alpha * (target - Q[s,a])`, then the greedy action of `s` brought up to
     /// date and returned. Only a drop of the greedy action's own value (or a NaN) needs the
     /// row scanned again; otherwise the new value either takes the lead or it does not.
+    ///
+    /// A short row (up to [`SCAN_ALWAYS`] actions) is scanned after every update of its greedy
+    /// action, drop or rise (a rise keeps the lead, so the scan finds it again): whether the
+    /// value dropped cannot be predicted, and the mispredicted branch cost more than the
+    /// scan (a third of CartPole's mispredictions; MountainCar ran 10 % faster without it).
+    /// Taxi's six values cost more to scan than the branch.
     #[inline(always)]
     pub fn nudge(&mut self, q: &mut QTable, s: usize, a: usize, target: f64, alpha: f64) -> usize {
         let g = self.get(s);
@@ -51,7 +60,11 @@ impl BestActions {
         }
         *q.get_mut(s, a) = new;
         let best = if a == g {
-            if new >= old { g } else { argmax(q.row(s)) }
+            if q.n_actions() <= SCAN_ALWAYS || new < old {
+                argmax(q.row(s))
+            } else {
+                g
+            }
         } else if new.is_nan() || lead.is_nan() {
             argmax(q.row(s))
         } else if new > lead || (new == lead && a < g) {

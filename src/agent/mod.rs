@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 pub use qtable::{Fault, QTable};
 pub use spec::{AgentSpec, Family, LiveParam, Note, Section, SectionConfig};
 pub use td::rule as td_rule;
-pub use td::{Rule, TdAgent, Transition as TdTransition};
+pub use td::{Coin, Rule, TdAgent, Transition as TdTransition};
 
 use crate::param::Param;
 

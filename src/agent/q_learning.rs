@@ -39,7 +39,7 @@ pub fn target(r: f64, best_next: f64, terminated: bool, gamma: f64) -> f64 {
 /// is read before the update and taken from the update itself when it touched that row, so
 /// no load waits on a store.
 #[inline(always)]
-fn update(agent: &mut TdAgent, (s, a, r, s2): Transition, terminated: bool, alpha: f64) -> usize {
+pub(super) fn update(agent: &mut TdAgent, (s, a, r, s2): Transition, terminated: bool, alpha: f64) -> usize {
     let next_best = agent.best.get(s2);
     let best_next = agent.q.get(s2, next_best);
     let t = target(r, best_next, terminated, agent.gamma);

@@ -21,8 +21,7 @@ impl Rule for Sarsa {
         _epsilon: f64,
         _rng: &mut Rng,
     ) {
-        let t = target(&agent.q, tr, a2, terminated, agent.gamma);
-        agent.best.nudge(&mut agent.q, tr.0, tr.1, t, alpha);
+        update(agent, tr, a2, terminated, alpha);
     }
 
     fn fast_path(&self) -> u8 {
@@ -44,6 +43,13 @@ pub fn target(
     } else {
         r + gamma * q.get(s2, a2)
     }
+}
+
+/// The update of one transition, bootstrapping on the next action `a2`.
+#[inline(always)]
+pub(super) fn update(agent: &mut TdAgent, tr: Transition, a2: usize, terminated: bool, alpha: f64) {
+    let t = target(&agent.q, tr, a2, terminated, agent.gamma);
+    agent.best.nudge(&mut agent.q, tr.0, tr.1, t, alpha);
 }
 
 /// One step of the loop compiled for SARSA: the next action is chosen first, as the

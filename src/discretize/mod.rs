@@ -424,6 +424,22 @@ mod tests {
             Discretizer::new(Mode::Round, &[], &[-1.2, -0.07], &[0.6, 0.07], &[0.1, 0.01]),
             Discretizer::new(Mode::Edges, &[40, 3], &[-1.0, 0.0], &[1.0, 1e-30], &[]),
             Discretizer::new(Mode::Bins, &[7; 6], &[-1.0; 6], &[1.0; 6], &[]),
+            // Many bins: guessed by arithmetic, corrected against the thresholds.
+            Discretizer::new(Mode::Bins, &[20, 20], &[-1.2, -0.07], &[0.6, 0.07], &[]),
+            Discretizer::new(
+                Mode::Bins,
+                &[64, 2, 13],
+                &[-3.0, 0.0, 5.0],
+                &[1.0, 1.0, 5.5],
+                &[],
+            ),
+            Discretizer::new(
+                Mode::Round,
+                &[],
+                &[-1.2, -0.07],
+                &[0.6, 0.07],
+                &[0.01, 0.001],
+            ),
         ];
         let mut bits = 0x9E37_79B9_7F4A_7C15u64;
         for d in cases.map(Result::unwrap) {

@@ -9,8 +9,9 @@
 //! dimension's stride, so the sum is the table row itself: a few dozen instructions where a
 //! search per dimension took two hundred (the training loop is bound by instruction count).
 
-/// Dimensions with more bins than this keep the arithmetic form.
-pub const MAX_BINS: usize = 65;
+/// Dimensions with more bins than this keep the f64 rule (finding each threshold takes 32
+/// evaluations of it, once, when the discretiser is built).
+pub const MAX_BINS: usize = 4096;
 
 /// Observation dimensions the table reads (the widest observation, Acrobot's, has six).
 pub const MAX_DIMS: usize = 6;
@@ -35,6 +36,83 @@ enum Layout {
     Across,
     /// Runs of entries per dimension, four of its thresholds per entry.
     PerDim(Vec<(usize, usize)>),
+    /// Per dimension, the bin guessed by arithmetic and corrected against the thresholds:
+    /// for dimensions with many bins, where counting every threshold costs more than a
+    /// guess that is almost always right (MountainCar's 20 bins: 19 compares a dimension
+    /// against about six instructions).
+    Guessed(Vec<Guess>),
+}
+
+/// Dimensions with more thresholds than this are guessed ([`Layout::Guessed`]).
+const GUESS_ABOVE: usize = 8;
+
+/// One dimension's thresholds for [`Layout::Guessed`]: `[-inf, t_0, .., t_(m-1), NaN]`, so
+/// neither correction loop needs a bound (nothing is above -inf, nothing is at or below
+/// NaN), and the line through the first and the last threshold to guess with.
+#[derive(Clone, Debug)]
+struct Guess {
+    padded: Vec<f32>,
+    first: f32,
+    per_bin: f32,
+    stride: usize,
+    /// The number of thresholds: the largest bin.
+    last: i32,
+}
+
+impl Guess {
+    fn new(steps: &[f32], stride: usize) -> Self {
+        let m = steps.len();
+        let (first, end) = (steps[0], steps[m - 1]);
+        // Thresholds per unit of x; anything odd (one threshold, infinite ends) guesses 0
+        // or the end, and the loops walk from there: slower, never wrong.
+        let per_bin = if m > 1 {
+            (m - 1) as f32 / (end - first)
+        } else {
+            0.0
+        };
+        let per_bin = if per_bin.is_finite() { per_bin } else { 0.0 };
+        let mut padded = Vec::with_capacity(m + 2);
+        padded.push(f32::NEG_INFINITY);
+        padded.extend_from_slice(steps);
+        padded.push(f32::NAN);
+        assert!(
+            padded.len() == m + 2 && m <= MAX_BINS,
+            "the reads in `weighted` rely on it"
+        );
+        Guess {
+            padded,
+            first,
+            per_bin,
+            stride,
+            last: m as i32,
+        }
+    }
+
+    /// The number of thresholds at or below `x` (not NaN), times the stride.
+    #[inline(always)]
+    fn weighted(&self, x: f32) -> usize {
+        // Clamped in f32 (`max` and `min` drop a NaN, so none is left), then converted
+        // without the saturating cast's checks, which cost more than the rest of the guess.
+        let guess = ((x - self.first) * self.per_bin + 1.0)
+            .max(0.0)
+            .min(self.last as f32);
+        // SAFETY: `guess` is finite and within 0..=last, and `last` fits an i32 (MAX_BINS).
+        let mut k = unsafe { guess.to_int_unchecked::<i32>() } as usize;
+        // padded[k] is threshold k-1, padded[k+1] threshold k. SAFETY of the unchecked
+        // reads: k starts within 0..=last and stays there: padded[0] is -inf, never above
+        // x, so the first loop stops at 0 at the latest; padded[last+1] is NaN, never at or
+        // below x, so the second stops at last. Both read at most index last + 1, the end of
+        // `padded` (asserted in `new`).
+        unsafe {
+            while *self.padded.get_unchecked(k) > x {
+                k -= 1;
+            }
+            while *self.padded.get_unchecked(k + 1) <= x {
+                k += 1;
+            }
+        }
+        k * self.stride
+    }
 }
 
 /// Every dimension's thresholds, weighted by their strides.
@@ -57,10 +135,21 @@ impl PartialEq for Thresholds {
                 .flat_map(|e| e.t.map(f32::to_bits).into_iter().chain(e.w))
                 .collect();
             v.extend(t.nan_as.map(f32::to_bits));
-            if let Layout::PerDim(runs) = &t.layout {
-                v.extend(runs.iter().flat_map(|&(a, b)| [a as u32, b as u32]));
+            match &t.layout {
+                Layout::Across => v.push(0),
+                Layout::PerDim(runs) => {
+                    v.push(1);
+                    v.extend(runs.iter().flat_map(|&(a, b)| [a as u32, b as u32]));
+                }
+                Layout::Guessed(dims) => {
+                    v.push(2);
+                    for g in dims {
+                        v.extend(g.padded.iter().map(|x| x.to_bits()));
+                        v.extend([g.first.to_bits(), g.per_bin.to_bits(), g.stride as u32]);
+                    }
+                }
             }
-            (v, t.dims, matches!(t.layout, Layout::Across))
+            (v, t.dims)
         };
         bits(self) == bits(other)
     }
@@ -136,7 +225,14 @@ impl Thresholds {
         };
         let deepest = steps.iter().map(Vec::len).max().unwrap_or(0);
         let per_dim_len: usize = steps.iter().map(|s| s.len().div_ceil(LANES)).sum();
-        let (entries, layout) = if dims.len() <= LANES && deepest <= per_dim_len {
+        let (entries, layout) = if deepest > GUESS_ABOVE && steps.iter().all(|s| !s.is_empty()) {
+            let guesses = steps
+                .iter()
+                .zip(strides)
+                .map(|(s, &stride)| Guess::new(s, stride))
+                .collect();
+            (Vec::new(), Layout::Guessed(guesses))
+        } else if dims.len() <= LANES && deepest <= per_dim_len {
             let entries = (0..deepest)
                 .map(|j| {
                     entry(&mut (0..LANES).map(|d| {
@@ -194,6 +290,18 @@ impl Thresholds {
                     acc = lanes::add_splat(acc, &self.entries[start..end], x);
                 }
                 lanes::total(acc)
+            }
+            Layout::Guessed(dims) => {
+                let mut row = 0;
+                for (d, g) in dims.iter().enumerate().take(MAX_DIMS) {
+                    let x = if obs[d].is_nan() {
+                        self.nan_as[d]
+                    } else {
+                        obs[d]
+                    };
+                    row += g.weighted(x);
+                }
+                row
             }
         }
     }

@@ -379,6 +379,9 @@ impl Trainer {
         }
         loop {
             self.train(env)?;
+            // Training is over: the clock the rate is of stops before the saving starts (the
+            // last checkpoint, the table), which is the disk's time, not training's.
+            self.pause_clock();
             // Before the last, partly filled metrics row is written: a resume goes on filling
             // it, as the uninterrupted run would have.
             if let Err(e) = self.checkpoint(env) {

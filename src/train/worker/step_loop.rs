@@ -2,6 +2,7 @@
 //! concrete environment and update rule.
 
 use super::*;
+use crate::agent::Coin;
 
 /// The loop over episodes and stretches of steps: what every training step goes through on
 /// its way to [`advance`], and what happens at each episode's end.
@@ -33,13 +34,23 @@ impl Trainer {
                 Learner::Table(agent) => agent.rule(),
                 Learner::Model(_) => MODEL_RULE,
             };
-            let ended = match rule {
-                MODEL_RULE => advance_model(env, self, &mut ep, seed, cap),
-                rule::Q_LEARNING => {
-                    advance::<E, { rule::Q_LEARNING }>(env, self, &mut ep, seed, cap)
+            // The lean loop: values that change only between stretches, no visits counted.
+            let lean = !self.dynamic && matches!(&self.learner, Learner::Table(a) if a.lean());
+            let ended = match (rule, lean) {
+                (MODEL_RULE, _) => advance_model(env, self, &mut ep, seed, cap),
+                (rule::Q_LEARNING, true) => {
+                    advance::<E, { rule::Q_LEARNING }, true>(env, self, &mut ep, seed, cap)
                 }
-                rule::SARSA => advance::<E, { rule::SARSA }>(env, self, &mut ep, seed, cap),
-                _ => advance::<E, { rule::ANY }>(env, self, &mut ep, seed, cap),
+                (rule::Q_LEARNING, false) => {
+                    advance::<E, { rule::Q_LEARNING }, false>(env, self, &mut ep, seed, cap)
+                }
+                (rule::SARSA, true) => {
+                    advance::<E, { rule::SARSA }, true>(env, self, &mut ep, seed, cap)
+                }
+                (rule::SARSA, false) => {
+                    advance::<E, { rule::SARSA }, false>(env, self, &mut ep, seed, cap)
+                }
+                _ => advance::<E, { rule::ANY }, false>(env, self, &mut ep, seed, cap),
             };
             self.check_numbers(ended)?;
             if watching {
@@ -159,8 +170,12 @@ impl Trainer {
 
 /// Runs the episode `ep` for at most `max_steps` steps (starting it if needed); returns whether
 /// it ended. This is the loop every training step goes through.
+///
+/// `LEAN` builds it for the common case, where epsilon and alpha are fixed for the stretch
+/// (constant, or moved once an episode) and no visits are counted: nothing of the schedules
+/// is on the step, and the explore draw is an integer compare ([`Coin`]).
 #[inline(never)]
-pub(super) fn advance<E: Env, const RULE: u8>(
+pub(super) fn advance<E: Env, const RULE: u8, const LEAN: bool>(
     env: &mut E,
     t: &mut Trainer,
     ep: &mut Episode,
@@ -170,9 +185,10 @@ pub(super) fn advance<E: Env, const RULE: u8>(
     let Learner::Table(agent) = &mut t.learner else {
         unreachable!("model agents train in advance_model");
     };
-    let dynamic = t.dynamic;
+    let dynamic = !LEAN && t.dynamic;
     let mut eps = t.epsilon.value();
     let mut alpha = t.alpha.value();
+    let coin = Coin::new(eps);
     if !ep.active {
         let obs = env.reset(seed);
         ep.s = t.map.index(&obs);
@@ -203,13 +219,12 @@ pub(super) fn advance<E: Env, const RULE: u8>(
             eps = schedule_at(&t.epsilon, agent.visits(s2), steps);
             alpha = schedule_at(&t.alpha, agent.visits(s), steps);
         }
-        let a2 = agent.step::<RULE>(
-            (s, a, step.reward, s2),
-            step.terminated,
-            alpha,
-            eps,
-            &mut rng,
-        );
+        let tr = (s, a, step.reward, s2);
+        let a2 = if LEAN {
+            agent.step_lean::<RULE>(tr, step.terminated, alpha, coin, &mut rng)
+        } else {
+            agent.step::<RULE>(tr, step.terminated, alpha, eps, &mut rng)
+        };
         s = s2;
         a = a2;
         if step.done() {
