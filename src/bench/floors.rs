@@ -151,15 +151,41 @@ pub fn cartpole_q() -> FloorRun {
 }
 
 /// `mountaincar_q`: MountainCar-v0 (Gymnasium's equations in f64, the observation rounded to
-/// f32, the 200-step limit), 20 x 20 equal bins over [-1.2, 0.6] x [-0.07, 0.07], Q-learning
-/// with alpha 0.1, gamma 0.99, epsilon 1.0 x 0.995 an episode down to 0.01, 6000 episodes.
+/// f32, the 200-step limit), 20 x 20 bins over [-1.2, 0.6] x [-0.07, 0.07] (`np.digitize` on
+/// `linspace` edges, as the preset's), Q-learning with alpha 0.1, gamma 0.99, epsilon 1.0 x
+/// 0.995 an episode down to 0.01, 6000 episodes.
 pub fn mountaincar_q() -> FloorRun {
+    mountaincar(Bins::Digitize)
+}
+
+/// How the MountainCar floor finds a bin.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Bins {
+    /// `np.digitize(x, np.linspace(lo, hi, 21)[1:-1])`: the preset's rule, the edges counted.
+    Digitize,
+    /// `int((x - lo) / (hi - lo) * 20)`, capped at 19: the tutorials' arithmetic form, which
+    /// can differ from the preset's rule by a bin at an edge.
+    Arithmetic,
+}
+
+/// The MountainCar floor with the given way of finding bins.
+pub fn mountaincar(bins: Bins) -> FloorRun {
     const BINS: usize = 20;
-    let bin = |x: f64, lo: f64, hi: f64| {
-        let x = f64::from(x as f32);
-        (((x - lo) / (hi - lo) * BINS as f64) as usize).min(BINS - 1)
+    let edges = |lo: f64, hi: f64| -> Vec<f64> {
+        let step = (hi - lo) / BINS as f64;
+        (1..BINS).map(|i| i as f64 * step + lo).collect()
     };
-    let state_of = |pos: f64, vel: f64| bin(pos, -1.2, 0.6) * BINS + bin(vel, -0.07, 0.07);
+    let (pos_edges, vel_edges) = (edges(-1.2, 0.6), edges(-0.07, 0.07));
+    let bin = |x: f64, lo: f64, hi: f64, edges: &[f64]| {
+        let x = f64::from(x as f32);
+        match bins {
+            Bins::Digitize => edges.iter().filter(|&&e| e <= x).count(),
+            Bins::Arithmetic => (((x - lo) / (hi - lo) * BINS as f64) as usize).min(BINS - 1),
+        }
+    };
+    let state_of = |pos: f64, vel: f64| {
+        bin(pos, -1.2, 0.6, &pos_edges) * BINS + bin(vel, -0.07, 0.07, &vel_edges)
+    };
     let mut rng = Rng::seed_from_u64(0);
     let n = 3;
     let mut q = vec![0.0; BINS * BINS * n];
