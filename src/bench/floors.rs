@@ -64,6 +64,24 @@ fn act(q: &[f64], s: usize, n: usize, epsilon: f64, rng: &mut Rng) -> usize {
     }
 }
 
+/// The Q-learning update of `Q[s, a]` from reward `r` and next state `s2`: no bootstrap past
+/// a terminal state.
+fn learn(
+    q: &mut [f64],
+    n: usize,
+    (s, a, r, s2): (usize, usize, f64, usize),
+    terminated: bool,
+    alpha: f64,
+    gamma: f64,
+) {
+    let target = if terminated {
+        r
+    } else {
+        r + gamma * max(&q[s2 * n..s2 * n + n])
+    };
+    q[s * n + a] += alpha * (target - q[s * n + a]);
+}
+
 /// Keeps the last 100 returns' mean.
 fn mean_last(returns: &[f64]) -> f64 {
     let tail = &returns[returns.len().saturating_sub(100)..];
@@ -127,12 +145,7 @@ pub fn cartpole_q() -> FloorRun {
             let a = act(&q, s, n, epsilon, &mut rng);
             let terminated = step(&mut x, a);
             let s2 = state_of(&x);
-            let target = if terminated {
-                1.0
-            } else {
-                1.0 + gamma * max(&q[s2 * n..s2 * n + n])
-            };
-            q[s * n + a] += alpha * (target - q[s * n + a]);
+            learn(&mut q, n, (s, a, 1.0, s2), terminated, alpha, gamma);
             s = s2;
             ret += 1.0;
             steps += 1;
@@ -208,12 +221,7 @@ pub fn mountaincar(bins: Bins) -> FloorRun {
             }
             let terminated = pos >= 0.5 && vel >= 0.0;
             let s2 = state_of(pos, vel);
-            let target = if terminated {
-                -1.0
-            } else {
-                -1.0 + gamma * max(&q[s2 * n..s2 * n + n])
-            };
-            q[s * n + a] += alpha * (target - q[s * n + a]);
+            learn(&mut q, n, (s, a, -1.0, s2), terminated, alpha, gamma);
             s = s2;
             ret -= 1.0;
             steps += 1;
@@ -258,12 +266,7 @@ pub fn taxi_q() -> FloorRun {
         loop {
             let a = act(&q, s, n, epsilon, &mut rng);
             let (s2, r, terminated) = p[s * n + a];
-            let target = if terminated {
-                r
-            } else {
-                r + gamma * max(&q[s2 * n..s2 * n + n])
-            };
-            q[s * n + a] += alpha * (target - q[s * n + a]);
+            learn(&mut q, n, (s, a, r, s2), terminated, alpha, gamma);
             s = s2;
             ret += r;
             steps += 1;
