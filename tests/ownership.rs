@@ -234,8 +234,8 @@ fn table_but_wall(dir: &Path) -> Vec<String> {
 
 /// SIGTERM at a random moment of a sweep: it closes every run in progress (each with its
 /// checkpoint and a summary that says it was stopped), writes no table, says how to finish
-/// it and exits 143; `rltui sweep --resume` then finishes it with the same table an
-/// uninterrupted sweep gives.
+/// it and exits 143; `rltui sweep --resume`, or the same command again (a requeued cluster
+/// job), then finishes it with the same table an uninterrupted sweep gives.
 #[test]
 fn a_sweep_stopped_at_random_moments_closes_and_resumes_to_the_same_table() {
     let root = temp_dir("own-sweep-stop");
@@ -299,6 +299,38 @@ fn a_sweep_stopped_at_random_moments_closes_and_resumes_to_the_same_table() {
             let run = run.unwrap().path();
             assert_whole(&run);
             assert!(run.join("checkpoint.json").exists(), "{}", run.display());
+        }
+        if i % 2 == 1 {
+            // The same command again, as a requeued cluster job runs it: it finds its own
+            // unfinished sweep in --out and goes on; once more, it has nothing to do.
+            let argv: Vec<&str> = args.iter().map(String::as_str).collect();
+            let requeued = rltui(&argv);
+            assert!(requeued.status.success(), "{}", stderr(&requeued));
+            assert!(
+                stderr(&requeued).contains("holds this sweep, unfinished"),
+                "{}",
+                stderr(&requeued)
+            );
+            assert_eq!(table_but_wall(&dir), expected, "try {i}");
+            let again = rltui(&argv);
+            assert!(again.status.success(), "{}", stderr(&again));
+            assert!(
+                stderr(&again).contains("finished already"),
+                "{}",
+                stderr(&again)
+            );
+            // Another sweep into the same folder is still refused.
+            let mut other = argv.clone();
+            let seeds = other.iter().position(|a| *a == "--seeds").unwrap();
+            other[seeds + 1] = "2";
+            let refused = rltui(&other);
+            assert_eq!(refused.status.code(), Some(2), "{}", stderr(&refused));
+            assert!(
+                stderr(&refused).contains("already holds a sweep"),
+                "{}",
+                stderr(&refused)
+            );
+            continue;
         }
         let resumed = rltui(&["sweep", "--headless", "--resume", d]);
         assert!(resumed.status.success(), "{}", stderr(&resumed));

@@ -80,6 +80,25 @@ pub(crate) fn run_sweep(args: SweepArgs) -> Result<()> {
             spec.run_count()
         );
     }
+    // The same command again (a requeued cluster job): its folder holds this sweep.
+    match sweep::held(&manifest, &dir) {
+        sweep::Held::Unfinished => {
+            say!(
+                "rltui: {} holds this sweep, unfinished; going on with it",
+                dir.display()
+            );
+            let (manifest, lock) = sweep::reopen(&dir)?;
+            return sweep_in(&args, &manifest, &dir, lock);
+        }
+        sweep::Held::Finished => {
+            say!(
+                "rltui: {} holds this sweep, finished already; nothing to do",
+                dir.display()
+            );
+            return Ok(());
+        }
+        sweep::Held::Other => {}
+    }
     let lock = sweep::prepare(&manifest, &dir)?;
     sweep_in(&args, &manifest, &dir, lock)
 }

@@ -73,6 +73,35 @@ pub struct Finished {
     pub wall_s: f64,
 }
 
+/// What a sweep command's `--out` folder holds of the sweep it asks for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Held {
+    /// Not this sweep (nothing yet, or something else: [`prepare`] decides).
+    Other,
+    /// This very sweep (the same grid, seeds and shard), stopped before its end.
+    Unfinished,
+    /// This very sweep, finished.
+    Finished,
+}
+
+/// Whether `dir` holds the sweep of `manifest` already: the same command run again, as a
+/// cluster runs a requeued job, finds its own unfinished shard there and goes on with it.
+/// The manifests are compared as written, so a value read back compares as it was given.
+pub fn held(manifest: &Manifest, dir: &Path) -> Held {
+    let Ok(there) = Manifest::read(dir) else {
+        return Held::Other;
+    };
+    let written = |m: &Manifest| toml::to_string(m).ok();
+    if written(&there).is_none() || written(&there) != written(manifest) {
+        return Held::Other;
+    }
+    if dir.join(RUNS_CSV).exists() {
+        Held::Finished
+    } else {
+        Held::Unfinished
+    }
+}
+
 /// Creates the sweep folder (refusing one that already holds anything) and writes the
 /// manifest; the lock it gives is held for as long as the sweep writes there.
 pub fn prepare(manifest: &Manifest, dir: &Path) -> Result<FolderLock> {
