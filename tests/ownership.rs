@@ -151,11 +151,22 @@ fn fifty_pairs_of_sweeps_started_together_leave_the_folder_to_one() {
             d,
         ];
         let outs = pair(&sweep, &sweep);
-        one_owner(
-            &outs,
-            &[IN_USE, "already holds a sweep", "is not empty"],
-            "sweep",
-        );
+        // The same sweep's command started after the other finished it (as a requeued job
+        // is) finds it done and does nothing: that is its one line, exit 0.
+        let idle = (0..2).find(|&i| {
+            outs[i].status.success()
+                && stderr(&outs[i]).contains("holds this sweep, finished already")
+        });
+        match idle {
+            Some(i) => assert!(outs[1 - i].status.success(), "{}", stderr(&outs[1 - i])),
+            None => {
+                one_owner(
+                    &outs,
+                    &[IN_USE, "already holds a sweep", "is not empty"],
+                    "sweep",
+                );
+            }
+        }
         let table = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
         assert_eq!(table.lines().count(), 3, "sweep pair {i}: {table}");
         for run in std::fs::read_dir(dir.join("runs")).unwrap() {

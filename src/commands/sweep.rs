@@ -83,11 +83,12 @@ pub(crate) fn run_sweep(args: SweepArgs) -> Result<()> {
     // The same command again (a requeued cluster job): its folder holds this sweep.
     match sweep::held(&manifest, &dir) {
         sweep::Held::Unfinished => {
+            // The lock first: a second process on the folder is refused in its one line.
+            let (manifest, lock) = sweep::reopen(&dir)?;
             say!(
                 "rltui: {} holds this sweep, unfinished; going on with it",
                 dir.display()
             );
-            let (manifest, lock) = sweep::reopen(&dir)?;
             return sweep_in(&args, &manifest, &dir, lock);
         }
         sweep::Held::Finished => {
