@@ -146,6 +146,12 @@ pub struct SweepArgs {
     /// The sweep folder (default runs/<sweep>-<timestamp>)
     #[arg(long, value_name = "DIR")]
     pub out: Option<std::path::PathBuf>,
+    /// Print, instead of running, a Slurm study: an sbatch array of N shards (each of --jobs
+    /// CPUs, default 1) that requeue themselves when stopped, then their merge into DIR/all;
+    /// submit it with `bash FILE`
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=100_000),
+          conflicts_with_all = ["shard", "resume"])]
+    pub slurm: Option<u64>,
     /// Finish the interrupted sweep in DIR: finished runs are kept, a stopped one resumes
     #[arg(long, value_name = "DIR")]
     pub resume: Option<std::path::PathBuf>,

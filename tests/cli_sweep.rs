@@ -158,3 +158,88 @@ fn a_sweep_preset_runs_by_name_and_plots_one_curve_per_value() {
     assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
     assert!(bytes.len() > 10_000, "a drawn image, {} bytes", bytes.len());
 }
+
+/// `--slurm N` prints a study script (runs nothing), which bash reads; a study of more shards
+/// than runs, or with `--shard`, is refused in one line.
+#[test]
+fn a_slurm_study_is_printed_not_run() {
+    let dir = temp_dir("sweep-slurm");
+    let run = |args: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_rltui"))
+            .args(args)
+            .current_dir(&dir)
+            .output()
+            .unwrap()
+    };
+    let out = run(&[
+        "sweep",
+        "--preset",
+        "cartpole_q",
+        "--vary",
+        "agent.epsilon=0.1,0.5",
+        "--seeds",
+        "2",
+        "--set",
+        "train.episodes=300",
+        "--jobs",
+        "2",
+        "--slurm",
+        "3",
+        "--out",
+        "my study",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let script = stdout(&out);
+    assert!(script.starts_with("#!/bin/bash\n"), "{script}");
+    for part in [
+        "#SBATCH --array=1-3",
+        "#SBATCH --cpus-per-task=2",
+        "#SBATCH --requeue",
+        "#SBATCH --signal=TERM@120",
+        " sweep --preset cartpole_q --set train.episodes=300 --vary agent.epsilon=0.1,0.5 --seeds 2 --jobs \"$SLURM_CPUS_PER_TASK\"",
+        "--shard \"$SLURM_ARRAY_TASK_ID/3\" --out 'my study'/shard\"$SLURM_ARRAY_TASK_ID\"",
+        "scontrol requeue \"$SLURM_JOB_ID\"",
+        "--dependency=afterok:",
+        "sweep merge '\\''my study'\\''/shard* --out '\\''my study'\\''/all",
+    ] {
+        assert!(script.contains(part), "no {part:?} in\n{script}");
+    }
+    let path = dir.join("study.sh");
+    std::fs::write(&path, &script).unwrap();
+    if let Ok(check) = std::process::Command::new("bash")
+        .arg("-n")
+        .arg(&path)
+        .output()
+    {
+        assert!(check.status.success(), "bash -n: {}", stderr(&check));
+    }
+    assert!(!dir.join("my study").exists(), "printing a study ran it");
+
+    let out = run(&[
+        "sweep",
+        "--preset",
+        "maze_alpha",
+        "--seeds",
+        "1",
+        "--slurm",
+        "10",
+    ]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    let err = stderr(&out);
+    assert!(
+        err.contains("more shards than the sweep has runs (9); use --slurm 9"),
+        "{err}"
+    );
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+
+    let out = run(&[
+        "sweep",
+        "--preset",
+        "maze_alpha",
+        "--slurm",
+        "2",
+        "--shard",
+        "1/2",
+    ]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+}

@@ -59,6 +59,9 @@ pub(crate) fn run_sweep(args: SweepArgs) -> Result<()> {
     spec.episodes = args.episodes;
     let shard = args.shard.as_deref().map(Shard::parse).transpose()?;
     spec.check()?;
+    if let Some(shards) = args.slurm {
+        return print_study(&args, &spec, shards);
+    }
     let dir = match &args.out {
         Some(d) => d.clone(),
         None => {
@@ -102,6 +105,78 @@ pub(crate) fn run_sweep(args: SweepArgs) -> Result<()> {
     }
     let lock = sweep::prepare(&manifest, &dir)?;
     sweep_in(&args, &manifest, &dir, lock)
+}
+
+/// `rltui sweep ... --slurm N`: the sweep as a Slurm study script on stdout.
+fn print_study(args: &SweepArgs, spec: &SweepSpec, shards: u64) -> Result<()> {
+    let runs = spec.run_count();
+    if shards as usize > runs {
+        anyhow::bail!(
+            "--slurm {shards} asks for more shards than the sweep has runs ({runs}); use --slurm {runs} or fewer"
+        );
+    }
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| RunDir::default_path(&spec.name));
+    let workdir = std::env::current_dir()
+        .map_err(|e| anyhow::anyhow!("the current folder cannot be read ({e}); cd into one"))?;
+    let rltui = std::env::current_exe().map_err(|e| {
+        anyhow::anyhow!("rltui cannot find its own binary ({e}); run it by its full path")
+    })?;
+    let sweep_args = study_args(args);
+    let text = sweep::slurm::script(&sweep::slurm::Study {
+        name: &spec.name,
+        runs,
+        shards,
+        cpus: args.jobs.unwrap_or(1),
+        rltui: &rltui,
+        workdir: &workdir,
+        out: &out,
+        sweep_args: &sweep_args,
+    });
+    out!("{}", text.trim_end())?;
+    if std::io::stdout().is_terminal() {
+        say!("rltui: save this with `> study.sh` and submit it with `bash study.sh`");
+    }
+    Ok(())
+}
+
+/// The arguments that give every shard the sweep this command describes (each task adds
+/// `--jobs`, `--shard` and `--out`).
+fn study_args(args: &SweepArgs) -> Vec<String> {
+    let mut v = Vec::new();
+    let mut pair = |flag: &str, value: String| {
+        v.push(flag.to_string());
+        v.push(value);
+    };
+    if let Some(p) = &args.run.preset {
+        pair("--preset", p.clone());
+    }
+    if let Some(c) = &args.run.config {
+        // Absolute, so a job started in another folder still finds it.
+        let c = std::path::absolute(c).unwrap_or_else(|_| c.clone());
+        pair("--config", c.to_string_lossy().into_owned());
+    }
+    for s in &args.run.sets {
+        pair("--set", s.clone());
+    }
+    for x in &args.vary {
+        pair("--vary", x.clone());
+    }
+    if let Some(n) = args.seeds {
+        pair("--seeds", n.to_string());
+    }
+    if let Some(s) = args.seed {
+        pair("--seed", s.to_string());
+    }
+    if let Some(e) = args.episodes {
+        pair("--episodes", e.to_string());
+    }
+    if args.tensorboard {
+        v.push("--tensorboard".into());
+    }
+    v
 }
 
 /// `rltui sweep --resume DIR`: the sweep DIR holds, finished.

@@ -5,6 +5,7 @@
 mod exec;
 mod merge;
 pub mod report;
+pub mod slurm;
 pub mod spec;
 pub mod table;
 

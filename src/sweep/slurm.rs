@@ -1,0 +1,194 @@
+//! `rltui sweep ... --slurm N`: a whole sweep as a Slurm study, printed as one bash script that
+//! submits an array of N shards and, chained after them with `afterok`, their merge. A person
+//! submits a study with two commands (print it, `bash` it) instead of writing sbatch files.
+//!
+//! Why the shard's job script looks the way it does:
+//! - rltui runs under `srun`, as a job step, so Slurm's signals reach it: `--signal=TERM@120`
+//!   (the time limit's warning) and `scancel --signal=TERM` both go to a job's steps, and never to
+//!   a batch shell's children. `--cpus-per-task` is given to `srun` again because since Slurm
+//!   22.05 a step no longer inherits it from the allocation.
+//! - A shard stopped by SIGTERM closes its runs with their checkpoints and exits 143. If the job
+//!   is still running then (it was only signalled, not cancelled), the script puts it back in the
+//!   queue with `scontrol requeue`: run again, the same command goes on where it stopped. A job
+//!   that merely failed with 143 would count as failed for ever in its array's `afterok`
+//!   dependency, and the merge would never run; a requeued one does not. A task preempted by
+//!   Slurm is requeued by Slurm itself (`--requeue` makes it eligible); `scancel JOB` cancels for
+//!   good, and the script sees the job is no longer running and leaves it so.
+//! - The merge is cancelled (`--kill-on-invalid-dep=yes`) rather than left pending for ever when
+//!   a shard fails for a reason a rerun would not mend.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Seconds before a job's time limit at which Slurm warns it with SIGTERM: ample for a run to
+/// write its checkpoint and for the task to requeue itself.
+pub const GRACE_S: u64 = 120;
+
+/// What a study script needs to know; the command that prints it fills it in.
+#[derive(Clone, Debug)]
+pub struct Study<'a> {
+    /// The sweep's name, for the jobs' names.
+    pub name: &'a str,
+    /// Runs in the whole grid (said in the script's header).
+    pub runs: usize,
+    /// Array tasks, one shard each.
+    pub shards: u64,
+    /// CPUs per task, which are also the task's runs at a time.
+    pub cpus: u64,
+    /// The rltui binary the jobs run.
+    pub rltui: &'a Path,
+    /// The folder the jobs run in (relative paths below are relative to it).
+    pub workdir: &'a Path,
+    /// The study's folder: shards in `OUT/shardK`, the merged sweep in `OUT/all`.
+    pub out: &'a Path,
+    /// The sweep's own arguments (`--preset`, `--set`, `--vary`, `--seeds`, ...), without
+    /// `--jobs`, `--shard` and `--out`, which each task adds.
+    pub sweep_args: &'a [String],
+}
+
+/// The study as a bash script.
+pub fn script(s: &Study) -> String {
+    let job = job_name(s.name);
+    let rltui = quote_path(s.rltui);
+    let workdir = quote_path(s.workdir);
+    let out = quote_path(s.out);
+    let merged = format!("{}/all", s.out.display());
+    let n = s.shards;
+    let mut t = String::new();
+    let _ = writeln!(t, "#!/bin/bash");
+    let _ = writeln!(
+        t,
+        "# A Slurm study printed by `rltui sweep --slurm {n}`: the sweep {name}, {runs} runs in {n} array tasks\n\
+         # of {cpus} CPU(s) each, then their merge into {merged}.\n\
+         # Submit it with `bash` (it runs sbatch twice and says the job ids); follow it with `squeue --me`.\n\
+         #\n\
+         # A task stopped by SIGTERM (`scancel --signal=TERM JOB_TASK`, or its time limit's warning {GRACE_S} s\n\
+         # ahead) closes its runs and puts itself back in the queue; run again, it goes on where it\n\
+         # stopped. A preempted task is requeued by Slurm and goes on the same way. `scancel JOB` cancels.",
+        name = s.name,
+        runs = s.runs,
+        cpus = s.cpus,
+    );
+    let _ = writeln!(t, "set -euo pipefail");
+    let _ = writeln!(t, "cd {workdir}");
+    let _ = writeln!(t, "mkdir -p {out}");
+    let _ = writeln!(
+        t,
+        "shards=$(sbatch --parsable --chdir={workdir} --output={out}/slurm-%A_%a.out <<'SHARD'"
+    );
+    let _ = writeln!(t, "#!/bin/bash");
+    let _ = writeln!(t, "#SBATCH --job-name={job}");
+    let _ = writeln!(t, "#SBATCH --array=1-{n}");
+    let _ = writeln!(t, "#SBATCH --cpus-per-task={}", s.cpus);
+    let _ = writeln!(t, "#SBATCH --requeue");
+    let _ = writeln!(t, "#SBATCH --signal=TERM@{GRACE_S}");
+    let _ = writeln!(t, "#SBATCH --open-mode=append");
+    let args: Vec<String> = s.sweep_args.iter().map(|a| quote(a)).collect();
+    let _ = writeln!(
+        t,
+        "srun --cpus-per-task=\"$SLURM_CPUS_PER_TASK\" {rltui} sweep {} --jobs \"$SLURM_CPUS_PER_TASK\" \\\n    \
+         --shard \"$SLURM_ARRAY_TASK_ID/{n}\" --out {out}/shard\"$SLURM_ARRAY_TASK_ID\" && exit 0",
+        args.join(" ")
+    );
+    let _ = writeln!(t, "code=$?");
+    let _ = writeln!(
+        t,
+        "# Stopped but not cancelled: back in the queue, to go on from the runs' checkpoints."
+    );
+    let _ = writeln!(
+        t,
+        "if [ \"$code\" = 143 ] && scontrol show job \"$SLURM_JOB_ID\" | grep -q 'JobState=RUNNING'; then\n    \
+         scontrol requeue \"$SLURM_JOB_ID\"\nfi\nexit \"$code\""
+    );
+    let _ = writeln!(t, "SHARD");
+    let _ = writeln!(t, ")");
+    let wrap = format!("{rltui} sweep merge {out}/shard* --out {out}/all");
+    let _ = writeln!(
+        t,
+        "merge=$(sbatch --parsable --job-name={job}-merge --dependency=afterok:\"${{shards%%;*}}\" \\\n    \
+         --kill-on-invalid-dep=yes --chdir={workdir} --output={out}/merge-%j.out \\\n    \
+         --wrap={})",
+        quote(&wrap)
+    );
+    let _ = writeln!(
+        t,
+        "echo \"rltui: submitted {n} shards as job $shards and their merge as job $merge; the table will be in\" {out}/all/sweep.csv"
+    );
+    t
+}
+
+/// A Slurm job name from a sweep's name: letters, digits, `_`, `-` and `.` only.
+fn job_name(name: &str) -> String {
+    let clean: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || "_-.".contains(c) {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    format!("rltui-{clean}")
+}
+
+fn quote_path(p: &Path) -> String {
+    quote(&p.to_string_lossy())
+}
+
+/// One word for the shell: as it is where every character is plain, else in single quotes.
+pub fn quote(word: &str) -> String {
+    let plain = !word.is_empty()
+        && word
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || "_-./=,:+@%".contains(c));
+    if plain {
+        word.to_string()
+    } else {
+        format!("'{}'", word.replace('\'', r"'\''"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quoting_keeps_plain_words_and_wraps_the_rest() {
+        assert_eq!(quote("agent.alpha=0.1,0.2"), "agent.alpha=0.1,0.2");
+        assert_eq!(quote("my runs"), "'my runs'");
+        assert_eq!(quote("it's"), r"'it'\''s'");
+        assert_eq!(quote(""), "''");
+        assert_eq!(quote("$HOME"), "'$HOME'");
+    }
+
+    #[test]
+    fn the_script_arrays_the_shards_and_chains_the_merge() {
+        let args = vec!["--preset".to_string(), "maze_alpha".into()];
+        let s = script(&Study {
+            name: "maze alpha",
+            runs: 90,
+            shards: 8,
+            cpus: 2,
+            rltui: Path::new("/opt/bin/rltui"),
+            workdir: Path::new("/home/me/study one"),
+            out: Path::new("sweeps/ma"),
+            sweep_args: &args,
+        });
+        assert!(s.starts_with("#!/bin/bash\n"), "{s}");
+        for line in [
+            "#SBATCH --job-name=rltui-maze_alpha",
+            "#SBATCH --array=1-8",
+            "#SBATCH --cpus-per-task=2",
+            "#SBATCH --requeue",
+            "#SBATCH --signal=TERM@120",
+            "cd '/home/me/study one'",
+            "--shard \"$SLURM_ARRAY_TASK_ID/8\" --out sweeps/ma/shard\"$SLURM_ARRAY_TASK_ID\"",
+            "srun --cpus-per-task=\"$SLURM_CPUS_PER_TASK\" /opt/bin/rltui sweep --preset maze_alpha --jobs",
+            "--dependency=afterok:\"${shards%%;*}\"",
+            "--wrap='/opt/bin/rltui sweep merge sweeps/ma/shard* --out sweeps/ma/all'",
+        ] {
+            assert!(s.contains(line), "no {line:?} in\n{s}");
+        }
+    }
+}
