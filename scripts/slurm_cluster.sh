@@ -16,6 +16,7 @@ cannot() { echo "slurm_cluster: $*" >&2; exit 77; }
 up() {
   local dir=$1
   [ "$(id -u)" = 0 ] || cannot "needs root (slurmd starts jobs as their user)"
+  mkdir -p "$dir"
   if ! command -v slurmctld >/dev/null || ! command -v slurmd >/dev/null \
       || ! command -v sbatch >/dev/null || ! command -v munged >/dev/null; then
     command -v apt-get >/dev/null || cannot "Slurm is not installed and there is no apt-get to install it"

@@ -226,6 +226,11 @@ fn sweeps_run_on_slurm_as_the_readme_says_and_survive_preemption() {
     let root = temp_dir("slurm");
     let cluster = match Cluster::up(&root.join("cluster")) {
         Ok(c) => c,
+        // CI runs as root on a machine that reaches Debian's packages: a cluster that cannot
+        // start there is a failure, not a reason to skip.
+        Err(why) if std::env::var_os("CI").is_some() && unsafe { libc::geteuid() } == 0 => {
+            panic!("the Slurm cluster did not start in CI: {why}")
+        }
         Err(why) => {
             eprintln!("skipping the Slurm test: {why}");
             return;
