@@ -150,7 +150,7 @@ pub struct SweepArgs {
     /// CPUs, default 1) that requeue themselves when stopped, then their merge into DIR/all;
     /// submit it with `bash FILE`
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=100_000),
-          conflicts_with_all = ["shard", "resume"])]
+          conflicts_with_all = ["shard", "resume", "json"])]
     pub slurm: Option<u64>,
     /// Finish the interrupted sweep in DIR: finished runs are kept, a stopped one resumes
     #[arg(long, value_name = "DIR")]

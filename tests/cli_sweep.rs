@@ -115,6 +115,34 @@ fn three_shards_merged_give_the_unsharded_sweep() {
             "{run} copied"
         );
     }
+    // The merge again (a requeued merge job), and after a merge stopped before its tables:
+    // the same folder both times.
+    for stopped in [false, true] {
+        if stopped {
+            std::fs::remove_file(merged.join("sweep.csv")).unwrap();
+        }
+        let o = rltui(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        for f in ["sweep.csv", "sweep_summary.csv"] {
+            assert_eq!(read(&whole.join(f)), read(&merged.join(f)), "{f}");
+        }
+    }
+    // Another sweep's shards into that folder are refused.
+    let other = dir.join("other");
+    sweep(&["--seed", "7"], &other);
+    let o = rltui(&[
+        "sweep",
+        "merge",
+        other.to_str().unwrap(),
+        "--out",
+        merged.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("already holds a sweep"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 #[test]
@@ -232,14 +260,10 @@ fn a_slurm_study_is_printed_not_run() {
     );
     assert_eq!(err.trim().lines().count(), 1, "{err}");
 
-    let out = run(&[
-        "sweep",
-        "--preset",
-        "maze_alpha",
-        "--slurm",
-        "2",
-        "--shard",
-        "1/2",
-    ]);
-    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    for other in [["--shard", "1/2"], ["--json", "--headless"]] {
+        let mut args = vec!["sweep", "--preset", "maze_alpha", "--slurm", "2"];
+        args.extend(other);
+        let out = run(&args);
+        assert_eq!(out.status.code(), Some(2), "{other:?}: {}", stderr(&out));
+    }
 }

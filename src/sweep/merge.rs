@@ -34,7 +34,8 @@ fn copy_dir(from: &Path, to: &Path) -> Result<()> {
 }
 
 /// Joins the shards in `dirs` into `out`: they must be shards of the same sweep which
-/// together hold every run once.
+/// together hold every run once. An `out` that holds this merge already (whole or in part) is
+/// merged into again; one that holds anything else is refused.
 pub fn merge(dirs: &[&Path], out: &Path) -> Result<super::Finished> {
     let started = std::time::Instant::now();
     if dirs.is_empty() {
@@ -113,7 +114,12 @@ pub fn merge(dirs: &[&Path], out: &Path) -> Result<super::Finished> {
         sweep: spec.clone(),
         shard: None,
     };
-    let _lock = prepare(&manifest, out)?;
+    let _lock = match super::held(&manifest, out) {
+        super::Held::Other => prepare(&manifest, out)?,
+        // This merge, run again (a requeued merge job, or one stopped mid-copy): done again over
+        // the same files, which gives the same folder.
+        super::Held::Unfinished | super::Held::Finished => crate::io::FolderLock::existing(out)?,
+    };
     for d in dirs {
         let runs = d.join("runs");
         if runs.is_dir() {
