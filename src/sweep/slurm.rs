@@ -58,8 +58,8 @@ pub fn script(s: &Study) -> String {
     let _ = writeln!(t, "#!/bin/bash");
     let _ = writeln!(
         t,
-        "# A Slurm study printed by `rltui sweep --slurm {n}`: the sweep {name}, {runs} runs in {n} array tasks\n\
-         # of {cpus} CPU(s) each, then their merge into {merged}.\n\
+        "# A Slurm study printed by `rltui sweep --slurm {n}`: the sweep {name}, {runs} runs in {n} array\n\
+         # task(s) of {cpus} CPU(s) each, then their merge into {merged}.\n\
          # Submit it with `bash` (it runs sbatch twice and says the job ids); follow it with `squeue --me`.\n\
          #\n\
          # A task stopped by SIGTERM (`scancel --signal=TERM JOB_TASK`, or its time limit's warning {GRACE_S} s\n\
@@ -112,7 +112,8 @@ pub fn script(s: &Study) -> String {
     );
     let _ = writeln!(
         t,
-        "echo \"rltui: submitted {n} shards as job $shards and their merge as job $merge; the table will be in\" {out}/all/sweep.csv"
+        "echo \"rltui: submitted {n} {} as job $shards and their merge as job $merge; the table will be in\" {out}/all/sweep.csv",
+        if n == 1 { "shard" } else { "shards" }
     );
     t
 }
