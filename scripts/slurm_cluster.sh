@@ -96,10 +96,23 @@ down() {
     [ -z "$(squeue -h -o %i 2>/dev/null)" ] && break
     sleep 0.5
   done
+  local pids=()
   for pid_file in slurmd.pid slurmctld.pid munge/munged.pid; do
     if [ -f "$dir/$pid_file" ]; then
-      kill "$(cat "$dir/$pid_file")" 2>/dev/null || true
+      pids+=("$(cat "$dir/$pid_file")")
+      kill "${pids[-1]}" 2>/dev/null || true
     fi
+  done
+  # slurmctld saves its state before it exits; wait for the daemons to be gone.
+  for _ in $(seq 1 40); do
+    local alive=0
+    for pid in "${pids[@]}"; do
+      if kill -0 "$pid" 2>/dev/null && ! grep -q '^State:.*Z' "/proc/$pid/status" 2>/dev/null; then
+        alive=1
+      fi
+    done
+    [ "$alive" = 0 ] && break
+    sleep 0.25
   done
   # The jobs' steps outlive slurmd; scancel has asked them to end, give them a moment.
   for _ in $(seq 1 20); do
