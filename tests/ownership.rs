@@ -8,7 +8,7 @@ use std::path::Path;
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-use common::{assert_whole, jitter, rltui, stderr, temp_dir};
+use common::{assert_whole, jitter, rltui, stderr, table_but_wall, temp_dir};
 
 fn start(args: &[&str]) -> Child {
     Command::new(env!("CARGO_BIN_EXE_rltui"))
@@ -225,22 +225,6 @@ fn a_lock_left_by_a_killed_run_is_stale_and_taken_over() {
     assert!(out.status.success(), "{err}");
     assert!(!dir.join(rltui::io::LOCK_FILE).exists());
     assert!(!err.contains(IN_USE), "{err}");
-}
-
-/// The sweep's table, but for its wall times: what an uninterrupted sweep also gives.
-fn table_but_wall(dir: &Path) -> Vec<String> {
-    let text = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let keep: Vec<usize> = (0..header.len())
-        .filter(|&i| !header[i].contains("wall"))
-        .collect();
-    lines
-        .map(|l| {
-            let f: Vec<&str> = l.split(',').collect();
-            keep.iter().map(|&i| f[i]).collect::<Vec<_>>().join(",")
-        })
-        .collect()
 }
 
 /// SIGTERM at a random moment of a sweep: it closes every run in progress (each with its

@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
-use common::{stderr, stdout, temp_dir};
+use common::{stderr, stdout, table_but_wall, temp_dir};
 
 /// The README's study, line by line as the README (and docs/sweeps.md) writes it.
 const STUDY: [&str; 2] = [
@@ -164,29 +164,17 @@ fn shell(cluster: &Cluster, dir: &Path, script: &str) -> Output {
         .unwrap()
 }
 
-/// The sweep's table, but for its wall times: what every sweep of the same grid gives.
-fn table_but_wall(dir: &Path) -> Vec<String> {
-    let path = dir.join("sweep.csv");
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let keep: Vec<usize> = (0..header.len())
-        .filter(|&i| !header[i].contains("wall"))
-        .collect();
-    let mut rows: Vec<String> = lines
-        .map(|l| {
-            let f: Vec<&str> = l.split(',').collect();
-            keep.iter().map(|&i| f[i]).collect::<Vec<_>>().join(",")
-        })
-        .collect();
-    rows.insert(
-        0,
-        keep.iter()
-            .map(|&i| header[i])
-            .collect::<Vec<_>>()
-            .join(","),
+/// Prints the study of `sweep` in three shards into `work/study` and submits it; returns that
+/// folder and what the submission said.
+fn submit(cluster: &Cluster, work: &Path, sweep: &str) -> (PathBuf, String) {
+    std::fs::create_dir_all(work).unwrap();
+    let out = shell(
+        cluster,
+        work,
+        &format!("rltui sweep {sweep} --slurm 3 --out study > study.sh\nbash study.sh"),
     );
-    rows
+    assert!(out.status.success(), "{}", stderr(&out));
+    (work.join("study"), stdout(&out))
 }
 
 /// The same sweep, unsharded, on this machine: the table a study must give.
@@ -265,15 +253,7 @@ fn sweeps_run_on_slurm_as_the_readme_says_and_survive_preemption() {
     // 2. A study whose running task is stopped by SIGTERM, as a preemption stops it: long runs,
     // three to a shard, so a task can be caught between its first run and its last.
     let sweep = "--preset maze_alpha --seeds 1 --set train.steps=3000000";
-    let work = root.join("preempted");
-    std::fs::create_dir_all(&work).unwrap();
-    let out = shell(
-        &cluster,
-        &work,
-        &format!("rltui sweep {sweep} --slurm 3 --out study > study.sh\nbash study.sh"),
-    );
-    assert!(out.status.success(), "{}", stderr(&out));
-    let study = work.join("study");
+    let (study, _) = submit(&cluster, &root.join("preempted"), sweep);
     // One task signalled by hand (it requeues itself), one requeued by Slurm as a preemption
     // requeues it (SIGTERM to the whole job, then back in the queue).
     let signalled = preempt_one(&cluster, &study, Stop::Signal, &[]);
@@ -309,16 +289,8 @@ fn sweeps_run_on_slurm_as_the_readme_says_and_survive_preemption() {
     );
 
     // 3. `scancel JOB` cancels for good: no task puts itself back, the merge never runs.
-    let work = root.join("cancelled");
-    std::fs::create_dir_all(&work).unwrap();
-    let out = shell(
-        &cluster,
-        &work,
-        &format!("rltui sweep {sweep} --slurm 3 --out study > study.sh\nbash study.sh"),
-    );
-    assert!(out.status.success(), "{}", stderr(&out));
-    let study = work.join("study");
-    let array = stdout(&out)
+    let (study, said) = submit(&cluster, &root.join("cancelled"), sweep);
+    let array = said
         .split_whitespace()
         .skip_while(|w| *w != "job")
         .nth(1)

@@ -254,3 +254,29 @@ pub fn python_with(modules: &str) -> Option<String> {
     }
     None
 }
+
+/// The sweep's table, but for its wall times: what every sweep of the same grid gives,
+/// however it was run (sharded, stopped and resumed, on a cluster). The header comes first.
+pub fn table_but_wall(dir: &Path) -> Vec<String> {
+    let path = dir.join("sweep.csv");
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let keep: Vec<usize> = (0..header.len())
+        .filter(|&i| !header[i].contains("wall"))
+        .collect();
+    let mut rows: Vec<String> = lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            keep.iter().map(|&i| f[i]).collect::<Vec<_>>().join(",")
+        })
+        .collect();
+    rows.insert(
+        0,
+        keep.iter()
+            .map(|&i| header[i])
+            .collect::<Vec<_>>()
+            .join(","),
+    );
+    rows
+}
