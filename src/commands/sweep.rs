@@ -215,8 +215,10 @@ pub(crate) fn sweep_in(
     let on_signal = stop.clone();
     rltui::signals::arm_with(move || on_signal.stop())?;
     say!(
-        "rltui: sweep {} · {total} runs on {jobs} threads → {}",
+        "rltui: sweep {} · {total} run{} on {jobs} thread{} → {}",
         spec.name,
+        if total == 1 { "" } else { "s" },
+        if jobs == 1 { "" } else { "s" },
         dir.display()
     );
     let finished = if args.headless || !std::io::stdout().is_terminal() {
