@@ -361,3 +361,38 @@ fn frame_time_at_200_by_60() {
         start.elapsed().as_secs_f64() * 1000.0 / 20.0
     );
 }
+
+/// Blackjack's two tables keep every player sum the figures show (12 to 21) in view at every
+/// size: one a row where the panel is tall enough, two a row in half blocks where it is not
+/// (80x24), with the greedy actions' colours named there since their letters do not fit.
+#[test]
+fn blackjack_shows_every_sum_at_every_size() {
+    let (mut app, halfway) = app_after("blackjack_mc", &["train.episodes=20000"]);
+    check_sizes("blackjack_mc", &app, &halfway, &["usable ace"]);
+    let small = screen(&app, 80, 24);
+    has_all(&small, &["no usable ace", "21-20", "13-12", "A23456789T"]);
+    for &(w, h) in &SIZES[1..] {
+        let s = screen(&app, w, h);
+        let rows = |sum: &str| {
+            s.lines()
+                .filter(|l| l.contains(&format!("│{sum:>3} ")))
+                .count()
+        };
+        assert!(
+            rows("21") >= 1 && rows("12") >= 1,
+            "{w}x{h}: sums 21 and 12 in view:\n{s}"
+        );
+    }
+    update(
+        &mut app,
+        Msg::Key(ratatui::crossterm::event::KeyEvent::from(
+            ratatui::crossterm::event::KeyCode::Tab,
+        )),
+    );
+    has_all(&screen(&app, 80, 24), &[" S  stick    H  hit"]);
+    let big = screen(&app, 120, 40);
+    assert!(
+        big.contains(" S ") && big.contains(" H "),
+        "the greedy letters:\n{big}"
+    );
+}

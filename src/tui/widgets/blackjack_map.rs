@@ -12,7 +12,6 @@ use ratatui::widgets::Paragraph;
 use super::heatmap::heat;
 use crate::agent::QTable;
 use crate::env::StateLayout;
-use crate::fmt;
 use crate::tui::app::{App, HeatMode};
 
 /// The sums the figures show: below 12 hitting is always right.
@@ -34,6 +33,9 @@ fn states(layout: &StateLayout, n_states: usize) -> [[[Option<usize>; 10]; 10]; 
     out
 }
 
+/// Rows the table takes with one sum a row: its title, the dealer's cards, sums 21 to 12.
+const FULL_ROWS: u16 = 2 + 10;
+
 pub fn render(f: &mut Frame, inner: Rect, app: &App, q: &QTable) {
     let Some(info) = app.info.as_ref() else {
         return;
@@ -53,56 +55,112 @@ pub fn render(f: &mut Frame, inner: Rect, app: &App, q: &QTable) {
         .collect();
     let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let cell = |s: usize, decimals: Option<usize>| -> (String, Color) {
+        match app.heat_mode {
+            HeatMode::Value => (
+                decimals.map_or_else(String::new, |p| format!("{:.p$}", q.max(s))),
+                heat((q.max(s) - lo) / (hi - lo)),
+            ),
+            HeatMode::Greedy if q.argmax(s) == 0 => ("S".into(), STICK),
+            HeatMode::Greedy => ("H".into(), HIT),
+        }
+    };
+    // A panel too short for every sum on a row of its own (80x24 gives it 8) draws two sums a
+    // row, the higher in a half block's top, so all of 12 to 21 stay in view.
+    let paired = inner.height < FULL_ROWS;
+    let gutter = if paired { 6 } else { 4 };
     for (i, ace) in [false, true].into_iter().enumerate() {
         let area = halves[i];
-        let cw = ((area.width as usize).saturating_sub(4) / 10).clamp(1, 7);
+        let cw = ((area.width as usize).saturating_sub(gutter) / 10).clamp(1, 7);
+        let decimals = decimals_that_fit(&values, cw);
         let mut lines = vec![Line::from(Span::styled(
             if ace { "usable ace" } else { "no usable ace" },
             Style::default().fg(Color::Gray),
         ))];
-        let mut head = vec![Span::raw("    ")];
+        let mut head = vec![Span::raw(" ".repeat(gutter))];
         for d in 1..=10 {
-            let label = if d == 1 {
-                "A".to_string()
-            } else {
-                d.to_string()
+            // In one-character columns a ten is T, as strategy cards write it.
+            let label = match d {
+                1 => "A".to_string(),
+                10 if cw < 2 => "T".to_string(),
+                _ => d.to_string(),
             };
             head.push(Span::raw(format!("{label:^cw$}")));
         }
         lines.push(Line::from(head));
-        for sum in SUMS.rev() {
-            let mut spans = vec![Span::raw(format!("{sum:>3} "))];
-            for d in 1..=10 {
-                let Some(s) = grid[usize::from(ace)][sum - 12][d - 1] else {
-                    spans.push(Span::raw(" ".repeat(cw)));
-                    continue;
+        let at = |sum: usize, d: usize| grid[usize::from(ace)][sum - 12][d - 1];
+        let sums: Vec<usize> = SUMS.rev().collect();
+        if paired {
+            for pair in sums.chunks(2) {
+                let (top, bottom) = (pair[0], pair.get(1).copied());
+                let label = match bottom {
+                    Some(b) => format!("{top}-{b} "),
+                    None => format!("{top} "),
                 };
-                let a = q.argmax(s);
-                let (text, bg) = match app.heat_mode {
-                    HeatMode::Value => {
-                        let v = fmt::value(q.max(s));
-                        let t = if v.chars().count() <= cw {
-                            v
-                        } else {
-                            String::new()
-                        };
-                        (t, heat((q.max(s) - lo) / (hi - lo)))
-                    }
-                    HeatMode::Greedy => {
-                        let stick = a == 0;
-                        (
-                            if stick { "S" } else { "H" }.to_string(),
-                            if stick { Color::Cyan } else { Color::Yellow },
-                        )
-                    }
-                };
-                spans.push(Span::styled(
-                    format!("{text:^cw$}"),
-                    Style::default().fg(Color::Black).bg(bg),
-                ));
+                let mut spans = vec![Span::raw(format!("{label:>gutter$}"))];
+                for d in 1..=10 {
+                    let colour = |sum: Option<usize>| {
+                        sum.and_then(|sum| at(sum, d))
+                            .map_or(Color::Reset, |s| cell(s, decimals).1)
+                    };
+                    spans.push(Span::styled(
+                        "\u{2580}".repeat(cw),
+                        Style::default().fg(colour(Some(top))).bg(colour(bottom)),
+                    ));
+                }
+                lines.push(Line::from(spans));
             }
-            lines.push(Line::from(spans));
+        } else {
+            for &sum in &sums {
+                let mut spans = vec![Span::raw(format!("{sum:>3} "))];
+                for d in 1..=10 {
+                    let Some(s) = at(sum, d) else {
+                        spans.push(Span::raw(" ".repeat(cw)));
+                        continue;
+                    };
+                    let (text, bg) = cell(s, decimals);
+                    spans.push(Span::styled(
+                        format!("{text:^cw$}"),
+                        Style::default().fg(Color::Black).bg(bg),
+                    ));
+                }
+                lines.push(Line::from(spans));
+            }
         }
         f.render_widget(Paragraph::new(lines), area);
     }
+    // Half blocks have no room for the greedy letters: a line under the tables names the
+    // colours, where the panel has one to spare.
+    let legend_row = 2 + SUMS.count().div_ceil(2) as u16;
+    if paired && app.heat_mode == HeatMode::Greedy && inner.height > legend_row {
+        let mut spans = Vec::new();
+        for (label, bg, what) in [(" S ", STICK, " stick   "), (" H ", HIT, " hit")] {
+            spans.push(Span::styled(
+                label,
+                Style::default().fg(Color::Black).bg(bg),
+            ));
+            spans.push(Span::raw(what));
+        }
+        let row = Rect {
+            y: inner.y + legend_row,
+            height: 1,
+            ..inner
+        };
+        f.render_widget(Paragraph::new(Line::from(spans)), row);
+    }
 }
+
+/// The most decimals (3 at most) with which every value leaves a blank between it and the next
+/// in a column `cw` wide, so that neighbours never run together; none where not even whole
+/// numbers do (the colours alone speak).
+fn decimals_that_fit(values: &[f64], cw: usize) -> Option<usize> {
+    (0..=3).rev().find(|&p| {
+        values
+            .iter()
+            .all(|v| format!("{v:.p$}").chars().count() < cw)
+    })
+}
+
+/// The greedy action's colours: stick, hit.
+const STICK: Color = Color::Cyan;
+const HIT: Color = Color::Yellow;
