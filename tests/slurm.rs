@@ -3,8 +3,8 @@
 //! The README's study runs exactly as the README writes it and merges to the unsharded sweep's
 //! table; a study one of whose array tasks is stopped by SIGTERM (as a preemption or a time limit
 //! stops it) requeues that task, which goes on where it stopped, and ends with the table of an
-//! uninterrupted sweep. Needs root, and Slurm or a way to install it: elsewhere it skips, saying
-//! why.
+//! uninterrupted sweep; a study cancelled with `scancel JOB` stays cancelled. Needs root, and
+//! Slurm or a way to install it: elsewhere it skips, saying why.
 
 mod common;
 
@@ -186,6 +186,13 @@ fn unsharded(dir: &Path, args: &[&str]) -> Vec<String> {
     table_but_wall(dir)
 }
 
+/// Whether array task `job` is between its shard's first finished run and its last (of three).
+fn mid_shard(study: &Path, job: &str) -> bool {
+    (1..3).contains(&finished_runs(
+        &study.join(format!("shard{}", task_of(job))),
+    ))
+}
+
 /// Finished runs in a shard folder: those with a summary (before any stop, only a run that
 /// ended writes one).
 fn finished_runs(shard: &Path) -> usize {
@@ -299,11 +306,8 @@ fn sweeps_run_on_slurm_as_the_readme_says_and_survive_preemption() {
     let start = Instant::now();
     // Cancelled mid-shard, when a task would requeue itself were it only signalled.
     while !cluster.queue().iter().any(|l| {
-        l.strip_suffix(" RUNNING").is_some_and(|job| {
-            (1..3).contains(&finished_runs(
-                &study.join(format!("shard{}", task_of(job))),
-            ))
-        })
+        l.strip_suffix(" RUNNING")
+            .is_some_and(|job| mid_shard(&study, job))
     }) {
         assert!(
             start.elapsed() < Duration::from_secs(300),
@@ -383,11 +387,8 @@ fn preempt_one(cluster: &Cluster, study: &Path, how: Stop, skip: &[String]) -> S
         }
         let running = queue.iter().find_map(|l| {
             let (job, state) = l.split_once(' ')?;
-            let shard = study.join(format!("shard{}", task_of(job)));
-            (state == "RUNNING"
-                && candidates.contains(&job)
-                && (1..3).contains(&finished_runs(&shard)))
-            .then(|| job.to_string())
+            (state == "RUNNING" && candidates.contains(&job) && mid_shard(study, job))
+                .then(|| job.to_string())
         });
         let Some(job) = running else {
             std::thread::sleep(Duration::from_millis(20));

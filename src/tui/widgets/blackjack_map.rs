@@ -55,15 +55,10 @@ pub fn render(f: &mut Frame, inner: Rect, app: &App, q: &QTable) {
         .collect();
     let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let cell = |s: usize, decimals: Option<usize>| -> (String, Color) {
-        match app.heat_mode {
-            HeatMode::Value => (
-                decimals.map_or_else(String::new, |p| format!("{:.p$}", q.max(s))),
-                heat((q.max(s) - lo) / (hi - lo)),
-            ),
-            HeatMode::Greedy if q.argmax(s) == 0 => ("S".into(), STICK),
-            HeatMode::Greedy => ("H".into(), HIT),
-        }
+    let colour = |s: usize| match app.heat_mode {
+        HeatMode::Value => heat((q.max(s) - lo) / (hi - lo)),
+        HeatMode::Greedy if q.argmax(s) == 0 => STICK,
+        HeatMode::Greedy => HIT,
     };
     // A panel too short for every sum on a row of its own (80x24 gives it 8) draws two sums a
     // row, the higher in a half block's top, so all of 12 to 21 stay in view.
@@ -72,7 +67,6 @@ pub fn render(f: &mut Frame, inner: Rect, app: &App, q: &QTable) {
     for (i, ace) in [false, true].into_iter().enumerate() {
         let area = halves[i];
         let cw = ((area.width as usize).saturating_sub(gutter) / 10).clamp(1, 7);
-        let decimals = decimals_that_fit(&values, cw);
         let mut lines = vec![Line::from(Span::styled(
             if ace { "usable ace" } else { "no usable ace" },
             Style::default().fg(Color::Gray),
@@ -91,26 +85,26 @@ pub fn render(f: &mut Frame, inner: Rect, app: &App, q: &QTable) {
         let at = |sum: usize, d: usize| grid[usize::from(ace)][sum - 12][d - 1];
         let sums: Vec<usize> = SUMS.rev().collect();
         if paired {
-            for pair in sums.chunks(2) {
-                let (top, bottom) = (pair[0], pair.get(1).copied());
-                let label = match bottom {
-                    Some(b) => format!("{top}-{b} "),
-                    None => format!("{top} "),
-                };
-                let mut spans = vec![Span::raw(format!("{label:>gutter$}"))];
+            // Ten sums, so every row holds two.
+            for pair in sums.chunks_exact(2) {
+                let (top, bottom) = (pair[0], pair[1]);
+                // `21-20 `: the gutter's six columns.
+                let mut spans = vec![Span::raw(format!("{top}-{bottom} "))];
                 for d in 1..=10 {
-                    let colour = |sum: Option<usize>| {
-                        sum.and_then(|sum| at(sum, d))
-                            .map_or(Color::Reset, |s| cell(s, decimals).1)
-                    };
+                    let half = |sum: usize| at(sum, d).map_or(Color::Reset, colour);
                     spans.push(Span::styled(
                         "\u{2580}".repeat(cw),
-                        Style::default().fg(colour(Some(top))).bg(colour(bottom)),
+                        Style::default().fg(half(top)).bg(half(bottom)),
                     ));
                 }
                 lines.push(Line::from(spans));
             }
         } else {
+            // Only the value view prints numbers; the greedy view prints its letter.
+            let decimals = match app.heat_mode {
+                HeatMode::Value => decimals_that_fit(&values, cw),
+                HeatMode::Greedy => None,
+            };
             for &sum in &sums {
                 let mut spans = vec![Span::raw(format!("{sum:>3} "))];
                 for d in 1..=10 {
@@ -118,7 +112,14 @@ pub fn render(f: &mut Frame, inner: Rect, app: &App, q: &QTable) {
                         spans.push(Span::raw(" ".repeat(cw)));
                         continue;
                     };
-                    let (text, bg) = cell(s, decimals);
+                    let text = match app.heat_mode {
+                        HeatMode::Value => {
+                            decimals.map_or_else(String::new, |p| format!("{:.p$}", q.max(s)))
+                        }
+                        HeatMode::Greedy if q.argmax(s) == 0 => "S".into(),
+                        HeatMode::Greedy => "H".into(),
+                    };
+                    let bg = colour(s);
                     spans.push(Span::styled(
                         format!("{text:^cw$}"),
                         Style::default().fg(Color::Black).bg(bg),
