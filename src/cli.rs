@@ -216,8 +216,9 @@ pub struct ExportArgs {
 
 #[derive(Debug, Args)]
 pub struct EvalArgs {
-    /// The table to evaluate (.npy, .csv or .json)
-    #[arg(long, value_name = "FILE")]
+    /// The table to evaluate: a run folder (its qtable.npy or model.json, with its
+    /// config.toml), or a table file (.npy, .csv or .json)
+    #[arg(long, value_name = "RUN_OR_FILE")]
     pub load: std::path::PathBuf,
     /// Evaluation episodes (default: the run's eval.episodes)
     #[arg(long)]
@@ -225,7 +226,7 @@ pub struct EvalArgs {
     /// The evaluation seed's base (train.seed; eval.seed overrides it)
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Print the result to stdout as one JSON object
+    /// Print the result to stdout as one JSON object (the result's line goes to stderr)
     #[arg(long)]
     pub json: bool,
     #[command(flatten)]

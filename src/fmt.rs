@@ -59,6 +59,22 @@ pub fn value(v: f64) -> String {
     }
 }
 
+/// A size in bytes: `812 B`, `4.0 MiB`, `1.0 TiB`.
+pub fn bytes(n: u64) -> String {
+    let mut x = n as f64;
+    for unit in ["B", "KiB", "MiB", "GiB", "TiB", "PiB"] {
+        if x < 1024.0 || unit == "PiB" {
+            return if unit == "B" {
+                format!("{n} B")
+            } else {
+                format!("{x:.1} {unit}")
+            };
+        }
+        x /= 1024.0;
+    }
+    format!("{n} B")
+}
+
 /// Seconds as `0.4 s`, `12 s`, `2:05`, `1:02:05`.
 pub fn duration(secs: f64) -> String {
     if !secs.is_finite() || secs < 0.0 {
@@ -99,6 +115,24 @@ pub fn short(v: f64) -> String {
     }
 }
 
+/// `text` in at most `width` characters, shortened in the middle (`/home/…/runs/sweep`) so
+/// that both its start and its end, the parts a person tells paths apart by, stay in view.
+pub fn middle(text: &str, width: usize) -> String {
+    let n = text.chars().count();
+    if n <= width {
+        return text.to_string();
+    }
+    if width == 0 {
+        return String::new();
+    }
+    let keep = width - 1;
+    let tail = keep.div_ceil(2);
+    let head = keep - tail;
+    let start: String = text.chars().take(head).collect();
+    let end: String = text.chars().skip(n - tail).collect();
+    format!("{start}…{end}")
+}
+
 /// `12.0k` → `12k`, `1.50M` → `1.5M`: no trailing zeros after the point.
 fn trim(s: String) -> String {
     let split = s.find(|c: char| c.is_ascii_alphabetic()).unwrap_or(s.len());
@@ -126,6 +160,18 @@ mod tests {
         for n in [0, 9_999, 10_000, 99_999, 999_999, 12_345_678, u64::MAX / 3] {
             assert!(count(n).len() <= 5, "{n}: {}", count(n));
         }
+    }
+
+    #[test]
+    fn middle_keeps_both_ends() {
+        assert_eq!(middle("/a/b", 10), "/a/b");
+        assert_eq!(middle("/home/person/work/runs/sweep", 12), "/home…/sweep");
+        assert_eq!(
+            middle("/home/person/work/runs/sweep", 12).chars().count(),
+            12
+        );
+        assert_eq!(middle("abc", 1), "…");
+        assert_eq!(middle("abc", 0), "");
     }
 
     #[test]

@@ -125,7 +125,14 @@ pub fn describe(s: &Summary) -> String {
             p.v_start, p.iterations, p.sweeps, p.wall_s
         ));
     }
-    if let Some(e) = &s.eval {
+    if let Some(e) = &s.eval
+        && let Some(stopped) = e.stopped_text()
+    {
+        out.push_str(&format!(
+            "\neval: {stopped}: not a result (the {} finished episodes' mean return was {:.3})",
+            e.episodes, e.mean_return
+        ));
+    } else if let Some(e) = &s.eval {
         out.push_str(&format!(
             "\neval: {} episodes, mean return {:.3} ± {:.3}, mean length {:.1}, success {:.3}",
             e.episodes, e.mean_return, e.std_return, e.mean_length, e.success_rate

@@ -93,16 +93,54 @@ fn command_line_error(e: clap::Error) -> ExitCode {
         return ExitCode::SUCCESS;
     }
     let text = e.render().to_string();
-    let first = text.lines().next().unwrap_or_default();
-    let first = first.strip_prefix("error: ").unwrap_or(first);
+    say!("rltui: {}", one_line_usage_error(&text));
+    ExitCode::from(2)
+}
+
+/// clap's several-line error as one line: its first line, with the names it lists under it
+/// ("the following required arguments were not provided: --out <FILE>"), clap's tip, and the
+/// help of the (sub)command the usage line names (`rltui plot --help`).
+fn one_line_usage_error(text: &str) -> String {
+    let mut lines = text.lines();
+    let first = lines.next().unwrap_or_default();
+    let first = first.strip_prefix("error: ").unwrap_or(first).trim_end();
+    // The lines a "…:" first line introduces: indented, up to the first blank line.
+    let listed: Vec<&str> = text
+        .lines()
+        .skip(1)
+        .take_while(|l| !l.trim().is_empty())
+        .filter(|l| l.starts_with(' '))
+        .map(str::trim)
+        .collect();
+    let head = match first.strip_suffix(':') {
+        Some(intro) if !listed.is_empty() => format!("{intro}: {}", listed.join(", ")),
+        _ => first.to_string(),
+    };
     // clap's suggestion ("a similar argument exists: '--preset'") is kept on the line.
     let tip = text
         .lines()
         .find_map(|l| l.trim().strip_prefix("tip: "))
         .map(|t| format!(" ({t})"))
         .unwrap_or_default();
-    say!("rltui: {first}{tip}; see `rltui --help`");
-    ExitCode::from(2)
+    format!("{head}{tip}; see `{} --help`", usage_command(text))
+}
+
+/// The command a clap usage line names: `rltui plot` from "Usage: rltui plot --out <FILE> …".
+fn usage_command(text: &str) -> String {
+    let words: Vec<&str> = text
+        .lines()
+        .find_map(|l| l.trim().strip_prefix("Usage: "))
+        .map(|u| {
+            u.split_whitespace()
+                .take_while(|w| !w.starts_with(['-', '<', '[']))
+                .collect()
+        })
+        .unwrap_or_default();
+    if words.is_empty() {
+        "rltui".to_string()
+    } else {
+        words.join(" ")
+    }
 }
 
 fn run(cli: Cli) -> Result<()> {

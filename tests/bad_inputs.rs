@@ -104,7 +104,7 @@ fn agents_and_discretisers_the_env_cannot_take() {
             "discretize.bins=4",
         ],
         &[
-            "Taxi-v3 already has discrete states",
+            "Taxi-v4 already has discrete states",
             "remove the [discretize] section",
         ],
     );
@@ -206,7 +206,7 @@ fn settings_a_model_agent_cannot_take_are_refused_with_one_line() {
     let cases: &[(&[&str], &str)] = &[
         (
             &["--preset", "taxi_q", "--set", "agent.kind=rbf_q"],
-            "learns from continuous observations, but Taxi-v3 has 500 discrete states",
+            "learns from continuous observations, but Taxi-v4 has 500 discrete states",
         ),
         (
             &["--preset", "cartpole_q", "--set", "agent.kind=rbf_q"],

@@ -10,10 +10,11 @@ use std::time::Duration;
 use common::tmux::{start_sized, tmux, wait_for};
 use common::{refused, rltui, stderr, stdout, temp_dir, trained_run};
 
+/// What a command that succeeds says, on either stream (`eval` puts its result on stdout).
 fn ok(args: &[&str]) -> String {
     let out = rltui(args);
     assert!(out.status.success(), "rltui {args:?}: {}", stderr(&out));
-    stderr(&out)
+    format!("{}{}", stderr(&out), stdout(&out))
 }
 
 /// A table in its run folder, the folder itself, and a `.json` table alone need no

@@ -257,7 +257,12 @@ fn taxi_shows_its_map_and_the_table_on_it() {
         "taxi_q",
         &app,
         &halfway,
-        &["passenger R · destination G", "|R: | : :G|", "penalties"],
+        &[
+            "passenger R → G (a b)",
+            "|R: | : :G|",
+            "penalties",
+            "destination",
+        ],
     );
     range_is_the_tables(&app);
     update(
@@ -266,7 +271,7 @@ fn taxi_shows_its_map_and_the_table_on_it() {
             ratatui::crossterm::event::KeyCode::Char('a'),
         )),
     );
-    has_all(&screen(&app, 120, 40), &["passenger G · destination G"]);
+    has_all(&screen(&app, 120, 40), &["passenger G → G"]);
 }
 
 #[test]
@@ -315,7 +320,15 @@ fn frozenlake_and_cliff_grids_and_a_planner() {
     for &(w, h) in &SIZES {
         let s = screen(&plan, w, h);
         whole(&s, &format!("maze_vi at {w}x{h}"));
-        has_all(&s, &["maze_vi", "DONE", "V(start)", "iterations"]);
+        // The plan's value and its test's return and success at every size (issue 31);
+        // its counts where there is room.
+        has_all(
+            &s,
+            &["maze_vi", "DONE", "V(start)", "mean return", "success 100%"],
+        );
+        if w >= 120 {
+            has_all(&s, &["iterations"]);
+        }
     }
 }
 

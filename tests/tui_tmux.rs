@@ -181,21 +181,28 @@ fn a_sweep_on_the_screen_lists_its_runs_and_opens_one() {
     if common::tmux::missing() {
         return;
     }
-    let dir = common::temp_dir("tmux_sweep").join("sweep");
-    let s = start(
+    // A folder deeper than any clone's (issue 31): the header gives way with the path, never
+    // with the sweep's state.
+    let dir = common::temp_dir("tmux_sweep")
+        .join("a-folder-with-a-long-name-as-a-user-might-have")
+        .join("and-another-one-below-it")
+        .join("sweep");
+    assert!(dir.display().to_string().len() > 100, "{}", dir.display());
+    let s = common::tmux::start_sized(
         format!("rltui-sweep-{}", std::process::id()),
+        "",
         &format!(
             "sweep --preset cartpole_epsilon --seeds 1 --episodes 300 --out {}",
             dir.display()
         ),
+        (80, 24),
     );
-    wait_for(&s, "finished: 4 runs", 60);
-    // The folders are read a few times a second: every run shows as done soon after.
-    let table = wait_for(&s, "3    agent.epsilon 0    done", 10);
-    assert!(
-        table.contains("0    agent.epsilon 0    done     300"),
-        "{table}"
-    );
+    let header = wait_for(&s, "finished: 4 runs in", 60);
+    assert!(header.contains(" s · q leaves"), "{header}");
+    // The folders are read a few times a second: every run shows as done soon after. The
+    // varied value is named short and whole (ε=0.75, not `agent.epsilo`).
+    let table = wait_for(&s, "3   ε=0.75 0    done", 10);
+    assert!(table.contains("0   ε=0.1  0    done    300"), "{table}");
     tmux(&["send-keys", "-t", &s.0, "Down", "Enter"]);
     let run = wait_for(&s, "DONE", 10);
     assert!(run.contains("cartpole_q"), "{run}");
@@ -225,8 +232,9 @@ fn with_stdout_redirected_the_screen_draws_on_the_terminal_and_the_file_gets_the
             out.display()
         ),
     );
-    let done = wait_for(&s, "DONE", 60);
-    assert!(done.contains("final test"), "{done}");
+    // The header's DONE can come a frame before the result line: the result is waited for.
+    let done = wait_for(&s, "final test", 60);
+    assert!(done.contains("DONE"), "{done}");
     assert!(common::tmux::alternate_on(&s), "drawn on the terminal");
     tmux(&["send-keys", "-t", &s.0, "q"]);
     let end = wait_for(&s, "EXIT=0", 30);

@@ -9,7 +9,12 @@ pub(crate) fn run_watch(args: WatchArgs) -> Result<()> {
         rltui::watch::STALE_AFTER,
         std::time::Duration::from_secs_f64,
     );
-    rltui::watch::run(rltui::watch::screen_for(&args.dirs, stale)?, None)
+    // What was given is judged first; then whether there is a terminal to show it on.
+    let screen = rltui::watch::screen_for(&args.dirs, stale)?;
+    rltui::tui::terminal::check_for(
+        "watch draws on a terminal only: `rltui plot DIR -o FILE.png` draws a run's curves to an image",
+    )?;
+    rltui::watch::run(screen, None)
 }
 
 pub(crate) fn run_plot(args: PlotArgs) -> Result<()> {

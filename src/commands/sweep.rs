@@ -134,7 +134,7 @@ fn print_study(args: &SweepArgs, spec: &SweepSpec, shards: u64) -> Result<()> {
         workdir: &workdir,
         out: &out,
         sweep_args: &sweep_args,
-    });
+    })?;
     out!("{}", text.trim_end())?;
     if std::io::stdout().is_terminal() {
         say!("rltui: save this with `> study.sh` and submit it with `bash study.sh`");

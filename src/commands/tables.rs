@@ -28,6 +28,12 @@ pub(crate) fn table_and_run(
     run: &RunChoice,
     overrides: Overrides,
 ) -> Result<(std::path::PathBuf, Option<(config::RunConfig, String)>)> {
+    if !path.exists() {
+        anyhow::bail!(
+            "{} does not exist; give a run folder (runs/NAME) or a saved table (.npy, .csv, .json)",
+            path.display()
+        );
+    }
     let beside = saved::run_beside(path);
     let file = match (&beside, path.is_dir()) {
         (Some((table, _)), _) => table.clone(),
@@ -71,7 +77,7 @@ pub(crate) fn run_eval(args: EvalArgs) -> Result<()> {
         ),
     };
     let result = saved::eval(&config, &label, &file, args.episodes)?;
-    say!(
+    let line = format!(
         "eval of {} on {}: {} episodes, mean return {:.3} ± {:.3}, mean length {:.1}, success {:.3}{}",
         args.load.display(),
         label,
@@ -85,8 +91,13 @@ pub(crate) fn run_eval(args: EvalArgs) -> Result<()> {
             .map(|p| format!(", penalties/episode {p:.2}"))
             .unwrap_or_default()
     );
+    // The result is what eval is for: on stdout (`eval --load X > f`), unless --json puts
+    // the JSON there, when the line goes to stderr.
     if args.json {
+        say!("{line}");
         out!("{}", serde_json::to_string(&result)?)?;
+    } else {
+        out!("{line}")?;
     }
     Ok(())
 }

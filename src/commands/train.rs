@@ -42,12 +42,25 @@ pub(crate) fn run_train(args: TrainArgs) -> Result<()> {
 }
 
 pub(crate) fn run_resume(args: &TrainArgs, dir: &std::path::Path) -> Result<()> {
+    if rltui::sweep::is_sweep_dir(dir) {
+        anyhow::bail!(
+            "{} is a sweep folder; finish it with `rltui sweep --resume {}`",
+            dir.display(),
+            dir.display()
+        );
+    }
     use rltui::train::{Budget, checkpoint::Checkpoint};
     // The folder's owner first: a checkpoint read before another resume took it would be
     // out of date by the time this one wrote.
     let lock = rltui::io::FolderLock::existing(dir)?;
     let ckp = Checkpoint::load(dir)?;
     let done = ckp.episodes;
+    // A run whose budget is spent but whose summary is missing, damaged or cut short (stopped
+    // in its final test) resumes into that test, and trains nothing.
+    let finished = std::fs::read_to_string(dir.join("summary.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<rltui::train::Summary>(&t).ok())
+        .is_some_and(|s| !s.cut_short());
     let budget = match (args.episodes, ckp.budget) {
         _ if args.steps.is_some() => {
             let n = args.steps.unwrap_or(0);
@@ -65,13 +78,14 @@ pub(crate) fn run_resume(args: &TrainArgs, dir: &std::path::Path) -> Result<()> 
             dir.display()
         ),
         (Some(n), _) => Some(Budget::Episodes(n)),
-        (None, Budget::Episodes(n)) if done >= n => anyhow::bail!(
+        (None, Budget::Episodes(n)) if done >= n && finished => anyhow::bail!(
             "{} finished its budget of {n} episodes; give --episodes above {done} to train on",
             dir.display()
         ),
-        (None, Budget::Steps(n)) if ckp.steps >= n => anyhow::bail!(
-            "{} finished its budget of {n} steps; give --episodes above {done} to train on",
-            dir.display()
+        (None, Budget::Steps(n)) if ckp.steps >= n && finished => anyhow::bail!(
+            "{} finished its budget of {n} steps; give --steps above {} to train on",
+            dir.display(),
+            ckp.steps
         ),
         (None, _) => None,
     };
@@ -132,13 +146,34 @@ pub(crate) fn load_run(
             config::load(Source::Preset(name), &overrides)?,
             format!("preset {name}"),
         )),
-        (None, Some(path)) => Some((
-            config::load(Source::File(path), &overrides)?,
-            format!("config {}", path.display()),
-        )),
+        (None, Some(path)) => {
+            let mut config = config::load(Source::File(path), &overrides)?;
+            // A run folder's own config.toml names that folder: run again from it, the run
+            // goes to a new folder (unless --out says where), not over the one it came from.
+            if overrides.out.is_none() && names_its_own_folder(&config, path) {
+                config.output.dir = None;
+            }
+            Some((config, format!("config {}", path.display())))
+        }
         (None, None) if !run.sets.is_empty() => {
             anyhow::bail!("--set needs a run to change: add --preset NAME or --config FILE")
         }
         _ => None,
     })
+}
+
+/// Whether `config`'s `output.dir` is the folder its file `path` sits in: a run folder's saved
+/// config.toml.
+fn names_its_own_folder(config: &config::RunConfig, path: &std::path::Path) -> bool {
+    let Some(dir) = config.output.dir.as_deref() else {
+        return false;
+    };
+    let parent = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(std::path::Path::new("."));
+    match (std::fs::canonicalize(dir), std::fs::canonicalize(parent)) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    }
 }

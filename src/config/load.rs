@@ -58,6 +58,19 @@ pub fn apply_set(doc: &mut toml::Table, assignment: &str) -> Result<(), ConfigEr
             assignment.escape_debug()
         ));
     }
+    // Digits past what TOML's integers hold would be taken as a string, and refused as one.
+    let digits = raw.trim().trim_start_matches(['-', '+']);
+    if !digits.is_empty()
+        && digits.bytes().all(|b| b.is_ascii_digit())
+        && raw.trim().parse::<i64>().is_err()
+    {
+        return err(format!(
+            "`{key}` is {}, beyond the largest whole number a config holds ({}); give a \
+             smaller number",
+            raw.trim(),
+            i64::MAX
+        ));
+    }
     let parts: Vec<&str> = key.split('.').collect();
     if parts.iter().any(|p| p.is_empty()) {
         return err(format!(
@@ -94,6 +107,41 @@ pub struct Overrides {
 }
 
 /// Loads a preset or a file, applies overrides, checks everything, and resolves defaults.
+/// The most a config file may hold: the largest preset is a few kilobytes, and a file past
+/// this (`/dev/zero`, a log given by mistake) is not read into memory.
+pub const MAX_CONFIG_BYTES: u64 = 1 << 20;
+
+/// A config file's text: a regular file (not a FIFO that would block, nor a device) of at most
+/// [`MAX_CONFIG_BYTES`], refused in one line otherwise.
+fn read_config_file(path: &std::path::Path) -> Result<String, ConfigError> {
+    use std::io::Read;
+    let cannot = |e: String| {
+        ConfigError::Source(format!(
+            "cannot read config file {}: {e}; check the path",
+            path.display()
+        ))
+    };
+    let meta = std::fs::metadata(path).map_err(|e| cannot(e.to_string()))?;
+    if !meta.is_file() {
+        return Err(ConfigError::Source(format!(
+            "config file {} is not a regular file (a folder, a device or a pipe); give a .toml file",
+            path.display()
+        )));
+    }
+    let mut text = String::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(MAX_CONFIG_BYTES + 1).read_to_string(&mut text))
+        .map_err(|e| cannot(e.to_string()))?;
+    if text.len() as u64 > MAX_CONFIG_BYTES {
+        return Err(ConfigError::Source(format!(
+            "config file {} is over {} KiB, larger than any config; give the run's .toml file",
+            path.display(),
+            MAX_CONFIG_BYTES >> 10
+        )));
+    }
+    Ok(text)
+}
+
 pub fn load(source: Source, overrides: &Overrides) -> Result<RunConfig, ConfigError> {
     let (mut doc, preset) = match source {
         Source::Preset(name) => {
@@ -118,12 +166,7 @@ pub fn load(source: Source, overrides: &Overrides) -> Result<RunConfig, ConfigEr
             )
         }
         Source::File(path) => {
-            let text = std::fs::read_to_string(path).map_err(|e| {
-                ConfigError::Source(format!(
-                    "cannot read config file {}: {e}; check the path",
-                    path.display()
-                ))
-            })?;
+            let text = read_config_file(path)?;
             (parse_toml(&text, &path.display().to_string())?, None)
         }
         Source::Text { text, origin } => (parse_toml(text, origin)?, None),

@@ -140,8 +140,17 @@ pub(super) fn unknown_key(path: &str) -> ConfigError {
         .filter(|k| k.rsplit_once('.').map_or("", |(p, _)| p) == parent)
         .collect();
     let all: Vec<&str> = keys.iter().map(String::as_str).collect();
-    let hint = closest(path, &siblings)
-        .or_else(|| closest(path, &all))
+    // A key given without its section (`alpha` for `agent.alpha`) is named whole first.
+    let suffix = format!(".{path}");
+    let sectioned: Vec<&str> = all
+        .iter()
+        .copied()
+        .filter(|k| k.ends_with(&suffix))
+        .collect();
+    let hint = (!sectioned.is_empty())
+        .then(|| sectioned.join("` or `"))
+        .or_else(|| closest(path, &siblings).map(str::to_string))
+        .or_else(|| closest(path, &all).map(str::to_string))
         .map(|c| format!(" (did you mean `{c}`?)"))
         .unwrap_or_else(|| {
             if siblings.is_empty() {
@@ -179,6 +188,15 @@ pub(super) fn check_leaf(path: &str, ty: Ty, v: &mut Value) -> Result<(), Config
     match ty {
         Ty::Float => match v {
             Value::Integer(i) => *v = Value::Float(*i as f64),
+            // A subnormal number (1e-320) passes `> 0` yet loses its digits in any sum: no
+            // rate or threshold means it.
+            Value::Float(f) if *f != 0.0 && f.abs() < f64::MIN_POSITIVE => {
+                return err(format!(
+                    "`{path}` is {f:e}, too small to compute with (below {:e}); give 0 or a \
+                     number such as 1e-12",
+                    f64::MIN_POSITIVE
+                ));
+            }
             Value::Float(_) => {}
             other => return wrong("a number", other),
         },

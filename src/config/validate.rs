@@ -9,14 +9,21 @@ pub(crate) fn check_schedule_range(
     range: &str,
 ) -> Result<(), ConfigError> {
     for (field, v) in spec.extremes() {
-        if !ok(v) {
+        // A subnormal value (1e-320) passes `> 0` but is no rate: refused with the range.
+        if !ok(v) || (v != 0.0 && v.abs() < f64::MIN_POSITIVE) {
             let at = if matches!(spec, ScheduleSpec::Constant { .. }) {
                 key.to_string()
             } else {
                 format!("{key}.{field}")
             };
+            // Tiny and huge values in exponent form, not three hundred digits.
+            let shown = if v != 0.0 && !(1e-4..1e9).contains(&v.abs()) {
+                format!("{v:e}")
+            } else {
+                v.to_string()
+            };
             return err(format!(
-                "`{at}` is {v}, outside {range}; choose a value in {range}"
+                "`{at}` is {shown}, outside {range}; choose a value in {range}"
             ));
         }
     }

@@ -67,6 +67,22 @@ pub fn decode(s: usize) -> (usize, usize, bool) {
     (s / (2 * DEALER), (s / 2) % DEALER, s % 2 == 1)
 }
 
+/// Whether the optimal policy of Sutton and Barto's Figure 5.2 (found by Monte Carlo ES)
+/// sticks at `sum` (12-21) against the dealer's `dealer` card (1 = ace, ..., 10): with a usable
+/// ace it sticks from 19, and at 18 against 2 to 8; without one it sticks from 17, from 13
+/// against 2 and 3, and from 12 against 4 to 6. The screen and the preset's test hold a learned
+/// policy against it.
+pub fn figure_5_2_sticks(sum: usize, dealer: usize, usable_ace: bool) -> bool {
+    if usable_ace {
+        return sum >= 19 || (sum == 18 && (2..=8).contains(&dealer));
+    }
+    match dealer {
+        2 | 3 => sum >= 13,
+        4..=6 => sum >= 12,
+        _ => sum >= 17,
+    }
+}
+
 fn usable_ace(hand: &[u8]) -> bool {
     let sum: u32 = hand.iter().map(|&c| u32::from(c)).sum();
     hand.contains(&1) && sum + 10 <= 21

@@ -173,6 +173,7 @@ mod spec;
 mod tabular;
 mod view;
 
+pub use blackjack::figure_5_2_sticks;
 pub use error::EnvError;
 pub use frozen_lake::{MAP_4X4, MAP_8X8};
 pub use gym_env::GymEnv;

@@ -80,6 +80,12 @@ pub fn make(
         write_atomic(&csv, curves_csv(&figs).as_bytes())?;
         table(spec, &manifest, &runs_dir, &rows)?
     };
+    // Quick results beside the report's are a test's budget, not a reproduction: said first.
+    let table = if opts.quick {
+        quick_note(&table)
+    } else {
+        table
+    };
     write_atomic(&md, table.as_bytes())?;
     Ok(Made {
         png,
@@ -108,6 +114,15 @@ fn run(
     let total = manifest.runs().len();
     if runs_dir.join(MANIFEST).exists() {
         let held = Manifest::read(runs_dir)?;
+        if held.sweep.name != manifest.sweep.name {
+            bail!(
+                "{} holds the runs of `{}`, not of this figure (`{}`); give another --out \
+                 folder or remove that one",
+                runs_dir.display(),
+                held.sweep.name,
+                manifest.sweep.name
+            );
+        }
         if held != *manifest {
             bail!(
                 "{} holds this figure's runs with other settings (another --seeds or --quick); \
@@ -241,6 +256,17 @@ fn curves_csv(figs: &[Figure]) -> String {
         }
     }
     out
+}
+
+/// The table with a line under its heading saying it was made with `--quick`.
+fn quick_note(table: &str) -> String {
+    const NOTE: &str = "**Quick settings (`--quick`)**: a test's small budget and one seed, \
+                        not the report's; these numbers are not comparable with the report's \
+                        column. Run without `--quick` to reproduce it.\n\n";
+    match table.split_once("\n\n") {
+        Some((head, rest)) => format!("{head}\n\n{NOTE}{rest}"),
+        None => format!("{NOTE}{table}"),
+    }
 }
 
 fn csv_field(text: &str) -> String {

@@ -38,6 +38,14 @@ impl Spread {
 
     /// `mean ± std` with the decimals the size of the numbers wants.
     pub fn show(&self) -> String {
+        // Counts (episodes trained) as the whole numbers they are: `300`, not `300.0`.
+        if self.mean.fract() == 0.0 && self.std == 0.0 {
+            return if self.n > 1 {
+                format!("{:.0} ± 0", self.mean)
+            } else {
+                format!("{:.0}", self.mean)
+            };
+        }
         let d = decimals(self.mean.abs().max(self.std));
         if self.n > 1 {
             format!("{:.d$} ± {:.d$}", self.mean, self.std)

@@ -55,7 +55,18 @@ impl FolderLock {
                 // Never through a link: the lock is the folder's own file.
                 .custom_flags(libc::O_NOFOLLOW)
                 .open(&path)
-                .with_context(|| format!("cannot create {}", path.display()))?;
+                .map_err(|e| {
+                    if e.raw_os_error() == Some(libc::ELOOP) {
+                        anyhow::anyhow!(
+                            "{} is a symbolic link, and a folder's lock must be its own file; \
+                             remove the link (rm {}) and run again",
+                            path.display(),
+                            path.display()
+                        )
+                    } else {
+                        anyhow::anyhow!("cannot create {}: {e}", path.display())
+                    }
+                })?;
             match file.try_lock() {
                 Ok(()) => {}
                 Err(fs::TryLockError::WouldBlock) => {
@@ -103,13 +114,16 @@ impl FolderLock {
         )
     }
 
-    /// Takes a folder that must exist already (one to resume); a missing one is not made.
+    /// Takes a run folder that must exist already (one to resume); a missing one is not made.
     pub fn existing(dir: &Path) -> Result<FolderLock> {
+        Self::existing_as(dir, "the run folder to resume (it holds checkpoint.json)")
+    }
+
+    /// [`Self::existing`] for a folder of another kind: `what` says which to give
+    /// ("the sweep folder to finish (it holds sweep.toml)").
+    pub fn existing_as(dir: &Path, what: &str) -> Result<FolderLock> {
         if !dir.is_dir() {
-            bail!(
-                "{} is not a folder; give the run folder to resume (it holds checkpoint.json)",
-                dir.display()
-            );
+            bail!("{} is not a folder; give {what}", dir.display());
         }
         Self::take(dir)
     }

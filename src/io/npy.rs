@@ -59,6 +59,11 @@ pub fn from_bytes(bytes: &[u8]) -> Result<(Vec<usize>, Vec<f64>)> {
         let at = header
             .find(&key)
             .ok_or_else(|| anyhow::anyhow!(".npy header has no '{name}'"))?;
+        // numpy takes the last of a key given twice, a first-match reader the first: such a
+        // header means two things, and is refused.
+        if header.matches(&key).nth(1).is_some() {
+            bail!(".npy header gives '{name}' twice");
+        }
         Ok(header[at + key.len()..].trim_start())
     };
     let descr = field("descr")?;
@@ -81,10 +86,13 @@ pub fn from_bytes(bytes: &[u8]) -> Result<(Vec<usize>, Vec<f64>)> {
     let close = shape_text
         .find(')')
         .ok_or_else(|| anyhow::anyhow!(".npy shape is malformed"))?;
-    let shape = shape_text[..close]
-        .split(',')
-        .map(str::trim)
-        .filter(|s| !s.is_empty())
+    // A Python tuple: `(500, 6)`, `(4,)`, `()`; one trailing comma at most.
+    let mut dims: Vec<&str> = shape_text[..close].split(',').map(str::trim).collect();
+    if dims.last() == Some(&"") {
+        dims.pop();
+    }
+    let shape = dims
+        .iter()
         .map(|s| s.parse::<usize>())
         .collect::<Result<Vec<usize>, _>>()
         .map_err(|_| anyhow::anyhow!(".npy shape is malformed"))?;
@@ -114,6 +122,40 @@ pub fn from_bytes(bytes: &[u8]) -> Result<(Vec<usize>, Vec<f64>)> {
             .collect()
     };
     Ok((shape, values))
+}
+
+#[cfg(test)]
+mod header_tests {
+    fn with_header(h: &str) -> Vec<u8> {
+        let mut header = h.to_string();
+        while !(10 + header.len() + 1).is_multiple_of(64) {
+            header.push(' ');
+        }
+        header.push('\n');
+        let mut b = b"\x93NUMPY\x01\x00".to_vec();
+        b.extend_from_slice(&(header.len() as u16).to_le_bytes());
+        b.extend_from_slice(header.as_bytes());
+        b.extend_from_slice(&[0u8; 8 * 4]);
+        b
+    }
+
+    #[test]
+    fn a_key_given_twice_and_a_shape_with_empty_dimensions_are_refused() {
+        let ok = "{'descr': '<f8', 'fortran_order': False, 'shape': (4,), }";
+        assert!(super::from_bytes(&with_header(ok)).is_ok());
+        let ok = "{'descr': '<f8', 'fortran_order': False, 'shape': (2, 2), }";
+        assert!(super::from_bytes(&with_header(ok)).is_ok());
+        let twice = "{'descr': '<i8', 'descr': '<f8', 'fortran_order': False, 'shape': (4,), }";
+        let e = super::from_bytes(&with_header(twice))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("twice"), "{e}");
+        for shape in ["(4, 1,,)", "(,4)", "(4,,)", "(2, , 2)"] {
+            let h = format!("{{'descr': '<f8', 'fortran_order': False, 'shape': {shape}, }}");
+            let e = super::from_bytes(&with_header(&h)).unwrap_err().to_string();
+            assert!(e.contains("malformed"), "{shape}: {e}");
+        }
+    }
 }
 
 #[cfg(test)]

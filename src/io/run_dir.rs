@@ -233,9 +233,6 @@ impl RunDir {
     }
 
     pub fn metrics_row(&mut self, r: &MetricsRow) -> Result<()> {
-        if let Some(tb) = &mut self.tb {
-            tb.row(r)?;
-        }
         let mut line = std::mem::take(&mut self.line);
         line.clear();
         let mut ints = itoa::Buffer::new();
@@ -280,12 +277,25 @@ impl RunDir {
             self.cells.push(&mut line, 12, v);
         }
         line.push('\n');
-        let result = self
-            .metrics
-            .write_all(line.as_bytes())
-            .context("cannot write metrics.csv");
+        let result = self.write_metrics_line(&line, r);
         self.line = line;
         result
+    }
+
+    /// Writes a row's line and hands it to the event file. The two reach the disk together:
+    /// where the line would fill metrics.csv's buffer (which would then write itself), both
+    /// are flushed first, so a run stopped at any moment (a kill, a full disk) leaves
+    /// metrics.csv and the event file ending at the same row.
+    fn write_metrics_line(&mut self, line: &str, r: &MetricsRow) -> Result<()> {
+        if self.metrics.buffer().len() + line.len() > self.metrics.capacity() {
+            self.flush()?;
+        }
+        if let Some(tb) = &mut self.tb {
+            tb.row(r)?;
+        }
+        self.metrics
+            .write_all(line.as_bytes())
+            .context("cannot write metrics.csv")
     }
 
     #[allow(clippy::too_many_arguments)]

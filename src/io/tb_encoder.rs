@@ -14,6 +14,10 @@ use super::tfrecord::{frame_in_place, push_record};
 
 /// Bytes of records held before they are written to the file.
 const OUT_BUFFER: usize = 1 << 16;
+/// What the buffer may grow to before it writes itself: far past what the rows between two of
+/// the run's flushes take (metrics.csv's 256 KiB buffer is flushed before it fills), so the
+/// event file reaches the disk when metrics.csv does, and a stopped run's two agree.
+const SPILL_AT: usize = 32 << 20;
 
 /// The folder of the event files inside a run folder.
 pub const TB_DIR: &str = "tb";
@@ -76,7 +80,7 @@ pub struct Encoder {
     path: PathBuf,
     file: File,
     /// Records not written to the file yet: rows are framed straight into it, and it goes
-    /// to the file when it fills or at a flush (as `BufWriter` would, one copy fewer).
+    /// to the file at the run's flushes (or past [`SPILL_AT`], which they keep it under).
     out: Vec<u8>,
     /// Bytes of whole records in the file.
     whole: u64,
@@ -194,7 +198,7 @@ impl Encoder {
 
     /// Writes the buffer to the file once it is full.
     fn spill(&mut self) -> Result<()> {
-        if self.out.len() >= OUT_BUFFER {
+        if self.out.len() >= SPILL_AT {
             self.write_out()?;
         }
         Ok(())

@@ -94,8 +94,28 @@ pub struct Skipped {
     pub bad_checksums: usize,
     /// Bytes at the end that are not a whole record yet (a file still being written, or cut).
     pub torn_tail: usize,
-    /// Where a length failed its checksum: nothing after it can be framed, so reading stops.
+    /// Where a length failed its checksum, or said more than [`MAX_RECORD`]: nothing after
+    /// it can be framed, so reading stops.
     pub unframed_at: Option<usize>,
+    /// The length a record at `unframed_at` claimed, where it was longer than any real one.
+    pub oversized: Option<u64>,
+}
+
+/// The longest record a reader takes: TensorBoard's largest events (images, histograms) are a
+/// few megabytes; a length past this is damage (or a forged file), not a record to wait for,
+/// and waiting for it would hold memory the size of the claim.
+pub const MAX_RECORD: u64 = 32 << 20;
+
+/// The bytes a whole record whose 12-byte head starts `head` takes, where the head is whole,
+/// its length's checksum holds and the length is one a reader takes.
+pub fn record_size(head: &[u8]) -> Option<u64> {
+    let len_bytes = head.get(..8)?;
+    let len_crc = u32::from_le_bytes(head.get(8..12)?.try_into().ok()?);
+    if masked_crc(len_bytes) != len_crc {
+        return None;
+    }
+    let len = u64::from_le_bytes(len_bytes.try_into().ok()?);
+    (len <= MAX_RECORD).then_some(len + 16)
 }
 
 /// The whole records of `bytes` from `start`, and where the next read should begin (the
@@ -117,6 +137,11 @@ pub fn read_records(bytes: &[u8], start: usize) -> (Vec<&[u8]>, usize, Skipped) 
             break;
         }
         let len = u64::from_le_bytes(len_bytes.try_into().expect("8 bytes"));
+        if len > MAX_RECORD {
+            skipped.unframed_at = Some(at);
+            skipped.oversized = Some(len);
+            break;
+        }
         let Some(total) = usize::try_from(len).ok().and_then(|l| l.checked_add(16)) else {
             skipped.unframed_at = Some(at);
             break;

@@ -113,21 +113,33 @@ where
     DB::ErrorType: 'static,
 {
     root.fill(&WHITE).map_err(err)?;
+    // Panels one under the other share their x axis: each spans every panel's episodes, so
+    // the same x sits at the same place and the labels agree.
+    let every: Vec<&Curve> = figs
+        .iter()
+        .flat_map(|f| f.curves.iter().chain(f.raw.iter()))
+        .collect();
+    let (x0, x1, _, _) = range(&every);
     for (area, fig) in root.split_evenly((figs.len().max(1), 1)).iter().zip(figs) {
-        draw(area, fig, lines)?;
+        draw(area, fig, lines, (x0, x1))?;
     }
     root.present().map_err(err)?;
     Ok(())
 }
 
-/// Draws the figure filling `root`.
-fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure, lines: Lines) -> Result<()>
+/// Draws the figure filling `root`, its x axis over `x0..x1`.
+fn draw<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    fig: &Figure,
+    lines: Lines,
+    (x0, x1): (f64, f64),
+) -> Result<()>
 where
     DB::ErrorType: 'static,
 {
     let mut all: Vec<&Curve> = fig.curves.iter().collect();
     all.extend(fig.raw.iter());
-    let (x0, x1, y0, y1) = range(&all);
+    let (_, _, y0, y1) = range(&all);
     // Enough decimals that neighbouring ticks differ: two for spans down to about 1, more
     // for a success rate that moves in the third decimal.
     let span = y1 - y0;

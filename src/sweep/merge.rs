@@ -118,7 +118,9 @@ pub fn merge(dirs: &[&Path], out: &Path) -> Result<super::Finished> {
         super::Held::Other => prepare(&manifest, out)?,
         // This merge, run again (a requeued merge job, or one stopped mid-copy): done again over
         // the same files, which gives the same folder.
-        super::Held::Unfinished | super::Held::Finished => crate::io::FolderLock::existing(out)?,
+        super::Held::Unfinished | super::Held::Finished => {
+            crate::io::FolderLock::existing_as(out, "the merged sweep's folder")?
+        }
     };
     for d in dirs {
         let runs = d.join("runs");

@@ -184,7 +184,7 @@ pub fn run_sweep(
 /// Takes up a sweep folder to finish it: its manifest, and its lock (a second process is
 /// refused). A sweep that finished already is refused.
 pub fn reopen(dir: &Path) -> Result<(Manifest, FolderLock)> {
-    let lock = FolderLock::existing(dir)?;
+    let lock = FolderLock::existing_as(dir, "the sweep folder to finish (it holds sweep.toml)")?;
     let manifest = Manifest::read(dir)?;
     if dir.join(RUNS_CSV).exists() {
         bail!(

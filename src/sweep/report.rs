@@ -26,7 +26,11 @@ impl Progress {
     }
 
     pub fn done(&self, row: &RunRow, n: usize) {
-        let label = self.spec.point_label(&row.values);
+        // Seeds alone vary nothing: the line names the seed only.
+        let label = match self.spec.point_label(&row.values) {
+            l if l.is_empty() => l,
+            l => format!("{l} "),
+        };
         let figure = row
             .eval_mean_return
             .map(|v| format!("eval {v:.2}"))
@@ -38,7 +42,7 @@ impl Progress {
             let filled = (n * w).checked_div(self.total).unwrap_or(w);
             let _ = write!(
                 out,
-                "\r\x1b[2K[{}{}] {n}/{} runs · {label} seed {}: {figure}",
+                "\r\x1b[2K[{}{}] {n}/{} runs · {label}seed {}: {figure}",
                 "#".repeat(filled),
                 ".".repeat(w - filled),
                 self.total,
@@ -50,7 +54,7 @@ impl Progress {
         } else {
             let _ = writeln!(
                 out,
-                "run {n}/{} · {label} seed {}: {figure}",
+                "run {n}/{} · {label}seed {}: {figure}",
                 self.total, row.seed
             );
         }
@@ -82,9 +86,14 @@ pub fn describe(f: &Finished) -> String {
         let v = figure(p, "v_start")
             .map(|(m, _)| format!("V(start) {m:.5}"))
             .unwrap_or_default();
+        let label = if p.label.is_empty() {
+            "one setting"
+        } else {
+            &p.label
+        };
         lines.push(format!(
-            "  {:<36} {} seeds  {eval}  {train}{v}",
-            p.label, p.seeds
+            "  {label:<36} {} seeds  {eval}  {train}{v}",
+            p.seeds
         ));
     }
     lines.join("\n")

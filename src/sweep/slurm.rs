@@ -46,13 +46,57 @@ pub struct Study<'a> {
     pub sweep_args: &'a [String],
 }
 
-/// The study as a bash script.
-pub fn script(s: &Study) -> String {
+/// The heredoc's delimiter: no line of the job script it holds can be it, since no word a
+/// user gave may hold a line break (see [`refuse_control`]).
+const END: &str = "RLTUI_SHARD_SCRIPT_END";
+
+/// A character no word of a study script may hold: a line break would end a comment or the
+/// heredoc early and run what follows; the other control characters have no business in a
+/// path either.
+fn is_control(c: char) -> bool {
+    c.is_control()
+}
+
+/// Refuses, in one line naming it and its fix, a word with a control character.
+fn refuse_control(what: &str, word: &str) -> anyhow::Result<()> {
+    if let Some(c) = word.chars().find(|&c| is_control(c)) {
+        anyhow::bail!(
+            "{what} {:?} holds the control character {:?}, which a Slurm script cannot carry \
+             safely; choose a name without line breaks or control characters",
+            word,
+            c
+        );
+    }
+    Ok(())
+}
+
+/// The study as a bash script, or a one-line refusal where a name, a path or an argument
+/// holds a control character (a line break in `--out` would otherwise run as a command).
+pub fn script(s: &Study) -> anyhow::Result<String> {
+    refuse_control("the sweep's name", s.name)?;
+    refuse_control("the rltui binary's path", &s.rltui.to_string_lossy())?;
+    refuse_control("the working folder", &s.workdir.to_string_lossy())?;
+    refuse_control("--out", &s.out.to_string_lossy())?;
+    for a in s.sweep_args {
+        refuse_control("the sweep argument", a)?;
+    }
+    let text = script_text(s);
+    debug_assert_eq!(
+        text.lines().filter(|l| *l == END).count(),
+        1,
+        "the heredoc's end is forged"
+    );
+    Ok(text)
+}
+
+fn script_text(s: &Study) -> String {
     let job = job_name(s.name);
     let rltui = quote_path(s.rltui);
     let workdir = quote_path(s.workdir);
     let out = quote_path(s.out);
-    let merged = format!("{}/all", s.out.display());
+    // The header's comment names them quoted, as the commands do.
+    let merged = quote(&format!("{}/all", s.out.display()));
+    let name = quote(s.name);
     let n = s.shards;
     let mut t = String::new();
     let _ = writeln!(t, "#!/bin/bash");
@@ -65,7 +109,6 @@ pub fn script(s: &Study) -> String {
          # A task stopped by SIGTERM (`scancel --signal=TERM JOB_TASK`, or its time limit's warning {GRACE_S} s\n\
          # ahead) closes its runs and puts itself back in the queue; run again, it goes on where it\n\
          # stopped. A preempted task is requeued by Slurm and goes on the same way. `scancel JOB` cancels.",
-        name = s.name,
         runs = s.runs,
         cpus = s.cpus,
     );
@@ -74,7 +117,7 @@ pub fn script(s: &Study) -> String {
     let _ = writeln!(t, "mkdir -p {out}");
     let _ = writeln!(
         t,
-        "shards=$(sbatch --parsable --chdir={workdir} --output={out}/slurm-%A_%a.out <<'SHARD'"
+        "shards=$(sbatch --parsable --chdir={workdir} --output={out}/slurm-%A_%a.out <<'{END}'"
     );
     let _ = writeln!(t, "#!/bin/bash");
     let _ = writeln!(t, "#SBATCH --job-name={job}");
@@ -100,7 +143,7 @@ pub fn script(s: &Study) -> String {
         "if [ \"$code\" = 143 ] && scontrol show job \"$SLURM_JOB_ID\" | grep -q 'JobState=RUNNING'; then\n    \
          scontrol requeue \"$SLURM_JOB_ID\"\nfi\nexit \"$code\""
     );
-    let _ = writeln!(t, "SHARD");
+    let _ = writeln!(t, "{END}");
     let _ = writeln!(t, ")");
     let wrap = format!("{rltui} sweep merge {out}/shard* --out {out}/all");
     let _ = writeln!(
@@ -166,7 +209,7 @@ mod tests {
     #[test]
     fn the_script_arrays_the_shards_and_chains_the_merge() {
         let args = vec!["--preset".to_string(), "maze_alpha".into()];
-        let s = script(&Study {
+        let s = script_text(&Study {
             name: "maze alpha",
             runs: 90,
             shards: 8,
@@ -177,6 +220,7 @@ mod tests {
             sweep_args: &args,
         });
         assert!(s.starts_with("#!/bin/bash\n"), "{s}");
+        assert!(s.contains("the sweep 'maze alpha', 90 runs"), "{s}");
         for line in [
             "#SBATCH --job-name=rltui-maze_alpha",
             "#SBATCH --array=1-8",
@@ -191,5 +235,48 @@ mod tests {
         ] {
             assert!(s.contains(line), "no {line:?} in\n{s}");
         }
+    }
+}
+
+#[cfg(test)]
+mod hostile {
+    use super::*;
+
+    #[test]
+    fn a_line_break_anywhere_is_refused() {
+        let args = vec!["--preset".to_string(), "maze_alpha".into()];
+        let study = |name, out: &'static str, args: &'static [String]| {
+            script(&Study {
+                name,
+                runs: 2,
+                shards: 2,
+                cpus: 1,
+                rltui: Path::new("/bin/rltui"),
+                workdir: Path::new("/w"),
+                out: Path::new(out),
+                sweep_args: args,
+            })
+        };
+        let plain: &'static [String] = Box::leak(args.into_boxed_slice());
+        assert!(study("maze_alpha", "nl/x", plain).is_ok());
+        for out in [
+            "nl/x\ntouch PWNED\n#",
+            "a\nSHARD\ntouch PWNED",
+            "a\rb",
+            "a\u{1b}[2J",
+        ] {
+            let e = study("maze_alpha", out, plain).unwrap_err().to_string();
+            assert!(
+                e.contains("--out") && e.contains("control character"),
+                "{e}"
+            );
+        }
+        let e = study("cfg x\n$(touch PWNED)", "o", plain)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("sweep's name"), "{e}");
+        let bad: &'static [String] =
+            Box::leak(vec!["--set".to_string(), "a=\nb".into()].into_boxed_slice());
+        assert!(study("n", "o", bad).is_err());
     }
 }

@@ -238,9 +238,11 @@ impl SweepSpec {
         if self.seeds == 0 {
             bail!("--seeds is 0; run at least one seed");
         }
-        if self.axes.is_empty() {
+        // Seeds alone are a study: one setting over several seeds.
+        if self.axes.is_empty() && self.seeds < 2 {
             bail!(
-                "nothing to vary: add --vary KEY=V1,V2,... (for example --vary agent.alpha=0.1,0.5)"
+                "nothing to vary: add --vary KEY=V1,V2,... (for example --vary agent.alpha=0.1,0.5) \
+                 or --seeds N (one setting over N seeds)"
             );
         }
         self.check_runs()

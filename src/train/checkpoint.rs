@@ -227,6 +227,14 @@ impl Checkpoint {
     /// Counters that must agree: every episode takes at least one step, and the windows and
     /// the row being filled hold no more episodes than were trained.
     fn counters_fit(&self) -> Result<()> {
+        // No run reaches a count past i64::MAX (what --episodes and --steps are held to): one
+        // there is an edit, and would wrap a few steps later.
+        let most = i64::MAX as u64;
+        for (name, n) in [("steps", self.steps), ("episodes", self.episodes)] {
+            if n > most {
+                bail!("its `{name}` is {n}, more than a run can reach (at most {most})");
+            }
+        }
         let in_progress = self.episode.as_ref().map_or(0, |e| e.len);
         if self.steps < self.episodes || self.steps < in_progress {
             bail!(

@@ -32,6 +32,20 @@ pub struct EvalResult {
     /// counts those it finished.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub stopped: bool,
+    /// With `stopped`: the episodes the test was to run, so a stopped test says how far it got
+    /// ("test stopped after 1 of 200 episodes") instead of passing for a result.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub planned: Option<u64>,
+}
+
+impl EvalResult {
+    /// "test stopped after 1 of 200 episodes": what a stopped test is, in place of its numbers.
+    pub fn stopped_text(&self) -> Option<String> {
+        self.stopped.then(|| match self.planned {
+            Some(p) => format!("test stopped after {} of {} episodes", self.episodes, p),
+            None => format!("test stopped after {} episodes", self.episodes),
+        })
+    }
 }
 
 /// How the evaluated policy acts.
@@ -136,6 +150,7 @@ pub fn evaluate_with<E: Env + ?Sized>(
     EvalResult {
         episodes: done,
         stopped,
+        planned: stopped.then_some(episodes),
         steps: len_sum,
         mean_return: sum / n,
         std_return: (m2 / n).sqrt(),

@@ -10,12 +10,37 @@ use crate::param::Param;
 /// learning rate, the discount, epsilon where the agent explores by it, and the agent's own
 /// live parameters as its spec lists them.
 pub fn panel_params(config: &RunConfig) -> Vec<ParamSlot> {
+    use crate::agent::Family;
     let spec = config.agent.kind.spec();
-    let slot = |param, label, note: String| ParamSlot { param, label, note };
-    let mut slots = vec![
-        slot(Param::Alpha, spec.rate_label, config.agent.alpha.describe()),
-        slot(Param::Gamma, "gamma", String::new()),
-    ];
+    let slot = |param, label, note: String| ParamSlot {
+        param,
+        label,
+        note,
+        fixed: false,
+    };
+    if let Family::Planner(_) = spec.family {
+        // A planner solves the model once: no rate, no exploration; its discount is what
+        // it solved with, shown and not steerable.
+        return vec![ParamSlot {
+            fixed: true,
+            ..slot(
+                Param::Gamma,
+                "gamma",
+                format!("solved with, theta {}", config.agent.theta),
+            )
+        }];
+    }
+    // Monte Carlo control averaging each return in (1/n) takes no step size.
+    let averages = config.value_at("mc.sample_average").as_deref() == Some("true");
+    let mut slots = Vec::new();
+    if !averages {
+        slots.push(slot(
+            Param::Alpha,
+            spec.rate_label,
+            config.agent.alpha.describe(),
+        ));
+    }
+    slots.push(slot(Param::Gamma, "gamma", String::new()));
     if spec.explores {
         slots.push(slot(
             Param::Epsilon,
@@ -38,4 +63,11 @@ pub fn panel_params(config: &RunConfig) -> Vec<ParamSlot> {
 /// The heatmap's name for what it draws, and what its value mode shows.
 pub fn heat_labels(kind: AgentKind) -> (&'static str, &'static str) {
     kind.spec().heat
+}
+
+/// What a learned table starts at, for the heatmap's unvisited cells: a tabular learner's
+/// `agent.q_init`; nothing for a planner or a model.
+pub fn q_start(config: &RunConfig) -> Option<f64> {
+    let kind = config.agent.kind;
+    (!kind.is_model() && !kind.is_planning()).then_some(config.agent.q_init)
 }

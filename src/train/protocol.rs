@@ -21,6 +21,8 @@ pub struct ParamSlot {
     pub label: &'static str,
     /// The schedule or the unit, in grey beside the value.
     pub note: String,
+    /// Shown but not steerable: a planner's discount, which it solved the model with once.
+    pub fixed: bool,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -94,6 +96,10 @@ pub struct RunInfo {
     /// its value mode shows ("max Q", or a policy's "top probability").
     pub heat_title: &'static str,
     pub heat_value: &'static str,
+    /// The value every entry of a learned table starts at: a row still holding it in every
+    /// action was never visited, and the heatmap draws it apart (None for planners and
+    /// models, whose every value is computed).
+    pub q_start: Option<f64>,
 }
 
 /// Training so far, sent a few dozen times a second at most.
@@ -107,6 +113,9 @@ pub struct Progress {
     pub alpha: f64,
     pub gamma: f64,
     pub mean_last100: Option<f64>,
+    /// The episodes `mean_last100` is the mean of: 100, or more for a run followed through
+    /// its folder whose rows are wider (a row of 1000 episodes' mean is all the folder says).
+    pub mean_over: u64,
     pub steps_per_s: f64,
     /// A model agent's mean update loss since the previous progress event.
     pub loss: Option<f64>,

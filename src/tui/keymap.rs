@@ -24,6 +24,7 @@ pub enum Action {
     NextB,
     SmoothLess,
     SmoothMore,
+    ToggleRange,
     Help,
     Quit,
 }
@@ -46,7 +47,11 @@ pub const KEYS: &[(&str, &str, Action)] = &[
     ),
     ("enter", "type a value for it", Action::Edit),
     ("s", "save the Q-table and a checkpoint", Action::Save),
-    ("e", "export the Q-table (npy, csv, json)", Action::Export),
+    (
+        "e",
+        "export the Q-table as it is now (npy, csv, json)",
+        Action::Export,
+    ),
     ("r", "replay a greedy episode now", Action::Replay),
     ("[ ]", "replay animation slower / faster", Action::Faster),
     (
@@ -59,6 +64,11 @@ pub const KEYS: &[(&str, &str, Action)] = &[
         ", .",
         "less / more smoothing of the curve",
         Action::SmoothMore,
+    ),
+    (
+        "f",
+        "return chart: the means' range / the full range",
+        Action::ToggleRange,
     ),
     ("?", "this help", Action::Help),
     (
@@ -108,6 +118,7 @@ pub fn action(key: KeyEvent) -> Option<Action> {
         KeyCode::Char('b') => Action::NextB,
         KeyCode::Char(',') => Action::SmoothLess,
         KeyCode::Char('.') => Action::SmoothMore,
+        KeyCode::Char('f') => Action::ToggleRange,
         KeyCode::Char('?') | KeyCode::Char('h') => Action::Help,
         KeyCode::Char('q') | KeyCode::Esc => Action::Quit,
         _ => return None,

@@ -51,12 +51,19 @@ fn output() -> io::Result<Out> {
     }
 }
 
-/// Whether there is a terminal to draw on; the one-line refusal if not.
+/// Whether there is a terminal to draw on; the one-line refusal if not, for a run (which
+/// `--headless` trains without the screen).
 pub fn check() -> Result<()> {
+    check_for("add --headless to train without the screen")
+}
+
+/// [`check`] with the way on that the command has without a screen (`rltui watch` has none:
+/// `rltui plot` draws the same runs to a file).
+pub fn check_for(way_on: &str) -> Result<()> {
     if output().is_err() {
         bail!(
             "there is no terminal to draw on (stdout is not one and there is no controlling \
-             terminal); add --headless to train without the screen"
+             terminal); {way_on}"
         );
     }
     Ok(())

@@ -23,10 +23,16 @@ pub fn draw(f: &mut Frame, app: &App) {
             "enlarge the terminal to at least {MIN_WIDTH}x{MIN_HEIGHT} (it is {}x{}); training goes on",
             area.width, area.height
         );
-        let y = area.height / 2;
+        // Wrapped over as many lines as it takes, in the middle: never cut.
+        let width = area.width.max(1) as usize;
+        let lines = msg.chars().count().div_ceil(width).max(1) as u16 + 1;
+        let lines = lines.min(area.height);
+        let y = area.height.saturating_sub(lines) / 2;
         f.render_widget(
-            Paragraph::new(msg).alignment(Alignment::Center),
-            Rect::new(area.x, area.y + y, area.width, 1.min(area.height)),
+            Paragraph::new(msg)
+                .alignment(Alignment::Center)
+                .wrap(ratatui::widgets::Wrap { trim: true }),
+            Rect::new(area.x, area.y + y, area.width, lines),
         );
         return;
     }

@@ -21,8 +21,11 @@ pub struct Damage {
     pub bad_checksums: u64,
     /// Whole records that were not an event (not protobuf).
     pub undecodable: u64,
-    /// Where the framing broke (a length whose checksum failed): nothing after it is read.
+    /// Where the framing broke (a length whose checksum failed, or one longer than any real
+    /// record): nothing after it is read.
     pub unframed_at: Option<u64>,
+    /// The length the record at `unframed_at` claimed, where it was longer than any real one.
+    pub oversized: Option<u64>,
 }
 
 impl Damage {
@@ -52,6 +55,7 @@ pub fn ingest(bytes: &[u8], tags: &mut Tags, damage: &mut Damage) -> Ingested {
     damage.bad_checksums += skipped.bad_checksums as u64;
     if let Some(at) = skipped.unframed_at {
         damage.unframed_at = Some(at as u64);
+        damage.oversized = skipped.oversized;
     }
     for r in records {
         let Some(event) = tf_event::decode(r) else {
@@ -62,7 +66,9 @@ pub fn ingest(bytes: &[u8], tags: &mut Tags, damage: &mut Damage) -> Ingested {
         for (tag, v) in event.values {
             if let Value::Scalar(x) = v {
                 out.scalars += 1;
-                tags.entry(tag).or_default().push(event.step as f64, x);
+                tags.entry(super::series::displayable(&tag))
+                    .or_default()
+                    .push(event.step as f64, x);
             }
         }
     }
@@ -84,6 +90,9 @@ pub struct EventFile {
     pub damage: Damage,
     /// Bytes past the last whole record: a record being written, or one cut for good.
     pub pending: u64,
+    /// The bytes the pending record takes whole, once its head is read: the file is not read
+    /// again until it holds them (a slowly written record is not read again every poll).
+    need: u64,
     pub modified: Option<SystemTime>,
     pub events: u64,
     /// The last read failed (the file went, or cannot be opened): why.
@@ -97,6 +106,7 @@ impl EventFile {
             offset: 0,
             damage: Damage::default(),
             pending: 0,
+            need: 0,
             modified: None,
             events: 0,
             error: None,
@@ -107,15 +117,19 @@ impl EventFile {
     /// is waiting. A file cut shorter than what was
     /// read (rewritten from the start) is read again from its start into fresh tags.
     pub fn poll(&mut self, tags: &mut Tags) -> Poll {
-        // A record longer than a piece is read in pieces twice as long each time; past
-        // broken framing nothing is read (but a rewritten file is noticed).
-        let (offset, pending) = (self.offset, self.pending);
+        // A record longer than a piece is read whole once the file holds it all (records
+        // are at most `MAX_RECORD`), never before; past broken framing nothing is read (but
+        // a rewritten file is noticed).
+        let (offset, need) = (self.offset, self.need);
         let unframed = self.damage.unframed_at.is_some();
         let want = |len: u64| {
-            let piece = (len - offset).min(READ_PIECE.max(pending.saturating_mul(2)));
+            let piece = (len - offset).min(READ_PIECE.max(need));
             if unframed { 0 } else { piece }
         };
-        let (modified, tail) = read_tail(&self.path, offset, pending, want);
+        // Nothing is read until the file has more than the bytes already judged: the pending
+        // record's whole length where its head was read.
+        let waits = self.pending.max(need.saturating_sub(1));
+        let (modified, tail) = read_tail(&self.path, offset, waits, want);
         self.modified = modified;
         let (bytes, len) = match tail {
             Tail::Unreadable(e) => {
@@ -138,6 +152,9 @@ impl EventFile {
         self.offset += got.consumed as u64;
         self.events += got.events;
         self.pending = bytes.len().saturating_sub(got.consumed) as u64;
+        self.need = crate::io::tfrecord::record_size(&bytes[got.consumed.min(bytes.len())..])
+            .filter(|_| self.pending > 0)
+            .unwrap_or(0);
         if self.offset + self.pending < len {
             Poll::More
         } else if got.events > 0 {

@@ -68,6 +68,31 @@ impl Follower {
         self.config.as_ref()
     }
 
+    /// The mean return of the latest episodes and how many it covers: the run's own last-100
+    /// mean once its summary says it; else the last 100 episodes read (windows weighted by their
+    /// episodes), or, where the last row alone is wider than 100 episodes, that row's mean
+    /// and width (what its 100 episodes were is not in the folder).
+    pub fn recent_mean(&self) -> Option<(f64, u64)> {
+        if let Some(m) = self
+            .summary
+            .as_ref()
+            .and_then(|s| s.train_mean_return_last100)
+        {
+            return Some((m, 100));
+        }
+        let last = self.rows.last()?;
+        let before = self
+            .rows
+            .len()
+            .checked_sub(2)
+            .map_or(0, |j| self.rows[j].episode);
+        let width = last.episode.saturating_sub(before).max(1);
+        if width > 100 {
+            return Some((last.ret, width));
+        }
+        self.mean_last100().map(|m| (m, 100))
+    }
+
     /// The mean return of the last 100 episodes read (windows weighted by their episodes).
     pub fn mean_last100(&self) -> Option<f64> {
         let (mut sum, mut n) = (0.0, 0u64);
@@ -128,9 +153,9 @@ impl Follower {
             if let Some(q) = self.read_table() {
                 out.push(Event::Snapshot(Arc::new(q)));
             }
+            self.summary = Some(summary.clone());
             out.push(Event::Progress(self.progress(RunState::Done)));
-            out.push(Event::Finished(Box::new(summary.clone())));
-            self.summary = Some(summary);
+            out.push(Event::Finished(Box::new(summary)));
             return Ok(out);
         }
         if !fresh.is_empty() {
@@ -193,7 +218,8 @@ impl Follower {
             epsilon: last.map_or(0.0, |r| r.epsilon),
             alpha: last.map_or(0.0, |r| r.alpha),
             gamma: config.map_or(0.0, |c| c.agent.gamma),
-            mean_last100: self.mean_last100(),
+            mean_last100: self.recent_mean().map(|m| m.0),
+            mean_over: self.recent_mean().map_or(100, |m| m.1),
             steps_per_s: if wall > 0.0 { steps as f64 / wall } else { 0.0 },
             loss: last.and_then(|r| r.loss),
             wall_s: wall,
@@ -247,6 +273,7 @@ fn run_info(config: &RunConfig, dir: &Path) -> Result<(RunInfo, Option<crate::en
         params: crate::train::panel::panel_params(config),
         heat_title,
         heat_value,
+        q_start: crate::train::panel::q_start(config),
     };
     Ok((info, Some(view)))
 }

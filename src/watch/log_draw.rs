@@ -9,6 +9,7 @@ use ratatui::style::{Color, Modifier, Style};
 use ratatui::symbols::Marker;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Axis, Chart, Dataset, GraphType, Paragraph, Row, Table};
+use unicode_width::{UnicodeWidthChar, UnicodeWidthStr};
 
 use super::log_run::{Freshness, LogRun, Source};
 use super::log_view::{LogWatch, freshness_text};
@@ -52,7 +53,7 @@ pub fn draw(f: &mut Frame, w: &LogWatch) {
     );
     f.render_widget(
         Paragraph::new(Line::styled(
-            format!(" {}", footer(w, now, &hints)),
+            format!(" {}", footer(w, now, &hints, foot.width as usize)),
             Style::default().fg(Color::Gray),
         )),
         foot,
@@ -60,37 +61,71 @@ pub fn draw(f: &mut Frame, w: &LogWatch) {
     w.drawn();
 }
 
-/// The status line: what reading skipped or is still doing, then the keys.
-fn footer(w: &LogWatch, now: SystemTime, hints: &str) -> String {
-    let mut parts = Vec::new();
+/// The status line in `width` columns: what reading skipped or is still doing, then the keys,
+/// which give way first (whole parts are left out; none is cut).
+fn footer(w: &LogWatch, now: SystemTime, hints: &str, width: usize) -> String {
+    let mut parts: Vec<(u8, String)> = Vec::new();
     if w.runs.is_empty() {
         let dirs: Vec<String> = w.roots.iter().map(|r| r.display().to_string()).collect();
-        parts.push(format!(
-            "waiting for runs in {} (TensorBoard event files, monitor.csv, rltui runs)",
-            dirs.join(", ")
+        parts.push((
+            9,
+            format!(
+                "waiting for runs in {} (TensorBoard event files, monitor.csv, rltui runs)",
+                dirs.join(", ")
+            ),
         ));
     }
     if w.reading > 0 {
-        parts.push(format!("reading {} of {} runs…", w.reading, w.runs.len()));
+        parts.push((
+            8,
+            format!("reading {} of {} runs…", w.reading, w.runs.len()),
+        ));
     }
     if w.truncated {
-        parts.push(format!(
-            "stopped looking after {} files: give a narrower folder",
-            crate::fmt::count(super::discover::MAX_ENTRIES as u64)
+        parts.push((
+            8,
+            format!(
+                "stopped looking after {} files: give a narrower folder",
+                crate::fmt::count(super::discover::MAX_ENTRIES as u64)
+            ),
         ));
     }
     let run = w.shown().or(Some(w.selected)).and_then(|i| w.runs.get(i));
     if let Some(run) = run {
         let stale = matches!(w.freshness(run, now), Freshness::Stale(_));
         if let Some(s) = run.skipped(stale) {
-            parts.push(format!("{}: {s}", run.name));
+            // One run on screen: its name is in the title already.
+            let text = if w.shown().is_some() {
+                s
+            } else {
+                format!("{}: {s}", run.name)
+            };
+            parts.push((9, text));
         }
     }
     if !w.status.is_empty() {
-        parts.push(w.status.clone());
+        parts.push((7, w.status.clone()));
     }
-    parts.push(hints.to_string());
-    parts.join(" · ")
+    parts.push((3, hints.to_string()));
+    let room = width.saturating_sub(2);
+    let shown = crate::tui::widgets::fit(&parts, " · ", room);
+    if !shown.is_empty() {
+        return shown;
+    }
+    // Not even the first part fits: it is cut between words, and says so with an ellipsis.
+    let first = parts
+        .iter()
+        .max_by_key(|p| p.0)
+        .map_or("", |p| p.1.as_str());
+    let mut cut = String::new();
+    for word in first.split(' ') {
+        if cut.chars().count() + word.chars().count() + 2 > room {
+            break;
+        }
+        cut.push_str(word);
+        cut.push(' ');
+    }
+    format!("{}…", cut.trim_end())
 }
 
 fn source_text(run: &LogRun) -> String {
@@ -104,10 +139,17 @@ fn source_text(run: &LogRun) -> String {
     }
 }
 
+/// A step as the title says it: abbreviated, its sign kept (a writer may log step -1).
+fn step_text(s: f64) -> String {
+    if s < 0.0 {
+        format!("-{}", crate::fmt::count((-s).min(u64::MAX as f64) as u64))
+    } else {
+        crate::fmt::count(s.min(u64::MAX as f64) as u64)
+    }
+}
+
 fn run_title(w: &LogWatch, run: &LogRun, now: SystemTime) -> String {
-    let step = run
-        .step()
-        .map_or("-".into(), |s| crate::fmt::count(s.max(0.0) as u64));
+    let step = run.step().map_or("-".into(), step_text);
     format!(
         " rltui watch · {} · {} · step {step} · {} · {} tags",
         run.name,
@@ -183,13 +225,18 @@ fn tag_line(name: &str, s: &Series, width: usize, chosen: bool) -> Line<'static>
     let value = s.last().map_or(String::new(), |p| crate::fmt::value(p.1));
     let name_w = width.saturating_sub(spark_w + VALUE_W + 2);
     let shown = shorten(name, name_w);
+    // Padded by display columns: a CJK or emoji tag takes two a character.
+    let pad = name_w.saturating_sub(UnicodeWidthStr::width(shown.as_str()));
     let style = if chosen {
         Style::default().fg(Color::Black).bg(Color::Yellow)
     } else {
         Style::default()
     };
     Line::from(vec![
-        Span::styled(format!("{shown:<name_w$}{value:>VALUE_W$}"), style),
+        Span::styled(
+            format!("{shown}{}{value:>VALUE_W$}", " ".repeat(pad)),
+            style,
+        ),
         Span::raw(" "),
         Span::styled(
             sparkline(&s.view(), spark_w),
@@ -198,18 +245,35 @@ fn tag_line(name: &str, s: &Series, width: usize, chosen: bool) -> Line<'static>
     ])
 }
 
-/// `name` in `width` characters: cut in the middle, so tags that share a prefix
+/// `name` in `width` display columns: cut in the middle, so tags that share a prefix
 /// (`charts/episodic_length`, `charts/episodic_return`) still differ by their ends.
 fn shorten(name: &str, width: usize) -> String {
+    let w = |c: &char| UnicodeWidthChar::width(*c).unwrap_or(0);
     let chars: Vec<char> = name.chars().collect();
-    if chars.len() <= width || width < 4 {
-        return chars.into_iter().take(width).collect();
+    let total: usize = chars.iter().map(w).sum();
+    let take = |chars: &mut dyn Iterator<Item = &char>, room: usize| -> Vec<char> {
+        let mut used = 0;
+        let mut out = Vec::new();
+        for c in chars {
+            if used + w(c) > room {
+                break;
+            }
+            used += w(c);
+            out.push(*c);
+        }
+        out
+    };
+    if total <= width || width < 4 {
+        return take(&mut chars.iter(), width).into_iter().collect();
     }
-    let head = (width - 1) / 3;
-    let tail = width - 1 - head;
-    let mut out: String = chars[..head].iter().collect();
+    let head_room = (width - 1) / 3;
+    let head = take(&mut chars.iter(), head_room);
+    let tail_room = width - 1 - head.iter().map(w).sum::<usize>();
+    let mut tail = take(&mut chars.iter().rev(), tail_room);
+    tail.reverse();
+    let mut out: String = head.into_iter().collect();
     out.push('…');
-    out.extend(&chars[chars.len() - tail..]);
+    out.extend(tail);
     out
 }
 

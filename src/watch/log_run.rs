@@ -61,7 +61,9 @@ impl LogRun {
     pub fn new(name: String, found: &Found) -> LogRun {
         let source = match found {
             Found::Events { files, .. } => {
-                Source::Events(files.iter().map(|f| EventFile::new(f)).collect())
+                let mut files: Vec<EventFile> = files.iter().map(|f| EventFile::new(f)).collect();
+                files.sort_by(|a, b| a.path.cmp(&b.path));
+                Source::Events(files)
             }
             Found::Monitor(p) => Source::Monitor(MonitorFile::new(p)),
             Found::Rltui(dir) => Source::Rltui {
@@ -82,13 +84,15 @@ impl LogRun {
     /// Takes the files a new walk found in this run's folder (a writer that started another).
     pub fn add_files(&mut self, found: &Found) {
         if let (Source::Events(have), Found::Events { files, .. }) = (&mut self.source, found) {
-            let before = have.len();
-            for f in files {
-                if !have.iter().any(|h| &h.path == f) {
-                    have.push(EventFile::new(f));
-                }
-            }
-            if have.len() != before {
+            // `have` is kept sorted by path: each file found is looked up in log time, so a
+            // folder of 20,000 event files costs a walk, not 20,000 squared comparisons.
+            let fresh: Vec<EventFile> = files
+                .iter()
+                .filter(|f| have.binary_search_by(|h| h.path.as_path().cmp(f)).is_err())
+                .map(|f| EventFile::new(f))
+                .collect();
+            if !fresh.is_empty() {
+                have.extend(fresh);
                 have.sort_by(|a, b| a.path.cmp(&b.path));
             }
         }
@@ -193,7 +197,7 @@ impl LogRun {
     pub fn step(&self) -> Option<f64> {
         self.tags
             .values()
-            .filter_map(|s| s.last().map(|p| p.0))
+            .filter_map(|s| s.max_step())
             .reduce(f64::max)
     }
 
@@ -209,8 +213,14 @@ impl LogRun {
                     d.bad_checksums += f.damage.bad_checksums;
                     d.undecodable += f.damage.undecodable;
                     if let Some(at) = f.damage.unframed_at {
+                        let why = f.damage.oversized.map_or(String::new(), |n| {
+                            format!(
+                                " (a record claims {}, longer than any real one)",
+                                crate::fmt::bytes(n)
+                            )
+                        });
                         parts.push(format!(
-                            "{} unreadable from byte {at} on",
+                            "{} unreadable from byte {at} on{why}",
                             file_name(&f.path)
                         ));
                     }
@@ -242,6 +252,16 @@ impl LogRun {
             Source::Monitor(m) => {
                 if m.bad_lines > 0 {
                     parts.push(plural(m.bad_lines, "line not a row", "lines not rows"));
+                }
+                if m.bad_lengths > 0 {
+                    parts.push(plural(
+                        m.bad_lengths,
+                        "row whose length is not a count",
+                        "rows whose lengths are not counts",
+                    ));
+                }
+                if m.long_lines > 0 {
+                    parts.push(plural(m.long_lines, "line over 4 MiB", "lines over 4 MiB"));
                 }
                 if let Some(e) = &m.error {
                     parts.push(e.clone());

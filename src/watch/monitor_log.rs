@@ -41,6 +41,16 @@ pub struct MonitorFile {
     pub episodes: u64,
     /// Lines that were not a row of numbers (kept out, counted).
     pub bad_lines: u64,
+    /// Rows whose episode length was not a finite count (NaN, inf, negative): kept out, or
+    /// every later point's step would be NaN.
+    pub bad_lengths: u64,
+    /// Lines longer than a read piece ([`READ_PIECE`](super::event_log::READ_PIECE)): skipped
+    /// whole, so the rows after one still come.
+    pub long_lines: u64,
+    /// Inside such a line: its bytes are passed over up to its end.
+    skipping: bool,
+    /// Bytes past the last whole line (a line being written): not read again until more come.
+    pending: u64,
     pub modified: Option<SystemTime>,
     pub error: Option<String>,
 }
@@ -55,6 +65,10 @@ impl MonitorFile {
             steps: 0.0,
             episodes: 0,
             bad_lines: 0,
+            bad_lengths: 0,
+            long_lines: 0,
+            skipping: false,
+            pending: 0,
             modified: None,
             error: None,
         }
@@ -66,7 +80,7 @@ impl MonitorFile {
     pub fn poll(&mut self, tags: &mut Tags) -> Poll {
         let start = self.offset;
         let want = |len: u64| (len - start).min(super::event_log::READ_PIECE);
-        let (modified, tail) = read_tail(&self.path, start, 0, want);
+        let (modified, tail) = read_tail(&self.path, start, self.pending, want);
         self.modified = modified;
         let (bytes, len) = match tail {
             Tail::Unreadable(e) => {
@@ -81,11 +95,41 @@ impl MonitorFile {
             Tail::Grown { bytes, len } => (bytes, len),
         };
         self.error = None;
-        let Some(end) = bytes.iter().rposition(|&b| b == b'\n') else {
+        let full_piece = bytes.len() as u64 == super::event_log::READ_PIECE;
+        // The rest of a line too long to read: passed over up to its end.
+        let mut from = 0;
+        if self.skipping {
+            match bytes.iter().position(|&b| b == b'\n') {
+                Some(i) => {
+                    self.skipping = false;
+                    from = i + 1;
+                }
+                None => {
+                    self.offset += bytes.len() as u64;
+                    return Poll::More;
+                }
+            }
+        }
+        let Some(end) = bytes[from..]
+            .iter()
+            .rposition(|&b| b == b'\n')
+            .map(|i| i + from)
+        else {
+            if full_piece && from == 0 {
+                // A whole piece without a line's end: no row is that long. Skipped, said.
+                self.long_lines += 1;
+                self.skipping = true;
+                self.offset += bytes.len() as u64;
+                self.pending = 0;
+                return Poll::More;
+            }
+            self.offset += from as u64;
+            self.pending = (bytes.len() - from) as u64;
             return Poll::Idle;
         };
         self.offset += end as u64 + 1;
-        let text = String::from_utf8_lossy(&bytes[..end]);
+        self.pending = (bytes.len() - end - 1) as u64;
+        let text = String::from_utf8_lossy(&bytes[from..end]);
         let mut any = false;
         for line in text.lines() {
             any |= self.line(line.trim_end_matches('\r'), tags);
@@ -105,7 +149,7 @@ impl MonitorFile {
                 self.env_id = head
                     .get("env_id")
                     .and_then(|v| v.as_str())
-                    .map(str::to_string);
+                    .map(super::series::displayable);
             }
             return false;
         }
@@ -113,7 +157,11 @@ impl MonitorFile {
             return false;
         }
         let Some(columns) = &self.columns else {
-            self.columns = Some(line.split(',').map(|c| c.trim().to_string()).collect());
+            self.columns = Some(
+                line.split(',')
+                    .map(|c| super::series::displayable(c.trim()))
+                    .collect(),
+            );
             return false;
         };
         // Numbers, and the booleans an info keyword such as `is_success` writes.
@@ -142,6 +190,10 @@ impl MonitorFile {
             .iter()
             .position(|c| c == "l")
             .map_or(1.0, |i| values[i]);
+        if !length.is_finite() || length < 0.0 {
+            self.bad_lengths += 1;
+            return false;
+        }
         self.steps += length;
         self.episodes += 1;
         for (c, v) in columns.iter().zip(values) {

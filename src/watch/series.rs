@@ -17,6 +17,8 @@ pub struct Series {
     /// Every how many new points one is stored (doubles each halving).
     keep_every: u64,
     seen: u64,
+    /// The largest finite step read (whatever order the steps came in, thinned or not).
+    max_step: Option<f64>,
 }
 
 impl Series {
@@ -24,6 +26,9 @@ impl Series {
         self.keep_every = self.keep_every.max(1);
         self.seen += 1;
         self.last = Some((step, value));
+        if step.is_finite() {
+            self.max_step = Some(self.max_step.map_or(step, |m| m.max(step)));
+        }
         if !self.seen.is_multiple_of(self.keep_every) {
             return;
         }
@@ -70,6 +75,11 @@ impl Series {
         self.last
     }
 
+    /// The largest finite step read.
+    pub fn max_step(&self) -> Option<f64> {
+        self.max_step
+    }
+
     /// Points read (stored or not).
     pub fn count(&self) -> u64 {
         self.seen
@@ -82,6 +92,23 @@ impl Series {
 
 /// A run's tags, by name.
 pub type Tags = BTreeMap<String, Series>;
+
+/// A name another program wrote (a tag, a column), fit for the terminal: control characters
+/// and the bidirectional controls (U+202E turns the rest of a line around) become U+FFFD.
+pub fn displayable(name: &str) -> String {
+    let hostile = |c: char| {
+        c.is_control()
+            || matches!(c, '\u{200e}' | '\u{200f}' | '\u{061c}')
+            || ('\u{202a}'..='\u{202e}').contains(&c)
+            || ('\u{2066}'..='\u{2069}').contains(&c)
+    };
+    if !name.chars().any(hostile) {
+        return name.to_string();
+    }
+    name.chars()
+        .map(|c| if hostile(c) { '\u{fffd}' } else { c })
+        .collect()
+}
 
 /// TensorBoard's smoothing: an exponential moving average with weight `w` (0 is the raw
 /// curve), debiased so the first points are not pulled toward zero; non-finite values are
@@ -152,6 +179,17 @@ pub fn return_tag<'a>(tags: impl Iterator<Item = &'a String> + Clone) -> Option<
         t.contains("return") || t.contains("reward")
     };
     tags.clone().find(lower)
+}
+
+#[cfg(test)]
+mod name_tests {
+    #[test]
+    fn hostile_characters_are_replaced() {
+        assert_eq!(super::displayable("charts/return"), "charts/return");
+        assert_eq!(super::displayable("a\u{202e}b"), "a\u{fffd}b");
+        assert_eq!(super::displayable("a\x1b[2Jb"), "a\u{fffd}[2Jb");
+        assert_eq!(super::displayable("報酬/平均"), "報酬/平均");
+    }
 }
 
 #[cfg(test)]

@@ -46,6 +46,9 @@ pub struct Entry {
 #[derive(Debug)]
 pub struct SweepWatch {
     pub title: String,
+    /// The sweep folder, shown in the header where the counts leave room for it (shortened in
+    /// the middle, or left out, before anything else is).
+    pub path: Option<String>,
     pub entries: Vec<Entry>,
     pub selected: usize,
     /// The run whose panels are shown, fed by its own follower.
@@ -72,10 +75,9 @@ impl SweepWatch {
                 curve: Vec::new(),
             })
             .collect();
-        Ok(SweepWatch::new(
-            format!("sweep {} · {}", manifest.sweep.name, dir.display()),
-            entries,
-        ))
+        let mut w = SweepWatch::new(format!("sweep {}", manifest.sweep.name), entries);
+        w.path = Some(dir.display().to_string());
+        Ok(w)
     }
 
     /// Run folders given one by one (a sweep folder among them adds all its runs).
@@ -105,6 +107,7 @@ impl SweepWatch {
     fn new(title: String, entries: Vec<Entry>) -> SweepWatch {
         SweepWatch {
             title,
+            path: None,
             entries,
             selected: 0,
             open: None,
@@ -202,6 +205,36 @@ impl SweepWatch {
     }
 }
 
+/// A sweep point's label as the table shows it: each varied key by its last part, the
+/// schedules' and the discount's by their letter (`ε=0.1, α=0.5` for
+/// `agent.epsilon=0.1, agent.alpha=0.5`); a run folder's path is kept as it is.
+fn short_label(label: &str) -> String {
+    if label.is_empty() {
+        // A study of seeds alone: every run has the same setting.
+        return "same".to_string();
+    }
+    if !label.contains('=') {
+        return label.to_string();
+    }
+    label
+        .split(", ")
+        .map(|part| match part.split_once('=') {
+            Some((key, value)) => {
+                let name = key.rsplit('.').next().unwrap_or(key);
+                let name = match name {
+                    "epsilon" => "ε",
+                    "alpha" => "α",
+                    "gamma" => "γ",
+                    other => other,
+                };
+                format!("{name}={value}")
+            }
+            None => part.to_string(),
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 fn status_text(e: &Entry) -> &'static str {
     match e.follower.status() {
         Status::Waiting => "waiting",
@@ -226,6 +259,24 @@ fn curve(rows: &[crate::io::MetricsRow]) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// The header line in `width` columns: the counts and the state are what a person reads it
+/// for, so the folder's path gives way first (shortened in the middle, then left out), then the
+/// sweep's name.
+fn header_text(w: &SweepWatch, state: &str, width: usize) -> String {
+    let counts = format!("{} runs · {state}", w.entries.len());
+    let bare = format!(" rltui · {} · {counts}", w.title);
+    let room = width.saturating_sub(bare.chars().count() + 3);
+    match &w.path {
+        Some(p) if room >= 12 => format!(
+            " rltui · {} · {} · {counts}",
+            w.title,
+            crate::fmt::middle(p, room)
+        ),
+        _ if bare.chars().count() <= width => bare,
+        _ => format!(" rltui · {counts}"),
+    }
+}
+
 pub fn draw(f: &mut Frame, w: &SweepWatch) {
     if let Some((_, app)) = &w.open {
         crate::tui::ui::draw(f, app);
@@ -245,13 +296,24 @@ pub fn draw(f: &mut Frame, w: &SweepWatch) {
         .unwrap_or_else(|| format!("{done} done · {running} running · {waiting} waiting"));
     f.render_widget(
         Paragraph::new(Line::styled(
-            format!(" rltui · {} · {} runs · {state}", w.title, w.entries.len()),
+            header_text(w, &state, area.width as usize),
             Style::default().add_modifier(Modifier::BOLD),
         )),
         head,
     );
+    // The table as wide as its columns need (a third to three fifths of the screen): the
+    // varied values are what tells the runs apart, so they are never cut.
+    let labels: Vec<String> = w.entries.iter().map(|e| short_label(&e.label)).collect();
+    let label_w = labels
+        .iter()
+        .map(|l| l.chars().count())
+        .max()
+        .unwrap_or(3)
+        .max(3);
+    let need = (2 + 3 + 1 + label_w + 1 + 4 + 1 + 7 + 1 + 7 + 1 + 7) as u16;
+    let table_w = need.clamp(body.width / 3, body.width * 3 / 5);
     let [table_area, chart_area] =
-        Layout::horizontal([Constraint::Percentage(48), Constraint::Percentage(52)]).areas(body);
+        Layout::horizontal([Constraint::Length(table_w), Constraint::Min(10)]).areas(body);
     let visible = table_area.height.saturating_sub(3) as usize;
     let first = (w.selected + 1).saturating_sub(visible.max(1));
     let rows: Vec<Row> = w
@@ -269,11 +331,15 @@ pub fn draw(f: &mut Frame, w: &SweepWatch) {
             };
             Row::new(vec![
                 format!("{i}"),
-                e.label.clone(),
+                labels[i].clone(),
                 e.seed.map(|s| s.to_string()).unwrap_or_default(),
                 status_text(e).to_string(),
-                last.map(|r| r.episode.to_string()).unwrap_or_default(),
-                e.follower.mean_last100().map(short).unwrap_or_default(),
+                last.map(|r| crate::fmt::count(r.episode))
+                    .unwrap_or_default(),
+                e.follower
+                    .recent_mean()
+                    .map(|m| crate::fmt::value(m.0))
+                    .unwrap_or_default(),
             ])
             .style(style)
         })
@@ -281,12 +347,12 @@ pub fn draw(f: &mut Frame, w: &SweepWatch) {
     let table = Table::new(
         rows,
         [
+            Constraint::Length(3),
+            Constraint::Min(label_w as u16),
             Constraint::Length(4),
-            Constraint::Min(12),
-            Constraint::Length(4),
-            Constraint::Length(8),
-            Constraint::Length(8),
-            Constraint::Length(9),
+            Constraint::Length(7),
+            Constraint::Length(7),
+            Constraint::Length(7),
         ],
     )
     .header(
@@ -327,11 +393,10 @@ pub fn draw(f: &mut Frame, w: &SweepWatch) {
         .collect();
     let chart = Chart::new(datasets)
         .block(panel(" return · smoothed, one line per run ".into()))
-        .x_axis(
-            Axis::default()
-                .bounds([0.0, x1])
-                .labels(vec![Line::from("0"), Line::from(short(x1))]),
-        )
+        .x_axis(Axis::default().bounds([0.0, x1]).labels(vec![
+            Line::from("0"),
+            Line::from(crate::fmt::count(x1.round() as u64)),
+        ]))
         .y_axis(
             Axis::default()
                 .bounds([y0, y1])
@@ -345,4 +410,17 @@ pub fn draw(f: &mut Frame, w: &SweepWatch) {
         )),
         foot,
     );
+}
+
+#[cfg(test)]
+mod label_tests {
+    #[test]
+    fn varied_keys_are_named_short() {
+        assert_eq!(super::short_label("agent.epsilon=0.1"), "ε=0.1");
+        assert_eq!(
+            super::short_label("agent.alpha=0.5, train.episodes=300"),
+            "α=0.5, episodes=300"
+        );
+        assert_eq!(super::short_label("runs/a"), "runs/a");
+    }
 }

@@ -20,7 +20,7 @@ pub enum Tail {
 }
 
 /// Reads `path` from `offset`, at most `want(len)` bytes (given the file's length), unless the
-/// file's length is `offset + pending` (nothing new). Also gives the file's modification time.
+/// file holds no more than `offset + pending` (nothing new, or not yet what is waited for). Also gives the file's modification time.
 pub fn read_tail(
     path: &Path,
     offset: u64,
@@ -41,12 +41,13 @@ pub fn read_tail(
     if len < offset {
         return (modified, Tail::Shorter);
     }
-    if len == offset + pending {
+    if len <= offset + pending {
         return (modified, Tail::Same);
     }
     let read = std::fs::File::open(path).and_then(|mut file| {
         let n = want(len);
-        let mut bytes = Vec::with_capacity(n as usize);
+        // Memory for what is there, not for what a length claims: the read grows the buffer.
+        let mut bytes = Vec::with_capacity(n.min(len - offset).min(1 << 20) as usize);
         file.seek(SeekFrom::Start(offset))?;
         file.take(n).read_to_end(&mut bytes)?;
         Ok(bytes)

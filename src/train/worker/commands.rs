@@ -141,7 +141,11 @@ impl Trainer {
             Command::Export(format) => match self.export_table(format) {
                 Ok(path) => {
                     self.record(EventKind::Export, "qtable", "", &path.display().to_string())?;
-                    let _ = self.events.try_send(Event::Saved(path));
+                    let _ = self.events.try_send(Event::Log(format!(
+                        "exported {} (the table at episode {})",
+                        path.display(),
+                        self.episodes
+                    )));
                 }
                 Err(e) => {
                     let _ = self.events.try_send(Event::Log(format!("{e:#}")));

@@ -351,6 +351,7 @@ impl Trainer {
             params: super::panel::panel_params(&self.config),
             heat_title,
             heat_value,
+            q_start: super::panel::q_start(&self.config),
         }
     }
 

@@ -173,7 +173,7 @@ impl Trainer {
     /// (`model.json`).
     pub(super) fn save_table(&self) -> Result<std::path::PathBuf> {
         match &self.learner {
-            Learner::Table(_) => self.export_table(Format::Npy),
+            Learner::Table(_) => self.write_table(Format::Npy, "qtable.npy".into()),
             Learner::Model(_) if self.poisoned => {
                 anyhow::bail!(
                     "the model's weights are not finite; the model saved before stays on disk"
@@ -189,7 +189,14 @@ impl Trainer {
         }
     }
 
+    /// Exports the table as it is now, named with its episode: a table exported mid-run is
+    /// not the final table, and stays beside it saying when it was taken.
     pub(super) fn export_table(&self, format: Format) -> Result<std::path::PathBuf> {
+        let name = format!("qtable-ep{}.{}", self.episodes, format.extension());
+        self.write_table(format, name)
+    }
+
+    fn write_table(&self, format: Format, name: String) -> Result<std::path::PathBuf> {
         use crate::io::table_file::write;
         let Some(q) = self.learner.q_table() else {
             anyhow::bail!(
@@ -197,10 +204,7 @@ impl Trainer {
                 self.config.agent.kind.name()
             );
         };
-        let path = self
-            .run
-            .path()
-            .join(format!("qtable.{}", format.extension()));
+        let path = self.run.path().join(name);
         write(&path, &q, format, &self.table_context())?;
         Ok(path)
     }

@@ -50,6 +50,7 @@ impl Trainer {
             alpha: self.alpha.value(),
             gamma: self.learner.gamma(),
             mean_last100: self.returns.last100.mean(),
+            mean_over: 100,
             steps_per_s: if secs > 0.0 {
                 self.steps as f64 / secs
             } else {

@@ -9,6 +9,13 @@ use crate::agent::Coin;
 impl Trainer {
     pub(super) fn train<E: Env>(&mut self, env: &mut E) -> Result<()> {
         let mut ep = self.resumed_ep.take().unwrap_or_default();
+        if self.budget_spent() {
+            // Resumed with its budget spent (stopped in its final test, or its summary lost):
+            // not one step more; what is left is the test.
+            self.current_ep = ep;
+            self.stopped = Some(StopReason::Budget);
+            return Ok(());
+        }
         loop {
             if !ep.active {
                 self.scheduled_changes()?;

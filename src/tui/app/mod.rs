@@ -70,8 +70,13 @@ pub struct App {
     pub selected: usize,
     pub editing: Option<String>,
     pub status: String,
+    /// The status line says why a key did nothing: it goes with the next key.
+    status_refusal: bool,
     pub help: bool,
     pub smoothing: f64,
+    /// The return chart's y range: the windows' means (what shows the learning; the min/max
+    /// band is clipped) or everything, the band's extremes too (`f` switches).
+    pub full_range: bool,
     pub quitting: bool,
     pub finished: Option<Summary>,
     pub failed: Option<String>,
@@ -98,8 +103,10 @@ impl Default for App {
             selected: 0,
             editing: None,
             status: String::new(),
+            status_refusal: false,
             help: false,
             smoothing: 0.6,
+            full_range: false,
             quitting: false,
             finished: None,
             failed: None,
@@ -217,13 +224,19 @@ impl App {
         self.quitting && (self.watching || self.finished.is_some() || self.failed.is_some())
     }
 
+    /// Says on the status line why a key did nothing; the next key takes it away.
+    pub(super) fn refuse(&mut self, why: impl Into<String>) {
+        self.status = why.into();
+        self.status_refusal = true;
+    }
+
     /// Whether the worker still listens; says why not in the status line.
     fn worker_listens(&mut self) -> bool {
         let lingers = self.info.as_ref().is_some_and(|i| i.lingers) && self.failed.is_none();
         if self.state() == RunState::Done && !lingers {
-            self.status =
-                "the run has finished; start it again with a larger --episodes to train longer"
-                    .into();
+            self.refuse(
+                "the run has finished; start it again with a larger --episodes to train longer",
+            );
             return false;
         }
         true
@@ -287,11 +300,8 @@ impl App {
             }
             Event::Evaluated(p) => self.last_eval = Some(p),
             Event::Saved(path) => {
-                self.status = if path.extension().is_some_and(|e| e == "npy") {
-                    format!("saved {} and a checkpoint", path.display())
-                } else {
-                    format!("saved {}", path.display())
-                };
+                // Only `s` saves: it writes the table (or model) and a checkpoint.
+                self.status = format!("saved {} and a checkpoint", path.display());
                 // What was saved is what the heatmap shows.
                 return vec![Command::Snapshot];
             }
@@ -333,8 +343,9 @@ impl App {
                 return match text.trim().parse::<f64>() {
                     Ok(v) => self.set(self.selected, v),
                     Err(_) => {
-                        self.status =
-                            format!("`{text}` is not a number; type one such as 0.05, then Enter");
+                        self.refuse(format!(
+                            "`{text}` is not a number; type one such as 0.05, then Enter"
+                        ));
                         vec![]
                     }
                 };
@@ -352,6 +363,10 @@ impl App {
     }
 
     fn on_key(&mut self, key: KeyEvent) -> Vec<Command> {
+        if std::mem::take(&mut self.status_refusal) {
+            // The person has moved on: what the last key could not do is said no longer.
+            self.status.clear();
+        }
         if self.editing.is_some() {
             return self.on_edit_key(key);
         }
@@ -379,12 +394,11 @@ impl App {
                 | Action::PaceMax
         );
         if self.watching && steers {
-            self.status = if self.state() == RunState::Done {
-                "watching: this run has finished, so keys that steer it do nothing here".into()
+            self.refuse(if self.state() == RunState::Done {
+                "watching: this run has finished, so keys that steer it do nothing here"
             } else {
                 "watching: another process trains this run, so keys that steer it do nothing here"
-                    .into()
-            };
+            });
             return vec![];
         }
         match act {
@@ -407,7 +421,7 @@ impl App {
                 if self.state() == RunState::Paused {
                     vec![Command::StepEpisode]
                 } else {
-                    self.status = "n runs one episode while paused (space pauses)".into();
+                    self.refuse("n runs one episode while paused (space pauses)");
                     vec![]
                 }
             }
@@ -423,6 +437,9 @@ impl App {
             Action::Increase => self.step_param(true),
             Action::Decrease => self.step_param(false),
             Action::Edit => {
+                if self.refuses_fixed(self.selected) {
+                    return vec![];
+                }
                 self.editing = Some(String::new());
                 self.status = format!(
                     "type a value for {}, enter to apply, esc to cancel",
@@ -452,7 +469,7 @@ impl App {
             Action::PaceSlower | Action::PaceFaster | Action::PaceMax
                 if self.state() == RunState::Done =>
             {
-                self.status = "the run has finished: → on the budget trains on".into();
+                self.refuse("the run has finished: → on the budget trains on");
                 vec![]
             }
             Action::PaceSlower => {
@@ -485,6 +502,16 @@ impl App {
             Action::SmoothMore => {
                 self.smoothing = (((self.smoothing + 0.1) * 10.0).round() / 10.0).min(0.9);
                 self.status = format!("smoothing {:.1}", self.smoothing);
+                vec![]
+            }
+            Action::ToggleRange => {
+                self.full_range = !self.full_range;
+                self.status = if self.full_range {
+                    "return chart: the full range, every episode's min and max (f: the means')"
+                } else {
+                    "return chart: the range of the means, the min/max band clipped (f: full)"
+                }
+                .into();
                 vec![]
             }
             Action::Help => {

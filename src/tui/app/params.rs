@@ -15,6 +15,14 @@ impl App {
         slots
     }
 
+    /// Whether this run's agent takes `param` (the panel lists it).
+    pub fn has_param(&self, param: Param) -> bool {
+        match &self.info {
+            Some(info) => info.params.iter().any(|s| s.param == param),
+            None => DEFAULT_PARAMS.contains(&param),
+        }
+    }
+
     /// How many lines the parameter panel has.
     pub fn panel_len(&self) -> usize {
         self.slots().len()
@@ -91,14 +99,43 @@ impl App {
         }
     }
 
+    /// Whether line `i` is shown but not steerable (a planner's discount); says why and how
+    /// to plan with another value in the status line.
+    pub(super) fn refuses_fixed(&mut self, i: usize) -> bool {
+        let Some(info) = &self.info else {
+            return false;
+        };
+        let Some(slot) = self
+            .slot(i)
+            .and_then(|p| info.params.iter().find(|s| s.param == p && s.fixed))
+        else {
+            return false;
+        };
+        let value = self
+            .param_value(i)
+            .map_or(String::new(), |v| format!(" {v}"));
+        let why = format!(
+            "{} solves the model once, with {}{value}: to plan with another, run again with \
+             --set agent.{}=VALUE",
+            info.agent,
+            slot.label,
+            slot.param.name()
+        );
+        self.refuse(why);
+        true
+    }
+
     pub(super) fn set(&mut self, i: usize, value: f64) -> Vec<Command> {
+        if self.refuses_fixed(i) {
+            return vec![];
+        }
         let Some(param) = self.slot(i) else {
             let Some(current) = self.param_value(i) else {
                 return vec![];
             };
             let more = (value - current).round();
             if more <= 0.0 {
-                self.status = "the budget can only grow".into();
+                self.refuse("the budget can only grow");
                 return vec![];
             }
             self.status = format!("budget +{more} from the next look at the commands");
@@ -107,11 +144,11 @@ impl App {
         let label = self.label(i);
         let (lo, hi) = param.range();
         if !value.is_finite() || value < lo || value > hi {
-            self.status = format!("{label} must be in [{lo}, {hi}]");
+            self.refuse(format!("{label} must be in [{lo}, {hi}]"));
             return vec![];
         }
         if param.is_whole() && value.fract() != 0.0 {
-            self.status = format!("{label} must be a whole number");
+            self.refuse(format!("{label} must be a whole number"));
             return vec![];
         }
         self.status = format!("{label} → {value} from the next episode");
@@ -119,7 +156,7 @@ impl App {
     }
 
     pub(super) fn step_param(&mut self, up: bool) -> Vec<Command> {
-        if !self.worker_listens() {
+        if self.refuses_fixed(self.selected) || !self.worker_listens() {
             return vec![];
         }
         let Some(v) = self.param_value(self.selected) else {
@@ -128,7 +165,7 @@ impl App {
         let next = match self.slot(self.selected) {
             None => {
                 if !up {
-                    self.status = "the budget can only grow".into();
+                    self.refuse("the budget can only grow");
                     return vec![];
                 }
                 v + (v / 10.0).max(1.0).round()

@@ -17,6 +17,7 @@ fn progress(episodes: u64, state: RunState, alpha: f64) -> Event {
         alpha,
         gamma: 0.99,
         mean_last100: Some(-150.0),
+        mean_over: 100,
         steps_per_s: 1e7,
         loss: None,
         wall_s: 1.0,
@@ -225,10 +226,12 @@ fn a_lingering_run_trains_on_when_the_budget_grows() {
                 param,
                 label: param.name(),
                 note: String::new(),
+                fixed: false,
             })
             .collect(),
         heat_title: "Q-table",
         heat_value: "max Q",
+        q_start: Some(0.0),
     };
     let mut app = App::default();
     update(&mut app, Msg::Worker(Event::Started(Box::new(info))));
@@ -335,6 +338,7 @@ fn a_dqn_run_lists_its_own_parameters_and_changes_them_live() {
         param,
         label,
         note: String::new(),
+        fixed: false,
     };
     let info = RunInfo {
         name: "cartpole_dqn".into(),
@@ -355,6 +359,7 @@ fn a_dqn_run_lists_its_own_parameters_and_changes_them_live() {
         ],
         heat_title: "Q-network",
         heat_value: "max Q",
+        q_start: Some(0.0),
     };
     let mut app = App::default();
     update(&mut app, Msg::Worker(Event::Started(Box::new(info))));
@@ -441,6 +446,7 @@ fn the_heatmap_opens_on_the_dimensions_that_have_bins() {
         params: vec![],
         heat_title: "Q-table",
         heat_value: "max Q",
+        q_start: Some(0.0),
     };
     let mut app = App::default();
     update(

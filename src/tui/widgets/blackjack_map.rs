@@ -33,6 +33,28 @@ fn states(layout: &StateLayout, n_states: usize) -> [[[Option<usize>; 10]; 10]; 
     out
 }
 
+/// Whether state `s`'s greedy action is not the one Figure 5.2 draws for its cell.
+fn differs(layout: &StateLayout, q: &QTable, s: usize) -> bool {
+    match layout.coords(s)[..] {
+        [sum, d, ace] => (q.argmax(s) == 0) != crate::env::figure_5_2_sticks(sum, d, ace == 1),
+        _ => false,
+    }
+}
+
+/// How many of the figures' 200 cells (sums 12-21, every dealer card, with and without a
+/// usable ace) the greedy policy plays as Figure 5.2 does, and of how many.
+pub fn agreement(layout: &StateLayout, q: &QTable) -> (usize, usize) {
+    let cells: Vec<usize> = states(layout, q.n_states())
+        .iter()
+        .flatten()
+        .flatten()
+        .flatten()
+        .copied()
+        .collect();
+    let same = cells.iter().filter(|&&s| !differs(layout, q, s)).count();
+    (same, cells.len())
+}
+
 /// Rows the table takes with one sum a row: its title, the dealer's cards, sums 21 to 12.
 const FULL_ROWS: u16 = 2 + 10;
 
@@ -57,6 +79,8 @@ pub fn render(f: &mut Frame, inner: Rect, app: &App, q: &QTable) {
     let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let colour = |s: usize| match app.heat_mode {
         HeatMode::Value => heat((q.max(s) - lo) / (hi - lo)),
+        // Where the policy is not Figure 5.2's, the cell says so in a colour of its own.
+        HeatMode::Greedy if differs(&layout, q, s) => DIFFERS,
         HeatMode::Greedy if q.argmax(s) == 0 => STICK,
         HeatMode::Greedy => HIT,
     };
@@ -135,7 +159,11 @@ pub fn render(f: &mut Frame, inner: Rect, app: &App, q: &QTable) {
     let legend_row = 2 + SUMS.count().div_ceil(2) as u16;
     if paired && app.heat_mode == HeatMode::Greedy && inner.height > legend_row {
         let mut spans = Vec::new();
-        for (label, bg, what) in [(" S ", STICK, " stick   "), (" H ", HIT, " hit")] {
+        for (label, bg, what) in [
+            (" S ", STICK, " stick   "),
+            (" H ", HIT, " hit   "),
+            ("   ", DIFFERS, " not Fig. 5.2's"),
+        ] {
             spans.push(Span::styled(
                 label,
                 Style::default().fg(Color::Black).bg(bg),
@@ -165,3 +193,5 @@ fn decimals_that_fit(values: &[f64], cw: usize) -> Option<usize> {
 /// The greedy action's colours: stick, hit.
 const STICK: Color = Color::Cyan;
 const HIT: Color = Color::Yellow;
+/// A cell the greedy policy plays otherwise than Figure 5.2.
+const DIFFERS: Color = Color::LightRed;

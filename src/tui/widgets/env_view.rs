@@ -85,7 +85,28 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
                 area,
             )
         }
-        View::Taxi(t) => f.render_widget(Paragraph::new(taxi_lines(t)).block(block), area),
+        View::Taxi(t) => {
+            let mut lines = taxi_lines(t);
+            // Beside the map, what its colours say and how the episode stands: at 80
+            // columns the title has room for neither. A line that does not fit is left out
+            // whole (a column of air kept before the border).
+            let room = (block.inner(area).width as usize).saturating_sub(11 + 2 + 1);
+            for (line, text) in lines.iter_mut().zip(taxi_side(app, t)) {
+                let text = if text.chars().count() <= room {
+                    text
+                } else {
+                    match text.strip_prefix("episode ") {
+                        Some(short) if short.chars().count() <= room => short.to_string(),
+                        _ => String::new(),
+                    }
+                };
+                line.spans.push(Span::styled(
+                    format!("  {text}"),
+                    Style::default().fg(Color::Gray),
+                ));
+            }
+            f.render_widget(Paragraph::new(lines).block(block), area)
+        }
         View::Blackjack {
             player,
             dealer,
@@ -295,6 +316,49 @@ fn blackjack_lines(player: &[u8], dealer: &[u8], p: u32, d: u32) -> Vec<Line<'st
             sum(p),
         ]),
     ]
+}
+
+/// The lines beside the taxi's map: the passenger and the destination by name, the step and
+/// the return so far, and how the episode ended once its last frame is on screen.
+fn taxi_side(app: &App, t: &TaxiView) -> Vec<String> {
+    const NAMES: [&str; 4] = ["R", "G", "Y", "B"];
+    let passenger = match t.passenger {
+        4 => "in the taxi".to_string(),
+        p => format!("at {}", NAMES.get(p).copied().unwrap_or("?")),
+    };
+    let mut side = vec![
+        String::new(),
+        format!("passenger {passenger}"),
+        format!(
+            "destination {}",
+            NAMES.get(t.destination).copied().unwrap_or("?")
+        ),
+    ];
+    if app.shows_training()
+        && let Some(live) = &app.anim.live
+    {
+        side.push(format!("step {}", fmt::count(live.step)));
+        side.push(format!("return {}", fmt::value(live.ret)));
+        return side;
+    }
+    let r = &app.anim.replay;
+    let n = r.frames.len();
+    if n > 1 {
+        let at = (app.anim.frame + 1).min(n);
+        side.push(format!("step {at}/{n}"));
+        side.push(format!("episode return {}", fmt::value(r.ret)));
+        if at >= n {
+            side.push(
+                if r.success {
+                    "delivered"
+                } else {
+                    "not delivered"
+                }
+                .to_string(),
+            );
+        }
+    }
+    side
 }
 
 fn taxi_lines(t: &TaxiView) -> Vec<Line<'static>> {

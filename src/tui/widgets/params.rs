@@ -10,24 +10,33 @@ use ratatui::widgets::Paragraph;
 use super::{fit, panel};
 use crate::tui::app::App;
 
-/// Columns: the marker, the name, the value.
+/// Columns: the marker, the name, the value (as wide as the widest value, so the schedule
+/// column keeps its room at 80 columns).
 const NAME_W: usize = 8;
-const VALUE_W: usize = 12;
+const MAX_VALUE_W: usize = 12;
 
 pub fn render(f: &mut Frame, area: Rect, app: &App) {
+    let rows = app.panel_rows();
+    let value_w = rows
+        .iter()
+        .map(|r| r.value.chars().count())
+        .chain([6, app.editing.as_ref().map_or(0, |b| b.chars().count() + 1)])
+        .max()
+        .unwrap_or(6)
+        .min(MAX_VALUE_W);
     let inner_w = area.width.saturating_sub(2) as usize;
-    let note_w = inner_w.saturating_sub(2 + NAME_W + 1 + VALUE_W + 2);
+    let note_w = inner_w.saturating_sub(2 + NAME_W + 1 + value_w + 2);
     let grey = Style::default().fg(Color::DarkGray);
+    let heading = match note_w {
+        8.. => "schedule",
+        5..=7 => "sched",
+        _ => "",
+    };
     let mut lines = vec![Line::styled(
-        format!(
-            "  {:<NAME_W$} {:<VALUE_W$} {}",
-            "param",
-            "now",
-            if note_w >= 8 { "schedule" } else { "" }
-        ),
+        format!("  {:<NAME_W$} {:<value_w$} {heading}", "param", "now"),
         grey.add_modifier(Modifier::UNDERLINED),
     )];
-    for (i, row) in app.panel_rows().into_iter().enumerate() {
+    for (i, row) in rows.into_iter().enumerate() {
         let selected = i == app.selected;
         let value = match (&app.editing, selected) {
             (Some(buf), true) => format!("{buf}▏"),
@@ -52,7 +61,7 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
         lines.push(Line::from(vec![
             Span::styled(
                 format!(
-                    "{} {:<NAME_W$} {value:<VALUE_W$}",
+                    "{} {:<NAME_W$} {value:<value_w$}",
                     if selected { "▶" } else { " " },
                     row.label
                 ),

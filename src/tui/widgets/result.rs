@@ -23,9 +23,10 @@ fn eval_pieces(e: &EvalResult, out: &mut Vec<(u8, String)>) {
         ),
     ));
     out.push((8, format!("success {:.0}%", e.success_rate * 100.0)));
-    out.push((7, format!("length {}", fmt::value(e.mean_length))));
+    // Taxi's penalties say more than its length: they are kept longer.
+    out.push((6, format!("length {}", fmt::value(e.mean_length))));
     if let Some(p) = e.penalties_per_episode {
-        out.push((6, format!("penalties {}", fmt::value(p))));
+        out.push((7, format!("penalties {}", fmt::value(p))));
     }
     if e.cut_at_max_steps > 0 {
         out.push((
@@ -39,19 +40,24 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
     let mut pieces: Vec<(u8, String)> = Vec::new();
     let head = if let Some(s) = &app.finished {
         if let Some(p) = &s.planning {
+            // The plan's value first, then its test's return and success, then its counts.
             pieces.push((9, format!("V(start) {}", fmt::value(p.v_start))));
-            pieces.push((8, format!("{} iterations", fmt::count(p.iterations))));
-            pieces.push((6, format!("{} sweeps", fmt::count(p.sweeps))));
+            pieces.push((4, format!("{} iterations", fmt::count(p.iterations))));
+            pieces.push((2, format!("{} sweeps", fmt::count(p.sweeps))));
             if !p.converged {
                 pieces.push((8, "not converged".into()));
             }
         }
         match &s.eval {
+            Some(e) if e.stopped => {
+                pieces.push((9, e.stopped_text().unwrap_or_default()));
+                pieces.push((5, "not a result".into()));
+            }
             Some(e) => {
                 let mut test = vec![(9, format!("test {} ep", fmt::count(e.episodes)))];
                 eval_pieces(e, &mut test);
-                // A plan's own figures are kept longer than its test's.
-                let less = if s.planning.is_some() { 3 } else { 0 };
+                // Under a plan's V(start): the test comes after it.
+                let less = s.planning.is_some() as u8;
                 pieces.extend(test.into_iter().map(|(p, t)| (p - less, t)));
             }
             None => {
@@ -60,7 +66,11 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
                 }
             }
         }
-        "final"
+        if s.eval.as_ref().is_some_and(|e| e.stopped) {
+            "stopped"
+        } else {
+            "final"
+        }
     } else if let Some(p) = &app.last_eval {
         pieces.push((9, format!("at ep {}", fmt::count(p.episode))));
         eval_pieces(&p.result, &mut pieces);

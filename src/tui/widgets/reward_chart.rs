@@ -35,18 +35,41 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
             pieces.push((7, format!("last {}", fmt::value(r))));
         }
         if let Some(m) = p.mean_last100 {
-            pieces.push((8, format!("mean(100) {}", fmt::value(m))));
+            pieces.push((
+                8,
+                format!("mean({}) {}", fmt::count(p.mean_over), fmt::value(m)),
+            ));
         }
     }
-    let window = app.history.window();
-    pieces.push((
-        4,
-        if window == 1 {
-            "per episode".to_string()
-        } else {
-            format!("per {} ep", fmt::count(window))
-        },
-    ));
+    let pts_empty = pts.is_empty();
+    // The episodes a point holds: the history's window, or wider where the rows it was
+    // given are (a folder written one row per 1000 episodes).
+    let window = pts
+        .iter()
+        .map(|p| p.count)
+        .max()
+        .unwrap_or(1)
+        .max(app.history.window());
+    if !pts_empty {
+        // Which range the y axis has is kept longer than the last return.
+        pieces.push((
+            8,
+            if app.full_range {
+                "full range"
+            } else {
+                "means' range"
+            }
+            .to_string(),
+        ));
+        pieces.push((
+            4,
+            if window == 1 {
+                "per episode".to_string()
+            } else {
+                format!("per {} ep", fmt::count(window))
+            },
+        ));
+    }
     let block = panel(title(&pieces, area.width));
     let inner = block.inner(area);
     f.render_widget(block, area);
@@ -73,17 +96,38 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
     }
     let xs: Vec<f64> = pts.iter().map(|p| p.episode as f64).collect();
     let series = |ys: Vec<f64>| -> Vec<(f64, f64)> { xs.iter().copied().zip(ys).collect() };
-    let min = series(pts.iter().map(|p| p.min).collect());
-    let max = series(pts.iter().map(|p| p.max).collect());
     let mean = series(pts.iter().map(|p| p.mean()).collect());
     let ema = series(app.history.smoothed(app.smoothing));
-    let lo = pts.iter().map(|p| p.min).fold(f64::INFINITY, f64::min);
-    let hi = pts.iter().map(|p| p.max).fold(f64::NEG_INFINITY, f64::max);
+    let band_lo = pts.iter().map(|p| p.min).fold(f64::INFINITY, f64::min);
+    let band_hi = pts.iter().map(|p| p.max).fold(f64::NEG_INFINITY, f64::max);
+    let (lo, hi) = if app.full_range {
+        (band_lo, band_hi)
+    } else {
+        means_range(mean.iter().chain(&ema).map(|p| p.1), band_lo, band_hi)
+    };
     let (lo, hi) = if hi - lo < 1e-9 {
         (lo - 1.0, hi + 1.0)
     } else {
         (lo, hi)
     };
+    // The band and the lines inside the range, and where they leave it, a mark on the edge
+    // they cross.
+    let clip = |v: f64| v.clamp(lo, hi);
+    let clip_all = |s: Vec<(f64, f64)>| -> Vec<(f64, f64)> {
+        s.into_iter().map(|(x, y)| (x, clip(y))).collect()
+    };
+    let (mean, ema) = (clip_all(mean), clip_all(ema));
+    let min = series(pts.iter().map(|p| clip(p.min)).collect());
+    let max = series(pts.iter().map(|p| clip(p.max)).collect());
+    let clipped: Vec<(f64, f64)> = pts
+        .iter()
+        .flat_map(|p| {
+            let x = p.episode as f64;
+            let below = (p.min < lo).then_some((x, lo));
+            let above = (p.max > hi).then_some((x, hi));
+            below.into_iter().chain(above)
+        })
+        .collect();
     let x1 = xs.last().copied().unwrap_or(1.0).max(1.0);
     let marks: Vec<(f64, f64)> = app
         .markers
@@ -103,7 +147,17 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
             .graph_type(GraphType::Scatter)
             .style(Style::default().fg(Color::Magenta))
             .data(&marks),
+        Dataset::default()
+            .marker(Marker::Braille)
+            .graph_type(GraphType::Scatter)
+            .style(Style::default().fg(Color::Red))
+            .data(&clipped),
     ];
+    // A column of air on the right: the last x label does not touch the frame.
+    let chart_area = Rect {
+        width: chart_area.width.saturating_sub(1),
+        ..chart_area
+    };
     let chart = Chart::new(datasets)
         .x_axis(
             Axis::default()
@@ -114,18 +168,13 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
         .y_axis(
             Axis::default()
                 .bounds([lo, hi])
-                .labels([short(lo), short((lo + hi) / 2.0), short(hi)])
+                .labels(y_labels(lo, hi, chart_area.height.saturating_sub(2)))
                 .style(Style::default().fg(Color::DarkGray)),
         )
         .legend_position(None);
-    // A column of air on the right: the last x label does not touch the frame.
-    let chart_area = Rect {
-        width: chart_area.width.saturating_sub(1),
-        ..chart_area
-    };
     f.render_widget(chart, chart_area);
     f.render_widget(
-        Paragraph::new(legend(app, legend_area.width as usize)),
+        Paragraph::new(legend(app, !clipped.is_empty(), legend_area.width as usize)),
         legend_area,
     );
     // The sparkline: the latest windows' means, as heights above the lowest of them.
@@ -153,17 +202,51 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
     );
 }
 
+/// The y range that shows the learning: the windows' means and the smoothed line from their
+/// 5th percentile to their highest, with a twentieth of that span of air each side (never past
+/// the band's own extremes). The band, and the first episodes' means below the 5th percentile,
+/// are drawn clipped and marked: Taxi's first -2000s and CliffWalking's first -1657 would
+/// otherwise squash the whole curve into the top row.
+fn means_range(values: impl Iterator<Item = f64>, band_lo: f64, band_hi: f64) -> (f64, f64) {
+    let mut v: Vec<f64> = values.filter(|v| v.is_finite()).collect();
+    if v.is_empty() {
+        return (band_lo, band_hi);
+    }
+    v.sort_by(f64::total_cmp);
+    let lo = v[(v.len() * 5 / 100).min(v.len() - 1)];
+    let hi = v[v.len() - 1];
+    let air = (hi - lo) / 20.0;
+    ((lo - air).max(band_lo), (hi + air).min(band_hi))
+}
+
+/// The y labels for a graph `rows` high over `lo..hi`: the bottom and top values, and between
+/// them the value at the middle of the row the chart prints the middle label on (ratatui puts
+/// it `(rows - 1) / 2` rows above the bottom; braille maps `lo..hi` onto `4 * rows` dots).
+pub fn y_labels(lo: f64, hi: f64, rows: u16) -> Vec<String> {
+    if rows < 3 {
+        return vec![short(lo), short(hi)];
+    }
+    let dots = 4.0 * rows as f64 - 1.0;
+    let from_top = (rows - 1 - (rows - 1) / 2) as f64;
+    let mid = hi - (4.0 * from_top + 1.5) / dots * (hi - lo);
+    vec![short(lo), short(mid), short(hi)]
+}
+
 /// What each mark is, in its colour: as many as fit in `width`.
-fn legend(app: &App, width: usize) -> Line<'static> {
-    let mut entries = vec![
-        ("━", Color::Blue, "mean".to_string()),
+fn legend(app: &App, clipped: bool, width: usize) -> Line<'static> {
+    let mut entries = vec![("━", Color::Blue, "mean".to_string())];
+    // Where the chart clips, it says so before anything else is named.
+    if clipped {
+        entries.push(("⠶", Color::Red, "off the chart (f)".to_string()));
+    }
+    entries.extend([
         (
             "━",
             Color::LightYellow,
             format!("smoothed {:.1}", app.smoothing),
         ),
         ("━", Color::DarkGray, "min/max".to_string()),
-    ];
+    ]);
     if !app.markers.is_empty() {
         entries.push(("┊", Color::Magenta, "change".to_string()));
     }
@@ -193,5 +276,29 @@ mod tests {
         assert_eq!(super::episode_labels(100_000.0), ["0", "50k", "100k"]);
         assert_eq!(super::episode_labels(1.0), ["0", "1"]);
         assert_eq!(super::episode_labels(3_000_000.0), ["0", "1.5M", "3M"]);
+    }
+
+    #[test]
+    fn the_middle_label_is_the_value_of_its_row() {
+        // 4 rows over 0..15 (15 dots): the middle label goes on the second row from the
+        // bottom, whose dots 8..11 from the top hold 15 - 9.5 = 5.5.
+        assert_eq!(super::y_labels(0.0, 15.0, 4), ["0.000", "5.5", "15.0"]);
+        // 5 rows: the middle row holds the middle value.
+        assert_eq!(super::y_labels(0.0, 19.0, 5), ["0.000", "9.5", "19.0"]);
+        assert_eq!(super::y_labels(0.0, 1.0, 2).len(), 2);
+    }
+
+    #[test]
+    fn the_means_range_leaves_the_first_extremes_out() {
+        // Twenty windows: the first (-700) is below the 5th percentile and left out.
+        let means = [-700.0]
+            .into_iter()
+            .chain((0..19).map(|i| -200.0 + 10.0 * i as f64));
+        let (lo, hi) = super::means_range(means, -2563.0, 15.0);
+        assert!((lo - -209.0).abs() < 1e-9, "{lo}");
+        assert!((hi - -11.0).abs() < 1e-9, "{hi}");
+        // Never past the band.
+        let (lo, hi) = super::means_range([-5.0, 5.0].into_iter(), -5.2, 5.1);
+        assert_eq!((lo, hi), (-5.2, 5.1));
     }
 }

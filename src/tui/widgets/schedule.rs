@@ -13,20 +13,30 @@ use crate::train::Pace;
 use crate::tui::app::App;
 
 pub fn render(f: &mut Frame, area: Rect, app: &App) {
+    use crate::param::Param;
     let (eps, alpha, gamma) = app
         .progress
         .as_ref()
         .map_or((0.0, 0.0, 0.0), |p| (p.epsilon, p.alpha, p.gamma));
+    // Only what this agent takes: a planner has no rate nor exploration, REINFORCE's softmax
+    // no epsilon, a Monte Carlo average no step size.
+    let (has_eps, has_alpha) = (app.has_param(Param::Epsilon), app.has_param(Param::Alpha));
+    let rate = app
+        .info
+        .as_ref()
+        .and_then(|i| i.params.iter().find(|s| s.param == Param::Alpha))
+        .map_or("α", |s| if s.label == "alpha" { "α" } else { s.label });
     let pts = app.history.points();
-    let alpha_moves = pts.windows(2).any(|w| w[0].alpha != w[1].alpha);
-    let block = panel(title(
-        &[
-            (9, format!("ε {}", fmt::value(eps))),
-            (8, format!("α {}", fmt::value(alpha))),
-            (7, format!("γ {}", fmt::value(gamma))),
-        ],
-        area.width,
-    ));
+    let alpha_moves = has_alpha && pts.windows(2).any(|w| w[0].alpha != w[1].alpha);
+    let mut pieces = Vec::new();
+    if has_eps {
+        pieces.push((9, format!("ε {}", fmt::value(eps))));
+    }
+    if has_alpha {
+        pieces.push((8, format!("{rate} {}", fmt::value(alpha))));
+    }
+    pieces.push((7, format!("γ {}", fmt::value(gamma))));
+    let block = panel(title(&pieces, area.width));
     let inner = block.inner(area);
     f.render_widget(block, area);
     let [curve, legend, text] = Layout::vertical([
@@ -38,7 +48,10 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
     let e: Vec<(f64, f64)> = pts.iter().map(|p| (p.episode as f64, p.epsilon)).collect();
     let a: Vec<(f64, f64)> = pts.iter().map(|p| (p.episode as f64, p.alpha)).collect();
     let x1 = e.last().map_or(1.0, |p| p.0).max(1.0);
-    let mut datasets = vec![braille_line(&e, Color::Cyan)];
+    let mut datasets = Vec::new();
+    if has_eps {
+        datasets.push(braille_line(&e, Color::Cyan));
+    }
     if alpha_moves {
         datasets.push(braille_line(&a, Color::Magenta));
     }
@@ -52,15 +65,35 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
         )
         .legend_position(None);
     f.render_widget(chart, curve);
-    let mut spans = vec![
-        Span::styled("━", Style::default().fg(Color::Cyan)),
-        Span::styled(" epsilon  ", Style::default().fg(Color::Gray)),
-    ];
+    let mut spans = Vec::new();
+    if has_eps {
+        spans.push(Span::styled("━", Style::default().fg(Color::Cyan)));
+        spans.push(Span::styled(" epsilon  ", Style::default().fg(Color::Gray)));
+    }
     if alpha_moves {
         spans.push(Span::styled("━", Style::default().fg(Color::Magenta)));
-        spans.push(Span::styled(" alpha", Style::default().fg(Color::Gray)));
+        spans.push(Span::styled(
+            format!(" {}", if rate == "α" { "alpha" } else { rate }),
+            Style::default().fg(Color::Gray),
+        ));
+    }
+    if spans.is_empty() {
+        let what = if has_alpha {
+            format!("{rate} constant, no epsilon: nothing is scheduled")
+        } else {
+            "nothing is scheduled".to_string()
+        };
+        spans.push(Span::styled(what, Style::default().fg(Color::DarkGray)));
     }
     f.render_widget(Paragraph::new(Line::from(spans)), legend);
+    if !has_eps && !has_alpha {
+        // A planner: it solved the model, it trains no steps.
+        f.render_widget(
+            Paragraph::new("a plan: no training steps").style(Style::default().fg(Color::Gray)),
+            text,
+        );
+        return;
+    }
     let (sps, eps_rate) = app.train_rates();
     let mut pieces = vec![
         (9, format!("trains at {} steps/s", fmt::rate(sps))),
