@@ -26,47 +26,57 @@ fn wait_for_file(path: &Path, secs: u64) {
     }
 }
 
-fn md5ish(path: &Path) -> Vec<u8> {
+fn bytes_of(path: &Path) -> Vec<u8> {
     std::fs::read(path).unwrap()
+}
+
+/// rltui with `args`, its stderr dropped, left running.
+fn spawn(args: &[&str]) -> std::process::Child {
+    Command::new(env!("CARGO_BIN_EXE_rltui"))
+        .args(args)
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap()
+}
+
+/// Waits for `checkpoint` (written when training ends, just before the final test), then
+/// stops the child with SIGTERM there, in its final test.
+fn stop_in_final_test(mut child: std::process::Child, checkpoint: &Path) {
+    wait_for_file(checkpoint, 60);
+    unsafe { libc::kill(child.id() as i32, libc::SIGTERM) };
+    assert_eq!(child.wait().unwrap().code(), Some(143));
 }
 
 #[test]
 fn a_sweep_stopped_in_a_final_test_resumes_to_its_budget_and_no_step_past_it() {
     let dir = temp_dir("probe-sweep-final-test");
     let sweep = dir.join("s");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_rltui"))
-        .args([
-            "sweep",
-            "--preset",
-            "maze_q",
-            "--vary",
-            "agent.alpha=0.1",
-            "--seeds",
-            "1",
-            "--set",
-            "eval.episodes=5000000",
-            "--jobs",
-            "1",
-            "--headless",
-            "--out",
-            sweep.to_str().unwrap(),
-        ])
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let child = spawn(&[
+        "sweep",
+        "--preset",
+        "maze_q",
+        "--vary",
+        "agent.alpha=0.1",
+        "--seeds",
+        "1",
+        "--set",
+        "eval.episodes=5000000",
+        "--jobs",
+        "1",
+        "--headless",
+        "--out",
+        sweep.to_str().unwrap(),
+    ]);
     let run = sweep.join("runs/0000-alpha=0.1-s0");
-    // The checkpoint is written when training ends, just before the final test.
-    wait_for_file(&run.join("checkpoint.json"), 60);
-    unsafe { libc::kill(child.id() as i32, libc::SIGTERM) };
-    assert_eq!(child.wait().unwrap().code(), Some(143));
-    let table = md5ish(&run.join("qtable.npy"));
+    stop_in_final_test(child, &run.join("checkpoint.json"));
+    let table = bytes_of(&run.join("qtable.npy"));
     let out = rltui(&["sweep", "--resume", sweep.to_str().unwrap(), "--headless"]);
     assert!(out.status.success(), "{}", stderr(&out));
     let csv = std::fs::read_to_string(sweep.join("sweep.csv")).unwrap();
     let row: Vec<&str> = csv.lines().nth(1).unwrap().split(',').collect();
     assert_eq!(row[4], "30000", "the step budget, not one past it: {csv}");
     assert_eq!(
-        md5ish(&run.join("qtable.npy")),
+        bytes_of(&run.join("qtable.npy")),
         table,
         "the table is untouched"
     );
@@ -80,22 +90,16 @@ fn a_sweep_stopped_in_a_final_test_resumes_to_its_budget_and_no_step_past_it() {
 fn a_run_stopped_in_its_final_test_resumes_into_that_test() {
     let dir = temp_dir("probe-run-final-test");
     let run = dir.join("m3");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_rltui"))
-        .args([
-            "--preset",
-            "maze_q",
-            "--set",
-            "eval.episodes=5000000",
-            "--headless",
-            "--out",
-            run.to_str().unwrap(),
-        ])
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    wait_for_file(&run.join("checkpoint.json"), 60);
-    unsafe { libc::kill(child.id() as i32, libc::SIGTERM) };
-    assert_eq!(child.wait().unwrap().code(), Some(143));
+    let child = spawn(&[
+        "--preset",
+        "maze_q",
+        "--set",
+        "eval.episodes=5000000",
+        "--headless",
+        "--out",
+        run.to_str().unwrap(),
+    ]);
+    stop_in_final_test(child, &run.join("checkpoint.json"));
     let out = rltui(&["--resume", run.to_str().unwrap(), "--headless"]);
     assert!(out.status.success(), "{}", stderr(&out));
     let s: serde_json::Value =
@@ -336,22 +340,18 @@ fn a_killed_runs_event_file_and_metrics_end_at_the_same_row() {
     let dir = temp_dir("probe-tb-agree");
     for wait_ms in [300u64, 1500] {
         let run = dir.join(format!("run{wait_ms}"));
-        let mut child = Command::new(env!("CARGO_BIN_EXE_rltui"))
-            .args([
-                "--preset",
-                "cartpole_q",
-                "--episodes",
-                "200000000",
-                "--set",
-                "output.metrics_every=50",
-                "--tensorboard",
-                "--headless",
-                "--out",
-                run.to_str().unwrap(),
-            ])
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap();
+        let mut child = spawn(&[
+            "--preset",
+            "cartpole_q",
+            "--episodes",
+            "200000000",
+            "--set",
+            "output.metrics_every=50",
+            "--tensorboard",
+            "--headless",
+            "--out",
+            run.to_str().unwrap(),
+        ]);
         wait_for_file(&run.join("metrics.csv"), 30);
         std::thread::sleep(Duration::from_millis(wait_ms));
         child.kill().unwrap();

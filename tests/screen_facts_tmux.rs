@@ -224,21 +224,7 @@ fn a_watched_windowed_run_shows_its_own_mean() {
     let mean = summary["train_mean_return_last100"].as_f64().unwrap();
     let s = open("watchwin", &format!("watch {}", run.display()), (120, 40));
     let text = wait_for(&s, "per 1000 ep", 30);
-    let shown = format!("mean(100) {}", short(mean));
+    let shown = format!("mean(100) {}", rltui::fmt::value(mean));
     assert!(text.contains(&shown), "`{shown}` not on\n{text}");
     quit(&s);
-}
-
-/// The screen's form of a value (`fmt::value`).
-fn short(v: f64) -> String {
-    let a = v.abs();
-    if a >= 1000.0 {
-        format!("{v:.0}")
-    } else if a >= 10.0 {
-        format!("{v:.1}")
-    } else if a >= 1.0 {
-        format!("{v:.2}")
-    } else {
-        format!("{v:.3}")
-    }
 }
