@@ -120,19 +120,27 @@ where
         .flat_map(|f| f.curves.iter().chain(f.raw.iter()))
         .collect();
     let (x0, x1, _, _) = range(&every);
+    // And the same right margin, so their plots line up.
+    let right = if figs.iter().any(|f| f.epsilon.is_some()) {
+        64
+    } else {
+        40
+    };
     for (area, fig) in root.split_evenly((figs.len().max(1), 1)).iter().zip(figs) {
-        draw(area, fig, lines, (x0, x1))?;
+        draw(area, fig, lines, (x0, x1), right)?;
     }
     root.present().map_err(err)?;
     Ok(())
 }
 
-/// Draws the figure filling `root`, its x axis over `x0..x1`.
+/// Draws the figure filling `root`, its x axis over `x0..x1`, `right` pixels kept on the
+/// right.
 fn draw<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     fig: &Figure,
     lines: Lines,
     (x0, x1): (f64, f64),
+    right: u32,
 ) -> Result<()>
 where
     DB::ErrorType: 'static,
@@ -155,9 +163,9 @@ where
         .x_label_area_size(48)
         // Room for the longest tick label beside the axis's name.
         .y_label_area_size(72 + 9 * y_decimals.saturating_sub(2) as u32);
-    if fig.epsilon.is_some() {
-        builder.right_y_label_area_size(64);
-    }
+    // Room on the right in every panel: epsilon's axis where one is drawn, else the half of
+    // the last x label that stands past the plot (`100000` was cut to `10000`).
+    builder.right_y_label_area_size(right);
     let mut chart = builder
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(err)?

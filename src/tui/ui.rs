@@ -110,13 +110,19 @@ fn render_status(f: &mut Frame, status: Rect, app: &App) {
     let room = status.width as usize - 2;
     let mut message = fit(&parts, " · ", room);
     if message.is_empty() && !app.status.is_empty() {
-        // One long sentence: cut between words.
+        message = shorten_longest_word(&app.status, room).unwrap_or_default();
+    }
+    if message.is_empty() && !app.status.is_empty() {
+        // One long sentence: cut between words, a path among them shortened in its middle
+        // to a third of the line first, so the words after it are not all lost.
+        let most = (room / 3).max(12);
         let mut cut = String::new();
         for word in app.status.split(' ') {
+            let word = crate::fmt::middle(word, most);
             if cut.chars().count() + word.chars().count() + 2 > room {
                 break;
             }
-            cut.push_str(word);
+            cut.push_str(&word);
             cut.push(' ');
         }
         message = format!("{}…", cut.trim_end());
@@ -128,4 +134,36 @@ fn render_status(f: &mut Frame, status: Rect, app: &App) {
         )),
         status,
     );
+}
+
+/// `text` in `room` columns by shortening its longest word (a deep folder's path) in the
+/// middle, so the sentence around it stays whole: `waiting for /home/…/runs/x to appear`.
+/// None where that word would have to shrink below 12 characters.
+fn shorten_longest_word(text: &str, room: usize) -> Option<String> {
+    let len = text.chars().count();
+    if len <= room {
+        return Some(text.to_string());
+    }
+    let over = len - room;
+    let longest = text.split(' ').max_by_key(|w| w.chars().count())?;
+    let keep = longest.chars().count().checked_sub(over)?;
+    if keep < 12 {
+        return None;
+    }
+    Some(text.replacen(longest, &crate::fmt::middle(longest, keep), 1))
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_long_path_in_the_status_is_shortened_in_the_middle() {
+        let text = "waiting for /a/very/deep/folder/of/a/user/runs/later to appear";
+        let got = super::shorten_longest_word(text, 40).unwrap();
+        assert_eq!(got.chars().count(), 40, "{got}");
+        assert!(
+            got.starts_with("waiting for /a/") && got.ends_with("later to appear"),
+            "{got}"
+        );
+        assert!(super::shorten_longest_word(text, 20).is_none());
+    }
 }

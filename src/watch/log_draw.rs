@@ -32,7 +32,7 @@ pub fn draw(f: &mut Frame, w: &LogWatch) {
             draw_run(f, w, run, body);
             let back = if w.runs.len() > 1 { " · esc back" } else { "" };
             (
-                run_title(w, run, now),
+                run_title(w, run, now, f.area().width as usize),
                 format!("↑↓ tag · , . smoothing · q quit{back}"),
             )
         }
@@ -148,15 +148,19 @@ fn step_text(s: f64) -> String {
     }
 }
 
-fn run_title(w: &LogWatch, run: &LogRun, now: SystemTime) -> String {
+/// The title of one run's view in `width` columns: the run's name (a deep folder's path) gives
+/// way first, shortened in its middle, so its step, freshness and tags stay whole.
+fn run_title(w: &LogWatch, run: &LogRun, now: SystemTime, width: usize) -> String {
     let step = run.step().map_or("-".into(), step_text);
-    format!(
-        " rltui watch · {} · {} · step {step} · {} · {} tags",
-        run.name,
+    let facts = format!(
+        "{} · step {step} · {} · {} tags",
         source_text(run),
         freshness_text(w.freshness(run, now)),
         run.tags.len()
-    )
+    );
+    let fixed = " rltui watch ·  · ".chars().count() + facts.chars().count();
+    let name = crate::fmt::middle(&run.name, width.saturating_sub(fixed).max(12));
+    format!(" rltui watch · {name} · {facts}")
 }
 
 fn table_title(w: &LogWatch, now: SystemTime) -> String {
