@@ -134,7 +134,8 @@ fn twenty_thousand_event_files_are_taken_in_and_keys_answered() {
     );
     wait_for(&s, "many", 60);
     tmux(&["send-keys", "-t", &s.0, "."]);
-    wait_for(&s, "smoothing 0.7", 20);
+    // Answered within seconds (it took up to 13.5 s when each file was compared with each).
+    wait_for(&s, "smoothing 0.7", 5);
     tmux(&["send-keys", "-t", &s.0, "q"]);
     let end = wait_for(&s, "EXIT=", 30);
     assert!(end.contains("EXIT=0"), "{end}");
