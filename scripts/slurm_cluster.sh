@@ -13,10 +13,26 @@ set -euo pipefail
 
 cannot() { echo "slurm_cluster: $*" >&2; exit 77; }
 
-up() {
+# A Unix socket's path holds at most 108 bytes, and munged's (and slurmd's step sockets in its
+# spool) live in DIR: a DIR deep in a user's home (a clone in a long path) is reached through a
+# short link in /tmp instead, named after DIR, so `up` and `down` find the same one.
+short() {
   local dir=$1
+  if [ "${#dir}" -le 40 ]; then
+    echo "$dir"
+    return
+  fi
+  local link
+  link="/tmp/rltui-slurm-$(printf %s "$dir" | cksum | cut -d' ' -f1)"
+  ln -sfn "$dir" "$link"
+  echo "$link"
+}
+
+up() {
   [ "$(id -u)" = 0 ] || cannot "needs root (slurmd starts jobs as their user)"
-  mkdir -p "$dir"
+  mkdir -p "$1"
+  local dir
+  dir=$(short "$1")
   if ! command -v slurmctld >/dev/null || ! command -v slurmd >/dev/null \
       || ! command -v sbatch >/dev/null || ! command -v munged >/dev/null; then
     command -v apt-get >/dev/null || cannot "Slurm is not installed and there is no apt-get to install it"
@@ -89,7 +105,8 @@ CONF
 }
 
 down() {
-  local dir=$1
+  local dir
+  dir=$(short "$1")
   export SLURM_CONF=$dir/slurm.conf
   scancel --full --user=root >/dev/null 2>&1 || true
   for _ in $(seq 1 20); do

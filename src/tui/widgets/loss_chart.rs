@@ -23,7 +23,8 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
         .filter_map(|p| p.loss().map(|l| (p.episode as f64, l)))
         .collect();
     let last = pts.last().map_or(String::from("-"), |p| short(p.1));
-    let block = panel(format!(" loss · {last} "));
+    // Whole pieces only: the value gives way before the name in a narrow panel.
+    let block = panel(super::title(&[(9, "loss".into()), (5, last)], area.width));
     let inner = block.inner(area);
     f.render_widget(block, area);
     if pts.is_empty() {

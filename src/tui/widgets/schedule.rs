@@ -78,11 +78,12 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
         ));
     }
     if spans.is_empty() {
-        let what = if has_alpha {
-            format!("{rate} constant, no epsilon: nothing is scheduled")
+        let pieces = if has_alpha {
+            vec![(9, format!("{rate} constant")), (5, "nothing scheduled".into())]
         } else {
-            "nothing is scheduled".to_string()
+            vec![(9, "nothing is scheduled".to_string())]
         };
+        let what = fit(&pieces, " · ", (legend.width as usize).saturating_sub(1));
         spans.push(Span::styled(what, Style::default().fg(Color::DarkGray)));
     }
     f.render_widget(Paragraph::new(Line::from(spans)), legend);
