@@ -79,7 +79,10 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
     }
     if spans.is_empty() {
         let pieces = if has_alpha {
-            vec![(9, format!("{rate} constant")), (5, "nothing scheduled".into())]
+            vec![
+                (9, format!("{rate} constant")),
+                (5, "nothing scheduled".into()),
+            ]
         } else {
             vec![(9, "nothing is scheduled".to_string())]
         };
