@@ -22,8 +22,17 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
         .iter()
         .filter_map(|p| p.loss().map(|l| (p.episode as f64, l)))
         .collect();
-    let last = pts.last().map_or(String::from("-"), |p| short(p.1));
-    // Whole pieces only: the value gives way before the name in a narrow panel.
+    // The latest loss, in fewer digits where the narrow panel (80 columns give it 16) has no
+    // room for them: `-7.9e-5`, else `-8e-5`; never cut by the frame.
+    let room = (area.width as usize).saturating_sub(4 + "loss · ".len());
+    let last = pts.last().map_or(String::from("-"), |p| {
+        let full = short(p.1);
+        if full.chars().count() <= room {
+            full
+        } else {
+            format!("{:.0e}", p.1)
+        }
+    });
     let block = panel(super::title(&[(9, "loss".into()), (5, last)], area.width));
     let inner = block.inner(area);
     f.render_widget(block, area);
