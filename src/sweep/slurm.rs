@@ -50,16 +50,11 @@ pub struct Study<'a> {
 /// user gave may hold a line break (see [`refuse_control`]).
 const END: &str = "RLTUI_SHARD_SCRIPT_END";
 
-/// A character no word of a study script may hold: a line break would end a comment or the
-/// heredoc early and run what follows; the other control characters have no business in a
-/// path either.
-fn is_control(c: char) -> bool {
-    c.is_control()
-}
-
-/// Refuses, in one line naming it and its fix, a word with a control character.
+/// Refuses, in one line naming it and its fix, a word with a control character: a line break
+/// would end a comment or the heredoc early and run what follows; the other control
+/// characters have no business in a path either.
 fn refuse_control(what: &str, word: &str) -> anyhow::Result<()> {
-    if let Some(c) = word.chars().find(|&c| is_control(c)) {
+    if let Some(c) = word.chars().find(|c| c.is_control()) {
         anyhow::bail!(
             "{what} {:?} holds the control character {:?}, which a Slurm script cannot carry \
              safely; choose a name without line breaks or control characters",

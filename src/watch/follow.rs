@@ -211,6 +211,7 @@ impl Follower {
         let budget = config.map_or(Budget::None, Budget::of);
         let wall = last.map_or(0.0, |r| r.wall_s);
         let steps = last.map_or(0, |r| r.steps);
+        let recent = self.recent_mean();
         Progress {
             episodes: last.map_or(0, |r| r.episode),
             steps,
@@ -218,8 +219,8 @@ impl Follower {
             epsilon: last.map_or(0.0, |r| r.epsilon),
             alpha: last.map_or(0.0, |r| r.alpha),
             gamma: config.map_or(0.0, |c| c.agent.gamma),
-            mean_last100: self.recent_mean().map(|m| m.0),
-            mean_over: self.recent_mean().map_or(100, |m| m.1),
+            mean_last100: recent.map(|m| m.0),
+            mean_over: recent.map_or(100, |m| m.1),
             steps_per_s: if wall > 0.0 { steps as f64 / wall } else { 0.0 },
             loss: last.and_then(|r| r.loss),
             wall_s: wall,

@@ -68,7 +68,7 @@ impl SweepWatch {
             .runs()
             .into_iter()
             .map(|r| Entry {
-                label: manifest.sweep.point_label(&points[r.point]),
+                label: short_label(&manifest.sweep.point_label(&points[r.point])),
                 group: r.point,
                 seed: Some(r.seed),
                 follower: Follower::new(&dir.join(&r.dir)),
@@ -303,10 +303,10 @@ pub fn draw(f: &mut Frame, w: &SweepWatch) {
     );
     // The table as wide as its columns need (a third to three fifths of the screen): the
     // varied values are what tells the runs apart, so they are never cut.
-    let labels: Vec<String> = w.entries.iter().map(|e| short_label(&e.label)).collect();
-    let label_w = labels
+    let label_w = w
+        .entries
         .iter()
-        .map(|l| l.chars().count())
+        .map(|e| e.label.chars().count())
         .max()
         .unwrap_or(3)
         .max(3);
@@ -331,7 +331,7 @@ pub fn draw(f: &mut Frame, w: &SweepWatch) {
             };
             Row::new(vec![
                 format!("{i}"),
-                labels[i].clone(),
+                e.label.clone(),
                 e.seed.map(|s| s.to_string()).unwrap_or_default(),
                 status_text(e).to_string(),
                 last.map(|r| crate::fmt::count(r.episode))
