@@ -43,6 +43,45 @@ pub enum Command {
     /// Make one report figure again: its runs, its image (PNG and SVG), its numbers (CSV)
     /// and a table beside the report's
     Figure(FigureArgs),
+    /// Run your own training program on the screen: `rltui run -- python train.py`
+    /// (it reports through the rltui Python package in python/; see docs/protocol.md)
+    Run(RunArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// The run folder (default runs/<script name>-<timestamp>)
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<std::path::PathBuf>,
+    /// No screen: the program's output and a progress line on the terminal, the run folder
+    /// on disk
+    #[arg(long)]
+    pub headless: bool,
+    /// The pace the program is held to from the start: max (the default: as fast as it
+    /// goes), episodes per second (200), or steps per second (8steps)
+    #[arg(long, value_name = "max|EP_PER_S", value_parser = parse_pace)]
+    pub pace: Option<rltui::pace::Pace>,
+    /// Also write a TensorBoard event file into the run folder's tb/
+    #[arg(long)]
+    pub tensorboard: bool,
+    /// Change a parameter the program declared once it has reported EPISODE episodes, as a
+    /// key would (repeatable): --change 2000:alpha=0.05
+    #[arg(long, value_name = "EPISODE:NAME=VALUE")]
+    pub change: Vec<rltui::external::PlannedChange>,
+    /// Seconds a program asked to stop (q, Ctrl-C) has before SIGINT, then SIGTERM, then
+    /// SIGKILL, each as long again
+    #[arg(long, value_name = "SECS", default_value_t = 5.0, value_parser = grace_secs)]
+    pub grace: f64,
+    /// The program and its arguments, after --
+    #[arg(last = true, required = true, value_name = "PROGRAM ARGS")]
+    pub command: Vec<String>,
+}
+
+fn grace_secs(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && (0.1..=3600.0).contains(&v) => Ok(v),
+        _ => Err(format!("`{s}` is not a number of seconds from 0.1 to 3600")),
+    }
 }
 
 #[derive(Debug, Args)]

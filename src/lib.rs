@@ -6,6 +6,7 @@ pub mod bench;
 pub mod config;
 pub mod discretize;
 pub mod env;
+pub mod external;
 pub mod features;
 pub mod figures;
 pub mod fmt;

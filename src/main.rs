@@ -43,8 +43,8 @@ macro_rules! out_raw {
 mod commands;
 
 use commands::{
-    run_bench, run_eval, run_export, run_figure, run_figures, run_plot, run_sweep, run_train,
-    run_watch,
+    run_bench, run_eval, run_export, run_figure, run_figures, run_plot, run_program, run_sweep,
+    run_train, run_watch,
 };
 
 /// Whoever read stdout has gone (`rltui presets | head -1`): nothing is wrong, nothing is said.
@@ -166,6 +166,7 @@ fn run(cli: Cli) -> Result<()> {
         Some(Command::Watch(args)) => run_watch(args),
         Some(Command::Export(args)) => run_export(args),
         Some(Command::Eval(args)) => run_eval(args),
+        Some(Command::Run(args)) => run_program(args),
         Some(Command::Envs) => {
             for id in env::known_ids() {
                 out!("{id}")?;

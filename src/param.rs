@@ -14,6 +14,78 @@ pub enum Param {
     TargetEvery,
     /// REINFORCE's baseline learning rate.
     BaselineAlpha,
+    /// A setting a program of the user's declared (`rltui run`), by its own name.
+    Program(ProgramRef),
+}
+
+/// A parameter a program declared: its name, range and how a key steps it. Made once per
+/// run and kept for the life of the process ([`ProgramParam::declare`]), so that `Param`
+/// stays a small `Copy` value however many names programs bring.
+#[derive(Debug, PartialEq)]
+pub struct ProgramParam {
+    pub name: &'static str,
+    pub min: f64,
+    pub max: f64,
+    /// A count (a batch size): whole values only.
+    pub whole: bool,
+    /// A discount: stepped by 0.01 rather than by a quarter.
+    pub additive: bool,
+}
+
+/// A declared parameter, compared by identity.
+#[derive(Clone, Copy, Debug)]
+pub struct ProgramRef(pub &'static ProgramParam);
+
+impl PartialEq for ProgramRef {
+    fn eq(&self, other: &Self) -> bool {
+        std::ptr::eq(self.0, other.0)
+    }
+}
+impl Eq for ProgramRef {}
+impl std::hash::Hash for ProgramRef {
+    fn hash<H: std::hash::Hasher>(&self, h: &mut H) {
+        (self.0 as *const ProgramParam as usize).hash(h)
+    }
+}
+
+impl ProgramParam {
+    /// A program's parameter `name` with the range it declared; where it declared none, the
+    /// range its well-known name implies (a rate, a discount, an exploration rate lie in
+    /// [0, 1]), else any value of its sign.
+    pub fn declare(
+        name: &str,
+        value: f64,
+        min: Option<f64>,
+        max: Option<f64>,
+        whole: bool,
+    ) -> Param {
+        let known = matches!(
+            name,
+            "alpha"
+                | "lr"
+                | "learning_rate"
+                | "gamma"
+                | "discount"
+                | "epsilon"
+                | "eps"
+                | "exploration_rate"
+        );
+        let (lo, hi) = if known {
+            (0.0, 1.0)
+        } else if value >= 0.0 {
+            (0.0, f64::INFINITY)
+        } else {
+            (f64::NEG_INFINITY, f64::INFINITY)
+        };
+        let p = ProgramParam {
+            name: Box::leak(name.to_string().into_boxed_str()),
+            min: min.unwrap_or(lo).min(value),
+            max: max.unwrap_or(hi).max(value),
+            whole,
+            additive: matches!(name, "gamma" | "discount"),
+        };
+        Param::Program(ProgramRef(Box::leak(Box::new(p))))
+    }
 }
 
 impl Param {
@@ -35,6 +107,7 @@ impl Param {
             Param::Batch => "batch",
             Param::TargetEvery => "target_every",
             Param::BaselineAlpha => "baseline_alpha",
+            Param::Program(p) => p.0.name,
         }
     }
 
@@ -49,6 +122,7 @@ impl Param {
             Param::Gamma | Param::Epsilon => (0.0, 1.0),
             Param::Batch => (1.0, 65_536.0),
             Param::TargetEvery => (1.0, 1e9),
+            Param::Program(p) => (p.0.min, p.0.max),
         }
     }
 
@@ -72,6 +146,34 @@ impl Param {
                     (v / 1.25).round().min(v - 1.0).max(1.0)
                 }
             }
+            Param::Program(p) if p.0.additive => {
+                (v + if up { 0.01 } else { -0.01 }).clamp(p.0.min, p.0.max)
+            }
+            Param::Program(p) if p.0.whole => {
+                let x = if up {
+                    (v * 1.25).round().max(v + 1.0)
+                } else {
+                    (v / 1.25).round().min(v - 1.0)
+                };
+                x.clamp(p.0.min, p.0.max)
+            }
+            Param::Program(p) => {
+                let x = match (v, up) {
+                    (v, true) if v == 0.0 => 0.01,
+                    (v, true) if v < 0.0 => v / 1.25,
+                    (v, true) => v * 1.25,
+                    (v, false) if v < 0.0 => v * 1.25,
+                    (v, false) => v / 1.25,
+                };
+                // Six significant digits: a learning rate of 3e-4 steps to 3.75e-4, not 0.
+                let x = if x == 0.0 {
+                    0.0
+                } else {
+                    let mag = 10f64.powi(5 - x.abs().log10().floor() as i32);
+                    (x * mag).round() / mag
+                };
+                x.clamp(p.0.min, p.0.max)
+            }
             Param::Alpha | Param::Epsilon | Param::BaselineAlpha => {
                 let (lo, hi) = self.range();
                 let x = if up {
@@ -86,6 +188,10 @@ impl Param {
 
     /// Counts take whole values only.
     pub fn is_whole(self) -> bool {
-        matches!(self, Param::Batch | Param::TargetEvery)
+        match self {
+            Param::Batch | Param::TargetEvery => true,
+            Param::Program(p) => p.0.whole,
+            _ => false,
+        }
     }
 }

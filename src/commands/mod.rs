@@ -3,6 +3,7 @@
 
 mod bench;
 mod figure;
+mod run;
 mod show;
 mod sweep;
 mod tables;
@@ -10,6 +11,7 @@ mod train;
 
 pub(crate) use bench::run_bench;
 pub(crate) use figure::{run_figure, run_figures};
+pub(crate) use run::run_program;
 pub(crate) use show::{run_plot, run_watch};
 pub(crate) use sweep::run_sweep;
 pub(crate) use tables::{run_eval, run_export};

@@ -233,6 +233,33 @@ impl RunDir {
     }
 
     pub fn metrics_row(&mut self, r: &MetricsRow) -> Result<()> {
+        self.metrics_row_with(r, &[])
+    }
+
+    /// Adds columns of a program's own metrics after rltui's (`rltui run`), before the first
+    /// row: the header is written again with them. Readers that know only rltui's columns
+    /// read the rows as before.
+    pub fn widen_metrics(&mut self, extra: &[String]) -> Result<()> {
+        use std::io::Seek;
+        self.metrics.flush().context("cannot write metrics.csv")?;
+        let file = self.metrics.get_mut();
+        if file.metadata().map(|m| m.len()).unwrap_or(0) != METRICS_HEADER.len() as u64 + 1 {
+            bail!("metrics.csv has rows already; its columns are fixed");
+        }
+        file.set_len(0).context("cannot write metrics.csv")?;
+        file.seek(std::io::SeekFrom::Start(0))
+            .context("cannot write metrics.csv")?;
+        let mut header = METRICS_HEADER.to_string();
+        for name in extra {
+            header.push(',');
+            header.push_str(&csv_field(name));
+        }
+        writeln!(self.metrics, "{header}").context("cannot write metrics.csv")?;
+        self.metrics.flush().context("cannot write metrics.csv")
+    }
+
+    /// A row with the cells of the columns [`Self::widen_metrics`] added (empty where `None`).
+    pub fn metrics_row_with(&mut self, r: &MetricsRow, extra: &[Option<f64>]) -> Result<()> {
         let mut line = std::mem::take(&mut self.line);
         line.clear();
         let mut ints = itoa::Buffer::new();
@@ -275,6 +302,13 @@ impl RunDir {
         line.push(',');
         if let Some(v) = r.eval_length {
             self.cells.push(&mut line, 12, v);
+        }
+        for v in extra {
+            line.push(',');
+            if let Some(v) = v {
+                use std::fmt::Write as _;
+                let _ = write!(line, "{v}");
+            }
         }
         line.push('\n');
         let result = self.write_metrics_line(&line, r);

@@ -100,6 +100,9 @@ pub struct RunInfo {
     /// action was never visited, and the heatmap draws it apart (None for planners and
     /// models, whose every value is computed).
     pub q_start: Option<f64>,
+    /// A program of the user's that this run is (`rltui run -- CMD`), by its command line:
+    /// it plays its own episodes, so the screen shows them as they come and has no replay.
+    pub program: Option<String>,
 }
 
 /// Training so far, sent a few dozen times a second at most.
@@ -303,6 +306,11 @@ pub enum Event {
     Evaluated(EvalPoint),
     Saved(PathBuf),
     Log(String),
+    /// A line a program of the user's printed (`rltui run`), for the screen's log panel.
+    Output {
+        stderr: bool,
+        line: String,
+    },
     Finished(Box<Summary>),
     /// The run stopped on an error (the message names it).
     Failed(String),

@@ -41,6 +41,42 @@ pub struct Summary {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub planning: Option<PlanningSummary>,
     pub run_dir: String,
+    /// A program of the user's that the run was (`rltui run`): its command, how it ended,
+    /// its last parameters, and what went wrong on its connection.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub program: Option<ProgramSummary>,
+}
+
+/// How a program of the user's ran under `rltui run`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ProgramSummary {
+    pub command: Vec<String>,
+    /// Its exit status (None: killed by a signal, whose number `signal` is).
+    pub exit_code: Option<i32>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub signal: Option<i32>,
+    /// How it ended, in words: `exited with status 0`, `killed by SIGTERM`.
+    pub ended: String,
+    /// Whether it ever spoke to rltui (a program without a Monitor never does).
+    pub connected: bool,
+    /// The values of its parameters when it ended (program.json keeps their order).
+    pub params: std::collections::BTreeMap<String, f64>,
+    /// Each fault of its connection, once, in the order met (garbage, a message too long, a
+    /// table that changed shape...).
+    #[serde(default)]
+    pub problems: Vec<String>,
+}
+
+impl ProgramSummary {
+    /// rltui's own exit status for the run, as a shell gives one: the program's, or 128 plus
+    /// the signal that killed it.
+    pub fn shell_status(&self) -> i32 {
+        match (self.exit_code, self.signal) {
+            (Some(c), _) => c,
+            (None, Some(s)) => 128 + s,
+            (None, None) => 1,
+        }
+    }
 }
 
 impl Summary {
@@ -67,6 +103,8 @@ pub enum StopReason {
     Planned,
     /// Values stopped being numbers (`fault` says which).
     NonFinite,
+    /// A program of the user's (`rltui run`) ended on its own.
+    Exited,
 }
 
 impl StopReason {
@@ -78,6 +116,7 @@ impl StopReason {
             StopReason::Quit => "quit",
             StopReason::Planned => "planned",
             StopReason::NonFinite => "non_finite",
+            StopReason::Exited => "exited",
         }
     }
 }

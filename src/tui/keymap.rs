@@ -25,6 +25,8 @@ pub enum Action {
     SmoothLess,
     SmoothMore,
     ToggleRange,
+    /// A program's output (`rltui run`), in place of the table and the environment.
+    ToggleLog,
     Help,
     Quit,
 }
@@ -70,6 +72,11 @@ pub const KEYS: &[(&str, &str, Action)] = &[
         "return chart: the means' range / the full range",
         Action::ToggleRange,
     ),
+    (
+        "l",
+        "your program's output (rltui run): show / hide",
+        Action::ToggleLog,
+    ),
     ("?", "this help", Action::Help),
     (
         "q esc ^c",
@@ -89,6 +96,20 @@ pub const HINTS: &[&str] = &[
     "←→ change",
     "s save",
     "r replay",
+    "tab view",
+];
+
+/// The hints of a program's run (`rltui run`): it has no replay, and its output is a key away.
+pub const PROGRAM_HINTS: &[&str] = &[
+    "? help",
+    "q quit",
+    "space pause",
+    "< > pace",
+    "↑↓ select",
+    "←→ change",
+    "l log",
+    "s save",
+    "m max",
     "tab view",
 ];
 
@@ -119,6 +140,7 @@ pub fn action(key: KeyEvent) -> Option<Action> {
         KeyCode::Char(',') => Action::SmoothLess,
         KeyCode::Char('.') => Action::SmoothMore,
         KeyCode::Char('f') => Action::ToggleRange,
+        KeyCode::Char('l') => Action::ToggleLog,
         KeyCode::Char('?') | KeyCode::Char('h') => Action::Help,
         KeyCode::Char('q') | KeyCode::Esc => Action::Quit,
         _ => return None,

@@ -8,9 +8,10 @@ use ratatui::text::Line;
 use ratatui::widgets::Paragraph;
 
 use super::app::App;
-use super::keymap::HINTS;
+use super::keymap::{HINTS, PROGRAM_HINTS};
 use super::widgets::{
-    env_view, fit, header, heatmap, help, loss_chart, params, result, reward_chart, schedule,
+    env_view, fit, header, heatmap, help, log_panel, loss_chart, params, result, reward_chart,
+    schedule,
 };
 
 pub const MIN_WIDTH: u16 = 80;
@@ -64,10 +65,15 @@ pub fn draw(f: &mut Frame, app: &App) {
     }
     schedule::render(f, sched, app);
     params::render(f, par, app);
-    let [heat, env] =
-        Layout::horizontal([Constraint::Percentage(55), Constraint::Percentage(45)]).areas(lower);
-    heatmap::render(f, heat, app);
-    env_view::render(f, env, app);
+    if app.show_log {
+        log_panel::render(f, lower, app);
+    } else {
+        let [heat, env] =
+            Layout::horizontal([Constraint::Percentage(55), Constraint::Percentage(45)])
+                .areas(lower);
+        heatmap::render(f, heat, app);
+        env_view::render(f, env, app);
+    }
     if let Some(failure) = &app.failed {
         // A failure is said whole, over the result and status lines.
         let both = Rect::new(area.x, result_line.y, area.width, 2);
@@ -81,7 +87,12 @@ pub fn draw(f: &mut Frame, app: &App) {
         result::render(f, result_line, app);
         render_status(f, status, app);
     }
-    let pieces: Vec<(u8, String)> = HINTS
+    let hints_of = if app.is_program() {
+        PROGRAM_HINTS
+    } else {
+        HINTS
+    };
+    let pieces: Vec<(u8, String)> = hints_of
         .iter()
         .enumerate()
         .map(|(i, h)| (u8::MAX - i as u8, h.to_string()))

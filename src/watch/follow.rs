@@ -275,6 +275,7 @@ fn run_info(config: &RunConfig, dir: &Path) -> Result<(RunInfo, Option<crate::en
         heat_title,
         heat_value,
         q_start: crate::train::panel::q_start(config),
+        program: None,
     };
     Ok((info, Some(view)))
 }

@@ -76,6 +76,7 @@ impl Trainer {
             eval_wall_s,
             planning,
             run_dir: self.run.path().display().to_string(),
+            program: None,
         };
         let stopped = summary.stopped;
         self.record(EventKind::Finish, "stopped", "", stopped.as_str())?;

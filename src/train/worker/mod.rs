@@ -352,6 +352,7 @@ impl Trainer {
             heat_title,
             heat_value,
             q_start: super::panel::q_start(&self.config),
+            program: None,
         }
     }
 

@@ -84,7 +84,14 @@ pub struct App {
     export_next: usize,
     /// Following a run another process trains (`rltui watch`): nothing here steers it.
     pub watching: bool,
+    /// The latest lines a program printed (`rltui run`), stderr's marked, oldest first.
+    pub output: std::collections::VecDeque<(bool, String)>,
+    /// The log panel shows them in place of the table and the environment.
+    pub show_log: bool,
 }
+
+/// Lines of a program's output the log panel keeps (program.log has them all).
+pub const OUTPUT_LINES: usize = 500;
 
 impl Default for App {
     fn default() -> Self {
@@ -113,6 +120,8 @@ impl Default for App {
             ticks: 0,
             export_next: 0,
             watching: false,
+            output: std::collections::VecDeque::new(),
+            show_log: false,
         }
     }
 }
@@ -145,14 +154,21 @@ impl App {
         }
     }
 
-    /// Whether the environment panel shows the training episode itself (a watching pace).
+    /// Whether the environment panel shows the training episode itself (a watching pace, or
+    /// a program's run, whose episodes are the only ones there are).
     pub fn shows_training(&self) -> bool {
         self.state() != RunState::Done
             && self.anim.live.is_some()
-            && self
-                .progress
-                .as_ref()
-                .is_some_and(|p| p.pace.shows_training())
+            && (self.is_program()
+                || self
+                    .progress
+                    .as_ref()
+                    .is_some_and(|p| p.pace.shows_training()))
+    }
+
+    /// Whether this is a program of the user's (`rltui run`).
+    pub fn is_program(&self) -> bool {
+        self.info.as_ref().is_some_and(|i| i.program.is_some())
     }
 
     /// Any frame of the environment: what a grid world's table is drawn on.
@@ -233,6 +249,10 @@ impl App {
     /// Whether the worker still listens; says why not in the status line.
     fn worker_listens(&mut self) -> bool {
         let lingers = self.info.as_ref().is_some_and(|i| i.lingers) && self.failed.is_none();
+        if self.state() == RunState::Done && self.is_program() {
+            self.refuse("the program has ended: nothing reaches it any more · q leaves");
+            return false;
+        }
         if self.state() == RunState::Done && !lingers {
             self.refuse(
                 "the run has finished; start it again with a larger --episodes to train longer",
@@ -255,8 +275,17 @@ impl App {
                     [a, b, ..] => (a, b),
                     _ => (0, 1),
                 };
+                let program = info.program.is_some();
                 self.info = Some(*info);
                 self.selected = self.selected.min(self.panel_len() - 1);
+                if program {
+                    if self.status.is_empty() {
+                        self.status = "your program's run: space pauses it · ↑↓ ←→ change \
+                                       what it declared · l shows its output · ? every key"
+                            .into();
+                    }
+                    return vec![Command::Snapshot];
+                }
                 if !self.watching && self.status.is_empty() {
                     self.status = "training at a pace you can follow: < and > change it, m \
                                    trains at full speed · ? lists every key"
@@ -306,6 +335,25 @@ impl App {
                 return vec![Command::Snapshot];
             }
             Event::Log(line) => self.status = line,
+            Event::Output { stderr, line } => {
+                if self.output.len() >= OUTPUT_LINES {
+                    self.output.pop_front();
+                }
+                self.output.push_back((stderr, line));
+            }
+            Event::Finished(s) if s.program.is_some() => {
+                let ended = s
+                    .program
+                    .as_ref()
+                    .map_or("ended".into(), |p| p.ended.clone());
+                // Its last lines say how it ended: the log panel opens on them.
+                self.show_log = true;
+                self.status = format!(
+                    "the program {ended} · run folder {} · l: the table and the view · q leaves",
+                    s.run_dir
+                );
+                self.finished = Some(*s);
+            }
             Event::Finished(s) => {
                 let more = if self.info.as_ref().is_some_and(|i| i.lingers) {
                     " · → on the budget trains on"
@@ -454,6 +502,12 @@ impl App {
                 self.export_next += 1;
                 vec![Command::Export(format)]
             }
+            Action::Replay if self.is_program() => {
+                self.refuse(
+                    "your program plays its own episodes: the panel shows them as it plays",
+                );
+                vec![]
+            }
             Action::Replay => {
                 self.anim.pending = true;
                 vec![Command::Replay]
@@ -514,6 +568,14 @@ impl App {
                 .into();
                 vec![]
             }
+            Action::ToggleLog if !self.is_program() => {
+                self.refuse("l shows a program's output under `rltui run`; this run has none");
+                vec![]
+            }
+            Action::ToggleLog => {
+                self.show_log = !self.show_log;
+                vec![]
+            }
             Action::Help => {
                 self.help = true;
                 vec![]
@@ -541,7 +603,7 @@ impl App {
             out.push(Command::Snapshot);
         }
         if wants_replay {
-            if self.shows_training() {
+            if self.shows_training() || self.is_program() {
                 // The training episode is on screen: no replay is asked for.
                 self.anim.pending = false;
             } else {

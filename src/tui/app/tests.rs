@@ -194,6 +194,7 @@ fn quit_waits_for_the_worker_to_finish_the_folder() {
         eval_wall_s: None,
         planning: None,
         run_dir: "runs/x".into(),
+        program: None,
     };
     update(&mut app, Msg::Worker(Event::Finished(Box::new(summary))));
     assert!(app.should_exit());
@@ -232,6 +233,7 @@ fn a_lingering_run_trains_on_when_the_budget_grows() {
         heat_title: "Q-table",
         heat_value: "max Q",
         q_start: Some(0.0),
+        program: None,
     };
     let mut app = App::default();
     update(&mut app, Msg::Worker(Event::Started(Box::new(info))));
@@ -252,6 +254,7 @@ fn a_lingering_run_trains_on_when_the_budget_grows() {
         eval_wall_s: None,
         planning: None,
         run_dir: "runs/x".into(),
+        program: None,
     };
     update(&mut app, Msg::Worker(Event::Finished(Box::new(summary))));
     assert_eq!(app.state(), RunState::Done);
@@ -360,6 +363,7 @@ fn a_dqn_run_lists_its_own_parameters_and_changes_them_live() {
         heat_title: "Q-network",
         heat_value: "max Q",
         q_start: Some(0.0),
+        program: None,
     };
     let mut app = App::default();
     update(&mut app, Msg::Worker(Event::Started(Box::new(info))));
@@ -447,6 +451,7 @@ fn the_heatmap_opens_on_the_dimensions_that_have_bins() {
         heat_title: "Q-table",
         heat_value: "max Q",
         q_start: Some(0.0),
+        program: None,
     };
     let mut app = App::default();
     update(

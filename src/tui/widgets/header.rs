@@ -37,6 +37,7 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
         let of = match p.budget {
             Budget::Episodes(n) => format!("ep {}/{}", fmt::count(p.episodes), fmt::count(n)),
             Budget::Steps(n) => format!("step {}/{}", fmt::count(p.steps), fmt::count(n)),
+            Budget::None if app.is_program() => format!("ep {}", fmt::count(p.episodes)),
             Budget::None => "planned".to_string(),
         };
         right.push((9, of));
@@ -47,7 +48,7 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
         if let Some(left) = app.time_left() {
             right.push((7, format!("~{} left", fmt::duration(left))));
         }
-        if app.state() != RunState::Done && p.budget != Budget::None {
+        if app.state() != RunState::Done && (p.budget != Budget::None || app.is_program()) {
             let pace = match p.pace {
                 Pace::Max => "pace max".to_string(),
                 other => format!("pace {}", other.label()),

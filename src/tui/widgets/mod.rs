@@ -5,6 +5,7 @@ pub mod env_view;
 pub mod header;
 pub mod heatmap;
 pub mod help;
+pub mod log_panel;
 pub mod loss_chart;
 pub mod params;
 pub mod result;

@@ -38,7 +38,9 @@ fn eval_pieces(e: &EvalResult, out: &mut Vec<(u8, String)>) {
 
 pub fn render(f: &mut Frame, area: Rect, app: &App) {
     let mut pieces: Vec<(u8, String)> = Vec::new();
-    let head = if let Some(s) = &app.finished {
+    let head = if app.is_program() {
+        program_pieces(app, &mut pieces)
+    } else if let Some(s) = &app.finished {
         if let Some(p) = &s.planning {
             // The plan's value first, then its test's return and success, then its counts.
             pieces.push((9, format!("V(start) {}", fmt::value(p.v_start))));
@@ -93,4 +95,35 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
         Span::raw(fit(&pieces, " · ", width)),
     ]);
     f.render_widget(Paragraph::new(line), area);
+}
+
+/// A program's run has no test of rltui's: its own figures, and how it ended.
+fn program_pieces(app: &App, pieces: &mut Vec<(u8, String)>) -> &'static str {
+    let p = app.progress.as_ref();
+    if let Some(ended) = app.finished.as_ref().and_then(|s| s.program.as_ref()) {
+        pieces.push((9, format!("the program {}", ended.ended)));
+        if !ended.problems.is_empty() {
+            pieces.push((
+                7,
+                format!("{} problems (summary.json)", ended.problems.len()),
+            ));
+        }
+    }
+    if let Some(m) = p.and_then(|p| p.mean_last100) {
+        pieces.push((8, format!("mean(100) {}", fmt::value(m))));
+    }
+    if let Some(r) = p.and_then(|p| p.last_return) {
+        pieces.push((6, format!("last return {}", fmt::value(r))));
+    }
+    if let Some(p) = p.filter(|p| p.steps_per_s > 0.0) {
+        pieces.push((4, format!("{} steps/s", fmt::rate(p.steps_per_s))));
+    }
+    if app.finished.is_some() {
+        "final"
+    } else if p.is_some_and(|p| p.episodes > 0) {
+        "program"
+    } else {
+        pieces.push((9, "waiting for the program's first episode".into()));
+        "program"
+    }
 }

@@ -20,13 +20,33 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
         .map_or((0.0, 0.0, 0.0), |p| (p.epsilon, p.alpha, p.gamma));
     // Only what this agent takes: a planner has no rate nor exploration, REINFORCE's softmax
     // no epsilon, a Monte Carlo average no step size.
-    let (has_eps, has_alpha) = (app.has_param(Param::Epsilon), app.has_param(Param::Alpha));
-    let rate = app
-        .info
-        .as_ref()
-        .and_then(|i| i.params.iter().find(|s| s.param == Param::Alpha))
-        .map_or("α", |s| if s.label == "alpha" { "α" } else { s.label });
     let pts = app.history.points();
+    // A program's own names: its rate and exploration are what it declared or reports.
+    let program = app.is_program();
+    let declared = |names: &[&str]| {
+        app.info
+            .as_ref()
+            .and_then(|i| i.params.iter().find(|s| names.contains(&s.param.name())))
+            .map(|s| s.label)
+    };
+    let (has_eps, has_alpha) = if program {
+        (
+            declared(&["epsilon", "exploration_rate", "eps"]).is_some()
+                || pts.iter().any(|p| p.epsilon != 0.0),
+            declared(&["alpha", "learning_rate", "lr"]).is_some()
+                || pts.iter().any(|p| p.alpha != 0.0),
+        )
+    } else {
+        (app.has_param(Param::Epsilon), app.has_param(Param::Alpha))
+    };
+    let rate = if program {
+        declared(&["learning_rate", "lr"]).unwrap_or("α")
+    } else {
+        app.info
+            .as_ref()
+            .and_then(|i| i.params.iter().find(|s| s.param == Param::Alpha))
+            .map_or("α", |s| if s.label == "alpha" { "α" } else { s.label })
+    };
     let alpha_moves = has_alpha && pts.windows(2).any(|w| w[0].alpha != w[1].alpha);
     let mut pieces = Vec::new();
     if has_eps {
@@ -35,7 +55,9 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
     if has_alpha {
         pieces.push((8, format!("{rate} {}", fmt::value(alpha))));
     }
-    pieces.push((7, format!("γ {}", fmt::value(gamma))));
+    if !program || declared(&["gamma", "discount"]).is_some() {
+        pieces.push((7, format!("γ {}", fmt::value(gamma))));
+    }
     let block = panel(title(&pieces, area.width));
     let inner = block.inner(area);
     f.render_widget(block, area);
@@ -90,7 +112,7 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
         spans.push(Span::styled(what, Style::default().fg(Color::DarkGray)));
     }
     f.render_widget(Paragraph::new(Line::from(spans)), legend);
-    if !has_eps && !has_alpha {
+    if !has_eps && !has_alpha && !program {
         // A planner: it solved the model, it trains no steps.
         f.render_widget(
             Paragraph::new("a plan: no training steps").style(Style::default().fg(Color::Gray)),

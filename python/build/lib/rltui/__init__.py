@@ -1,0 +1,408 @@
+"""Put your own training loop on rltui's screen, and steer it from the keyboard.
+
+    import rltui
+    mon = rltui.Monitor(env="Taxi-v3", params={"alpha": 0.1, "gamma": 0.6, "epsilon": 0.1})
+    for episode in range(10_000):
+        ...                                # your loop, reading mon.params["alpha"]
+        mon.episode(ret, length, epsilon=epsilon)
+        if mon.should_stop:
+            break
+    mon.close()
+
+Run it with ``rltui run -- python train.py``. Outside ``rltui run`` the monitor does nothing
+and says so once on stderr: the script runs exactly as before.
+
+The wire protocol is docs/protocol.md in the rltui repository; this module is its reference
+client, over the standard library only (numpy is touched only when you pass an array).
+"""
+
+import atexit
+import json
+import math
+import os
+import socket
+import sys
+import threading
+import time
+
+__all__ = ["Monitor", "wrap", "PROTOCOL", "__version__"]
+__version__ = "0.1.0"
+PROTOCOL = 1
+_MAX_LINE = 64 * 1024
+_said = set()
+
+
+def _say(text):
+    """One line on stderr, once per text."""
+    if text not in _said:
+        _said.add(text)
+        print("rltui: " + text, file=sys.stderr, flush=True)
+
+
+def _num(x):
+    """A finite float, or None (JSON has no NaN)."""
+    try:
+        x = float(x)
+    except (TypeError, ValueError):
+        return None
+    return x if math.isfinite(x) else None
+
+
+def _jsonable(obs):
+    """An observation as JSON: an int state, a list of floats, or None."""
+    if obs is None:
+        return None
+    if hasattr(obs, "tolist"):
+        obs = obs.tolist()
+    if isinstance(obs, (bool, int)):
+        return int(obs)
+    if isinstance(obs, float):
+        return _num(obs)
+    if isinstance(obs, (list, tuple)):
+        if len(obs) > 16:
+            return None
+        out = []
+        for v in obs:
+            if isinstance(v, (list, tuple)):
+                return None
+            out.append(_num(v) if not isinstance(v, (bool, int)) else int(v))
+        return out
+    return None
+
+
+def _table_bytes(q):
+    """(shape, little-endian float64 bytes) of an array or nested lists."""
+    if hasattr(q, "shape") and hasattr(q, "astype"):
+        import numpy as np
+
+        a = np.ascontiguousarray(q, dtype="<f8")
+        return list(a.shape), a.tobytes()
+    import array
+
+    shape, level = [], q
+    while isinstance(level, (list, tuple)):
+        shape.append(len(level))
+        level = level[0] if level else None
+    flat = q
+    for _ in range(len(shape) - 1):
+        flat = [v for row in flat for v in row]
+    data = array.array("d", (float(v) for v in flat))
+    if sys.byteorder == "big":
+        data.byteswap()
+    return shape, data.tobytes()
+
+
+class Params(dict):
+    """The declared parameters' live values: a change made by key lands here."""
+
+
+class Monitor:
+    """The link between your loop and ``rltui run``.
+
+    env: a Gymnasium id (optional); rltui draws the environments it knows.
+    params: the settings the keys may change, ``{"alpha": 0.1}``, each value optionally
+        with a range: ``{"alpha": (0.1, 0.0, 1.0)}`` or ``{"alpha": {"value": 0.1, "min": 0,
+        "max": 1}}``.
+    name: the run's name on screen and in its folder's name.
+    episodes: how many episodes the loop means to run (a progress bar), if known.
+    metrics: the names of metrics ``episode()`` will report (others found in the first
+        episode get columns too).
+    on_change: ``f(name, old, new)``, called in your loop's thread when a change arrives.
+    """
+
+    def __init__(self, env=None, params=None, name=None, episodes=None, metrics=None,
+                 seed=None, on_change=None):
+        self.params = Params()
+        decl = []
+        for key, v in (params or {}).items():
+            lo = hi = None
+            if isinstance(v, dict):
+                lo, hi, v = v.get("min"), v.get("max"), v["value"]
+            elif isinstance(v, (tuple, list)):
+                v, lo, hi = (list(v) + [None, None])[:3]
+            self.params[key] = v
+            decl.append({"name": key, "value": float(v), "min": _num(lo) if lo is not None else None,
+                         "max": _num(hi) if hi is not None else None,
+                         "int": isinstance(v, int) and not isinstance(v, bool)})
+        self.on_change = on_change
+        self.episodes = 0
+        self.active = False
+        # The one attribute step() looks at: true when anything needs the loop's thread (a
+        # frame due, a change, a pause, a pace, a table wanted, a stop).
+        self._gate = False
+        self._stop = False
+        self._paused = False
+        self._pause_after = False
+        self._pending = []
+        self._changed = set()
+        self._table = None
+        self._table_want = None
+        self._pace = ("max", 0.0)
+        self._pace_t = time.monotonic()
+        self._frames = 0.0
+        self._frame_due = False
+        self._steps_seen = False
+        self._wake = threading.Event()
+        self._lock = threading.Lock()
+        self._sock = None
+        self._closed = False
+        path = os.environ.get("RLTUI_SOCKET")
+        if not path:
+            _say("not under `rltui run`, so this monitor does nothing "
+                 "(run `rltui run -- python ...` to watch and steer this loop)")
+            return
+        hello = {"t": "hello", "protocol": PROTOCOL, "client": "rltui-python " + __version__,
+                 "pid": os.getpid(), "env": env, "name": name, "params": decl,
+                 "episodes": int(episodes) if episodes else None,
+                 "metrics": list(metrics or []), "seed": seed}
+        try:
+            sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+            sock.settimeout(10)
+            sock.connect(path)
+            sock.sendall((json.dumps(hello) + "\n").encode())
+            self._rfile = sock.makefile("rb")
+            welcome = json.loads(self._rfile.readline(_MAX_LINE) or b"{}")
+            sock.settimeout(None)
+        except (OSError, ValueError) as e:
+            _say("cannot reach rltui at $RLTUI_SOCKET ({}); the loop runs without it".format(e))
+            return
+        if welcome.get("t") != "welcome":
+            _say("rltui refused this monitor: {}".format(welcome.get("text", welcome)))
+            sock.close()
+            return
+        self._sock = sock
+        self.active = True
+        self._paused = bool(welcome.get("paused"))
+        self._set_pace(welcome.get("pace") or {})
+        self._frames = float(welcome.get("frames_per_s") or 0.0)
+        self._regate()
+        threading.Thread(target=self._read, name="rltui-reader", daemon=True).start()
+        if self._frames > 0:
+            threading.Thread(target=self._frame_clock, name="rltui-frames", daemon=True).start()
+        atexit.register(self.close)
+
+    # -- what the loop calls ---------------------------------------------------------------
+
+    def episode(self, ret, length=None, **metrics):
+        """An episode has ended with return ``ret`` after ``length`` steps. Returns quickly;
+        blocks while rltui is paused, waits as its pace asks, and applies changes."""
+        self.episodes += 1
+        if not self.active:
+            return
+        msg = {"t": "episode", "ret": _num(ret), "len": int(length or 0)}
+        if metrics:
+            msg["metrics"] = {k: _num(v) for k, v in metrics.items()}
+        if self.params:
+            msg["params"] = {k: _num(v) for k, v in self.params.items()}
+        self._send(json.dumps(msg).encode() + b"\n")
+        if self._pause_after:
+            self._pause_after = False
+            self._paused = True
+            self._gate = True
+        unit, per_s = self._pace
+        if unit == "episodes":
+            self._wait(1.0 / per_s)
+        elif unit == "steps" and not self._steps_seen:
+            self._wait(max(int(length or 0), 1) / per_s)
+        # The gate, and what it stands for: a change that came while the gate was being
+        # recomputed is never left waiting.
+        if self._gate or self._pending or self._table_want:
+            self._service()
+
+    def step(self, obs=None, action=None, reward=None, done=False, ret=None, t=None):
+        """One step (optional): how the environment panel moves. Costs one attribute test
+        unless the screen wants a frame, a change waits, or the run is paused or paced."""
+        if self._gate:
+            self._on_step(obs, action, reward, done, ret, t)
+
+    def table(self, q):
+        """Registers the table the heatmap shows and ``s`` saves (a numpy array, or nested
+        lists, the actions on the last axis). It is read only when rltui asks for it."""
+        self._table = q
+        if self.active:
+            self._send_table("snapshot")
+
+    @property
+    def should_stop(self):
+        """True once ``q`` (or Ctrl-C) asked the program to stop."""
+        return self._stop
+
+    @property
+    def changed(self):
+        """The names of the parameters changed since the last look (reading clears it)."""
+        c, self._changed = self._changed, set()
+        return c
+
+    def close(self):
+        """Ends the run cleanly: the final table, then goodbye. Safe to call twice."""
+        if self._closed:
+            return
+        self._closed = True
+        if not self.active:
+            return
+        try:
+            if self._table is not None:
+                self._send_table("final")
+            self._send(b'{"t": "bye"}\n')
+            self._sock.shutdown(socket.SHUT_WR)
+        except OSError:
+            pass
+        self.active = False
+        self._gate = False
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
+
+    # -- inside ----------------------------------------------------------------------------
+
+    def _send(self, data):
+        try:
+            with self._lock:
+                self._sock.sendall(data)
+        except (OSError, AttributeError):
+            self._lost("the connection to rltui ended; the loop goes on without it")
+
+    def _send_table(self, why):
+        if self._table is None:
+            return
+        shape, data = _table_bytes(self._table)
+        head = {"t": "table", "shape": shape, "dtype": "<f8", "nbytes": len(data), "why": why}
+        self._send(json.dumps(head).encode() + b"\n" + data)
+
+    def _lost(self, why):
+        if self.active:
+            self.active = False
+            self._gate = False
+            self._paused = False
+            self._wake.set()
+            _say(why)
+
+    def _regate(self):
+        self._gate = bool(self._pending or self._table_want or self._paused or self._stop
+                          or self._frame_due or self._pace[0] == "steps")
+
+    def _on_step(self, obs, action, reward, done, ret, t):
+        if not self.active:
+            self._gate = False
+            return
+        if self._frame_due:
+            self._frame_due = False
+            msg = {"t": "step", "obs": _jsonable(obs), "done": bool(done)}
+            if action is not None:
+                msg["action"] = int(action) if not hasattr(action, "tolist") else _jsonable(action)
+            if reward is not None:
+                msg["reward"] = _num(reward)
+            if ret is not None:
+                msg["ret"] = _num(ret)
+            if t is not None:
+                msg["t"] = int(t)
+            self._send(json.dumps(msg).encode() + b"\n")
+        if self._pace[0] == "steps":
+            self._steps_seen = True
+            self._wait(1.0 / self._pace[1])
+        self._service()
+
+    def _wait(self, dt):
+        now = time.monotonic()
+        # No bursts to catch up after a pause or a slow stretch: at most a quarter second.
+        self._pace_t = max(self._pace_t + dt, now - 0.25)
+        delay = self._pace_t - now
+        if delay > 0:
+            self._wake.wait(delay)
+            self._wake.clear()
+
+    def _service(self):
+        """Changes applied, a table sent, and the pause kept, in the loop's own thread."""
+        while True:
+            while self._pending:
+                self._apply(*self._pending.pop(0))
+            why = self._table_want
+            if why:
+                self._table_want = None
+                self._send_table(why)
+            if not (self._paused and self.active and not self._stop):
+                break
+            self._wake.wait(0.1)
+            self._wake.clear()
+        self._regate()
+
+    def _apply(self, ident, name, value):
+        if name not in self.params:
+            return
+        old = self.params[name]
+        if isinstance(old, int) and not isinstance(old, bool):
+            value = int(round(value))
+        self.params[name] = value
+        self._changed.add(name)
+        if self.on_change is not None:
+            self.on_change(name, old, value)
+        ack = {"t": "ack", "id": ident, "name": name, "value": float(value)}
+        self._send(json.dumps(ack).encode() + b"\n")
+
+    def _set_pace(self, pace):
+        unit = pace.get("unit", "max")
+        per_s = _num(pace.get("per_s")) or 0.0
+        self._pace = (unit, per_s) if unit in ("episodes", "steps") and per_s > 0 else ("max", 0.0)
+        self._pace_t = time.monotonic()
+        self._steps_seen = False
+
+    def _frame_clock(self):
+        while self.active:
+            if self._frames <= 0:
+                time.sleep(0.2)
+                continue
+            time.sleep(1.0 / self._frames)
+            self._frame_due = True
+            self._gate = True
+
+    def _read(self):
+        while True:
+            try:
+                line = self._rfile.readline(_MAX_LINE)
+            except (OSError, ValueError):
+                line = b""
+            if not line:
+                self._lost("rltui closed the connection; the loop goes on without it")
+                return
+            try:
+                m = json.loads(line)
+            except ValueError:
+                continue
+            kind = m.get("t")
+            if kind == "set":
+                self._pending.append((m.get("id"), m.get("name"), m.get("value")))
+            elif kind == "pause":
+                self._paused = True
+            elif kind == "resume":
+                self._paused = False
+                self._pause_after = False
+            elif kind == "step_episode":
+                self._paused = False
+                self._pause_after = True
+            elif kind == "pace":
+                self._set_pace(m.get("pace") or {})
+            elif kind == "table":
+                # A save outranks a snapshot asked for before it.
+                if self._table_want != "save":
+                    self._table_want = m.get("why", "snapshot")
+            elif kind == "frames":
+                self._frames = float(m.get("per_s") or 0.0)
+            elif kind == "stop":
+                self._stop = True
+                self._paused = False
+            elif kind == "error":
+                _say(str(m.get("text")))
+            self._regate()
+            self._wake.set()
+
+
+def wrap(env, monitor=None, **monitor_kwargs):
+    """A Gymnasium env that reports its episodes and steps to a Monitor by itself (made from
+    ``monitor_kwargs`` and the env's id when none is given): ``env.monitor`` is it."""
+    from .gym import RltuiWrapper
+
+    return RltuiWrapper(env, monitor=monitor, **monitor_kwargs)
