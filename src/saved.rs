@@ -58,6 +58,56 @@ pub fn run_beside(path: &Path) -> Option<(PathBuf, PathBuf)> {
     config.is_file().then_some((table, config))
 }
 
+/// A program's run folder (`rltui run`): its `qtable.npy` and its `program.json`, for a path
+/// that is the folder or the table in it, where no `config.toml` is there.
+pub fn program_beside(path: &Path) -> Option<(PathBuf, crate::external::ProgramFile)> {
+    let dir = if path.is_dir() {
+        path.to_path_buf()
+    } else {
+        path.parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(Path::new("."))
+            .to_path_buf()
+    };
+    let text = std::fs::read_to_string(dir.join(crate::external::PROGRAM_FILE)).ok()?;
+    let file = serde_json::from_str(&text).ok()?;
+    let table = if path.is_dir() {
+        dir.join("qtable.npy")
+    } else {
+        path.to_path_buf()
+    };
+    table.is_file().then_some((table, file))
+}
+
+/// A run to evaluate a program's table in: its environment with every other setting at its
+/// default, where rltui knows the environment and the table is one of its states.
+pub fn config_of_program(file: &crate::external::ProgramFile, table: &Path) -> Result<RunConfig> {
+    let Some(env) = file.env.as_deref().filter(|_| file.env_known) else {
+        bail!(
+            "{} is the table of a program whose environment rltui does not know ({}); give              --preset NAME or --config FILE to say which run it fits",
+            table.display(),
+            file.env.as_deref().unwrap_or("none declared")
+        );
+    };
+    let made = crate::env::make(env, &Default::default())?;
+    if made.spec().n_states().is_none() || file.table_shape.len() != 2 {
+        bail!(
+            "{} has shape {:?}: a program's table is evaluated on its own only for a tabular              environment (a table of discretised {env} needs its bins: give --config FILE with              a [discretize] section)",
+            table.display(),
+            file.table_shape
+        );
+    }
+    let meta = TableMeta {
+        rltui_version: env!("CARGO_PKG_VERSION").to_string(),
+        env: env.to_string(),
+        kwargs: Default::default(),
+        discretize: None,
+        action_names: Vec::new(),
+        shape: file.table_shape.clone(),
+    };
+    config_of_meta(&meta, table)
+}
+
 /// A run to evaluate a `.json` table in, made from what the table says it is for: its
 /// environment, kwargs and bins, with every other setting at its default.
 pub fn config_of_meta(meta: &TableMeta, file: &Path) -> Result<RunConfig> {

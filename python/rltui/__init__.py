@@ -134,6 +134,7 @@ class Monitor:
         self._paused = False
         self._pause_after = False
         self._pending = []
+        self._planned = {}
         self._changed = set()
         self._table = None
         self._table_want = None
@@ -173,6 +174,11 @@ class Monitor:
         self._sock = sock
         self.active = True
         self._paused = bool(welcome.get("paused"))
+        # Changes planned on rltui's command line (--change EPISODE:NAME=VALUE): applied at
+        # the end of their episode exactly.
+        self._planned = {}
+        for c in welcome.get("planned") or []:
+            self._planned.setdefault(int(c["episode"]), []).append((c["id"], c["name"], c["value"]))
         self._set_pace(welcome.get("pace") or {})
         self._frames = float(welcome.get("frames_per_s") or 0.0)
         self._regate()
@@ -195,6 +201,8 @@ class Monitor:
         if self.params:
             msg["params"] = {k: _num(v) for k, v in self.params.items()}
         self._send(json.dumps(msg).encode() + b"\n")
+        if self._planned and self.episodes in self._planned:
+            self._pending.extend(self._planned.pop(self.episodes))
         if self._pause_after:
             self._pause_after = False
             self._paused = True

@@ -25,10 +25,24 @@ pub(crate) fn run_program(args: RunArgs) -> Result<()> {
         changes: args.change.clone(),
         grace: std::time::Duration::from_secs_f64(args.grace),
     };
-    let summary = if args.headless {
-        headless::follow(super::train::armed(external::start(opts, run)?)?)?
+    let started = if args.headless {
+        external::start(opts, run).and_then(|h| headless::follow(super::train::armed(h)?))
     } else {
-        tui::watch(|| external::start(opts, run))?
+        tui::watch(|| external::start(opts, run))
+    };
+    let summary = match started {
+        Ok(s) => s,
+        Err(e) => {
+            if !dir.join("summary.json").exists() {
+                // The program never started (a wrong name): the folder made for it goes, so
+                // the same command, corrected, can use it.
+                for name in ["metrics.csv", "events.csv", "eval.csv", "program.log"] {
+                    let _ = std::fs::remove_file(dir.join(name));
+                }
+                let _ = std::fs::remove_dir(&dir);
+            }
+            return Err(e);
+        }
     };
     say!("{}", headless::describe(&summary));
     let Some(program) = &summary.program else {

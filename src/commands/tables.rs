@@ -35,6 +35,21 @@ pub(crate) fn table_and_run(
         );
     }
     let beside = saved::run_beside(path);
+    if beside.is_none()
+        && let Some((table, program)) = saved::program_beside(path)
+    {
+        // A program's run (`rltui run`): its environment, from what the program declared.
+        if let Some(given) = load_run(run, overrides.clone())? {
+            return Ok((table, Some(given)));
+        }
+        let mut config = saved::config_of_program(&program, &table)?;
+        config.train.seed = overrides.seed.unwrap_or(config.train.seed);
+        let label = format!(
+            "{} (as the program {} declared)",
+            config.env.id, program.name
+        );
+        return Ok((table, Some((config, label))));
+    }
     let file = match (&beside, path.is_dir()) {
         (Some((table, _)), _) => table.clone(),
         (None, true) => anyhow::bail!(

@@ -14,6 +14,7 @@ use super::info::{self, ProgramFile};
 use super::record::{self, Tally};
 use super::wire::{Fault, Hello, Incoming, Outgoing, PROTOCOL, Read1, Reader, TableWhy};
 use super::{Options, PlannedChange};
+
 use crate::agent::QTable;
 use crate::env::{Env, EnvSpec};
 use crate::io::RunDir;
@@ -592,10 +593,38 @@ impl Bridge {
             let text = serde_json::to_string_pretty(&self.file)?;
             self.run.open_tensorboard(&text)?;
         }
+        // Changes planned on the command line travel with the welcome: the program applies
+        // each at the end of its episode, exactly, as a preset's `train.changes` are.
+        let mut planned = Vec::new();
+        for c in std::mem::take(&mut self.planned) {
+            let Some(index) = self.params.iter().position(|p| p.name() == c.name) else {
+                self.problem(format!(
+                    "--change names {}, which the program did not declare",
+                    c.name
+                ));
+                continue;
+            };
+            let (lo, hi) = self.params[index].range();
+            let value = c.value.clamp(lo, hi);
+            let id = self.next_id;
+            self.next_id += 1;
+            self.pending.push(Pending {
+                id,
+                index,
+                old: self.values[index],
+            });
+            planned.push(super::wire::Planned {
+                id,
+                episode: c.episode,
+                name: c.name,
+                value,
+            });
+        }
         self.send(&Outgoing::Welcome {
             paused: self.paused,
             pace: self.pace,
             frames_per_s: if self.opts.screen { FRAMES_PER_S } else { 0.0 },
+            planned,
         });
         self.started_event();
         Ok(())
@@ -655,22 +684,6 @@ impl Bridge {
         if self.stepping {
             self.stepping = false;
             self.set_paused(true);
-        }
-        let due: Vec<PlannedChange> = self
-            .planned
-            .iter()
-            .filter(|c| c.episode <= self.tally.episodes)
-            .cloned()
-            .collect();
-        self.planned.retain(|c| c.episode > self.tally.episodes);
-        for c in due {
-            match self.params.iter().position(|p| p.name() == c.name) {
-                Some(i) => self.ask_set(i, c.value),
-                None => self.problem(format!(
-                    "--change names {}, which the program did not declare",
-                    c.name
-                )),
-            }
         }
         self.progress(false);
         Ok(())
@@ -773,7 +786,6 @@ impl Bridge {
         let value = value.clamp(lo, hi);
         let id = self.next_id;
         self.next_id += 1;
-        self.pending.retain(|p| p.index != index);
         self.pending.push(Pending {
             id,
             index,

@@ -518,6 +518,15 @@ fn table_header(o: &serde_json::Map<String, Value>) -> Result<Parsed, Fault> {
     })
 }
 
+/// A change planned on the command line, which the program applies at the end of `episode`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Planned {
+    pub id: u64,
+    pub episode: u64,
+    pub name: String,
+    pub value: f64,
+}
+
 /// What rltui sends a program.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Outgoing {
@@ -525,6 +534,7 @@ pub enum Outgoing {
         paused: bool,
         pace: crate::pace::Pace,
         frames_per_s: f64,
+        planned: Vec<Planned>,
     },
     Set {
         id: u64,
@@ -560,9 +570,13 @@ impl Outgoing {
                 paused,
                 pace,
                 frames_per_s,
+                planned,
             } => json!({
                 "t": "welcome", "protocol": PROTOCOL, "paused": paused,
                 "pace": pace_json(*pace), "frames_per_s": frames_per_s,
+                "planned": planned.iter().map(|p| json!({
+                    "id": p.id, "episode": p.episode, "name": p.name, "value": p.value,
+                })).collect::<Vec<_>>(),
             }),
             Outgoing::Set { id, name, value } => {
                 json!({"t": "set", "id": id, "name": name, "value": value})

@@ -42,7 +42,7 @@ pub struct Walk {
 
 /// Whether `dir` is an rltui run folder (its config is written first).
 pub fn is_rltui_run(dir: &Path) -> bool {
-    dir.join("config.toml").is_file()
+    dir.join("config.toml").is_file() || dir.join(crate::external::PROGRAM_FILE).is_file()
 }
 
 /// The runs under `roots` (depth first, folders in name order). Symbolic links to folders
@@ -99,7 +99,10 @@ pub fn walk(roots: &[PathBuf]) -> Walk {
             }
             files.sort();
             subdirs.sort();
-            if files.iter().any(|(n, _)| n == "config.toml") {
+            if files
+                .iter()
+                .any(|(n, _)| n == "config.toml" || n == crate::external::PROGRAM_FILE)
+            {
                 // An rltui run: its event files if it wrote them, else its metrics.
                 let tb = dir.join(crate::io::TB_DIR);
                 let events = event_files(&tb);

@@ -28,6 +28,10 @@ pub enum Status {
 pub struct Follower {
     dir: PathBuf,
     config: Option<RunConfig>,
+    /// A program's run (`rltui run`) has its `program.json` where a preset's has its config.
+    program: Option<crate::external::ProgramFile>,
+    /// The program's parameters as the screen was told them (the same `Param`s each time).
+    info_params: Vec<crate::param::Param>,
     /// Bytes of `metrics.csv` consumed (whole lines only).
     offset: u64,
     rows: Vec<MetricsRow>,
@@ -40,6 +44,8 @@ impl Follower {
         Follower {
             dir: dir.to_path_buf(),
             config: None,
+            program: None,
+            info_params: Vec::new(),
             offset: 0,
             rows: Vec::new(),
             summary: None,
@@ -114,11 +120,26 @@ impl Follower {
         if self.status == Status::Done {
             return Ok(out);
         }
-        if self.config.is_none() {
+        if self.config.is_none() && self.program.is_none() {
             let path = self.dir.join("config.toml");
             if !path.is_file() {
-                return Ok(out);
+                match self.read_program() {
+                    Some((info, view)) => {
+                        out.push(Event::Started(Box::new(info)));
+                        if let Some(view) = view {
+                            out.push(Event::Frames(crate::train::Replay {
+                                frames: vec![view],
+                                ..Default::default()
+                            }));
+                        }
+                        self.status = Status::Running;
+                    }
+                    None => return Ok(out),
+                }
             }
+        }
+        if self.config.is_none() && self.program.is_none() {
+            let path = self.dir.join("config.toml");
             let config = config::load(Source::File(&path), &Overrides::default())
                 .with_context(|| format!("cannot read the run in {}", self.dir.display()))?;
             let (info, frame) = run_info(&config, &self.dir)?;
@@ -198,6 +219,27 @@ impl Follower {
         Ok((before, fresh))
     }
 
+    /// A program's run as `program.json` describes it, once the program has said hello.
+    fn read_program(&mut self) -> Option<(RunInfo, Option<crate::env::View>)> {
+        use crate::external::info;
+        let text = std::fs::read_to_string(self.dir.join(info::PROGRAM_FILE)).ok()?;
+        let file: crate::external::ProgramFile = serde_json::from_str(&text).ok()?;
+        let (spec, env) = info::environment(file.env.as_deref());
+        let params: Vec<crate::param::Param> = file
+            .params
+            .iter()
+            .map(|(n, v)| crate::param::ProgramParam::declare(n, *v, None, None, false))
+            .collect();
+        let view = env.map(|mut e| {
+            e.reset(Some(0));
+            e.view()
+        });
+        let run_info = info::run_info(&file, &spec, &params, &self.dir);
+        self.program = Some(file);
+        self.info_params = params;
+        Some((run_info, view))
+    }
+
     fn read_table(&self) -> Option<QTable> {
         let loaded = crate::io::table_file::read(&self.dir.join("qtable.npy")).ok()?;
         let n_actions = *loaded.shape.last()?;
@@ -208,7 +250,10 @@ impl Follower {
     fn progress(&self, state: RunState) -> Progress {
         let last = self.rows.last();
         let config = self.config.as_ref();
-        let budget = config.map_or(Budget::None, Budget::of);
+        let budget = match (&self.program, config) {
+            (Some(p), _) => p.episodes.map_or(Budget::None, Budget::Episodes),
+            (None, c) => c.map_or(Budget::None, Budget::of),
+        };
         let wall = last.map_or(0.0, |r| r.wall_s);
         let steps = last.map_or(0, |r| r.steps);
         let recent = self.recent_mean();
@@ -218,7 +263,14 @@ impl Follower {
             chunk: Chunk::default(),
             epsilon: last.map_or(0.0, |r| r.epsilon),
             alpha: last.map_or(0.0, |r| r.alpha),
-            gamma: config.map_or(0.0, |c| c.agent.gamma),
+            gamma: match &self.program {
+                Some(_) => self
+                    .program_values()
+                    .iter()
+                    .find(|(p, _)| matches!(p.name(), "gamma" | "discount"))
+                    .map_or(0.0, |(_, v)| *v),
+                None => config.map_or(0.0, |c| c.agent.gamma),
+            },
             mean_last100: recent.map(|m| m.0),
             mean_over: recent.map_or(100, |m| m.1),
             steps_per_s: if wall > 0.0 { steps as f64 / wall } else { 0.0 },
@@ -232,8 +284,27 @@ impl Follower {
             last_return: last.map(|r| r.ret),
             state,
             budget,
-            own: Vec::new(),
+            own: self.program_values(),
         }
+    }
+
+    /// A program's parameters as the folder last says them: the summary's values once it
+    /// has ended, else the ones it declared (changes by key are in events.csv).
+    fn program_values(&self) -> Vec<(crate::param::Param, f64)> {
+        let Some(file) = &self.program else {
+            return Vec::new();
+        };
+        let last = self.summary.as_ref().and_then(|s| s.program.as_ref());
+        let params = self.info_params.iter();
+        params
+            .zip(&file.params)
+            .map(|(p, (name, v))| {
+                (
+                    *p,
+                    last.and_then(|l| l.params.get(name)).copied().unwrap_or(*v),
+                )
+            })
+            .collect()
     }
 }
 

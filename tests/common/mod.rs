@@ -1,6 +1,7 @@
 //! Helpers for tests that run the real binary.
 #![allow(dead_code)]
 
+pub mod python;
 pub mod tmux;
 
 use std::path::{Path, PathBuf};

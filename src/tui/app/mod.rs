@@ -279,7 +279,7 @@ impl App {
                 self.info = Some(*info);
                 self.selected = self.selected.min(self.panel_len() - 1);
                 if program {
-                    if self.status.is_empty() {
+                    if self.status.is_empty() && !self.watching {
                         self.status = "your program's run: space pauses it · ↑↓ ←→ change \
                                        what it declared · l shows its output · ? every key"
                             .into();

@@ -299,7 +299,7 @@ class Monitor:
             if ret is not None:
                 msg["ret"] = _num(ret)
             if t is not None:
-                msg["t"] = int(t)
+                msg["k"] = int(t)
             self._send(json.dumps(msg).encode() + b"\n")
         if self._pace[0] == "steps":
             self._steps_seen = True
