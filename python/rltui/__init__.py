@@ -282,7 +282,7 @@ class Monitor:
         self._send(json.dumps(head).encode() + b"\n" + data)
 
     def _lost(self, why):
-        if self.active:
+        if self.active and not self._closed:
             self.active = False
             self._gate = False
             self._paused = False
