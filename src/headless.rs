@@ -24,6 +24,8 @@ fn status(p: &Progress) -> String {
     let of = match p.budget {
         Budget::Episodes(n) => format!("ep {}/{n}", p.episodes),
         Budget::Steps(n) => format!("step {}/{n} (ep {})", p.steps, p.episodes),
+        // A program of the user's runs for as long as it decides.
+        Budget::None if p.episodes > 0 => format!("ep {}", p.episodes),
         Budget::None => "planning".to_string(),
     };
     let mean = p

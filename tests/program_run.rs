@@ -435,3 +435,24 @@ fn a_missing_program_and_a_missing_command_are_one_line_errors() {
     assert_eq!(out.status.code(), Some(2));
     assert!(stderr(&out).contains("PROGRAM ARGS"), "{}", stderr(&out));
 }
+
+#[test]
+fn the_client_in_a_page_of_docs_protocol_md_speaks_the_protocol() {
+    let Some(py) = plain_python() else { return };
+    let doc = std::fs::read_to_string(root().join("docs/protocol.md")).unwrap();
+    let code = doc
+        .split("## A client in a page")
+        .nth(1)
+        .and_then(|t| t.split("```python").nth(1))
+        .and_then(|t| t.split("```").next())
+        .expect("the page's code block");
+    let dir = temp_dir("program-page");
+    let prog = script(&dir, "page.py", code);
+    let run = dir.join("run");
+    let out = run_program(&run, &["--change", "5:lr=0.01"], &py, &[prog.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let events = std::fs::read_to_string(run.join("events.csv")).unwrap();
+    assert!(events.lines().any(|l| l.starts_with("5,50,set,lr,0.001,0.01,")), "{events}");
+    assert_eq!(summary(&run)["episodes"], 1000);
+    assert_eq!(problems(&run), "[]");
+}

@@ -316,7 +316,12 @@ fn render_bins(f: &mut Frame, area: Rect, app: &App, q: &QTable, mode: &str) {
     let right = short(centres(dx, nx - 1));
     let named = |n: &str| {
         let room = cols.saturating_sub(left.len() + right.len() + 2);
-        let long = format!("{n} (bin centres)");
+        // A program's table comes without its bins' centres: its axes count bins.
+        let long = if info.centres.is_empty() {
+            format!("{n} (bins)")
+        } else {
+            format!("{n} (bin centres)")
+        };
         if long.chars().count() <= room {
             long
         } else {
