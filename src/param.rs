@@ -159,7 +159,7 @@ impl Param {
             }
             Param::Program(p) => {
                 let x = match (v, up) {
-                    (v, true) if v == 0.0 => 0.01,
+                    (0.0, true) => 0.01,
                     (v, true) if v < 0.0 => v / 1.25,
                     (v, true) => v * 1.25,
                     (v, false) if v < 0.0 => v * 1.25,

@@ -378,7 +378,7 @@ while True:
     );
     let prog = script(&dir, "stubborn.py", &body);
     let run = dir.join("run");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_rltui"))
+    let child = Command::new(env!("CARGO_BIN_EXE_rltui"))
         .args(["run", "--headless", "--grace", "0.5", "--out"])
         .arg(&run)
         .args(["--", "python3"])
@@ -449,10 +449,20 @@ fn the_client_in_a_page_of_docs_protocol_md_speaks_the_protocol() {
     let dir = temp_dir("program-page");
     let prog = script(&dir, "page.py", code);
     let run = dir.join("run");
-    let out = run_program(&run, &["--change", "5:lr=0.01"], &py, &[prog.to_str().unwrap()]);
+    let out = run_program(
+        &run,
+        &["--change", "5:lr=0.01"],
+        &py,
+        &[prog.to_str().unwrap()],
+    );
     assert!(out.status.success(), "{}", stderr(&out));
     let events = std::fs::read_to_string(run.join("events.csv")).unwrap();
-    assert!(events.lines().any(|l| l.starts_with("5,50,set,lr,0.001,0.01,")), "{events}");
+    assert!(
+        events
+            .lines()
+            .any(|l| l.starts_with("5,50,set,lr,0.001,0.01,")),
+        "{events}"
+    );
     assert_eq!(summary(&run)["episodes"], 1000);
     assert_eq!(problems(&run), "[]");
 }

@@ -82,9 +82,12 @@ fn the_taxi_loop_on_the_screen_moves_pauses_takes_a_change_and_quits() {
         paused_at,
         "the count went on while paused"
     );
-    // Right: alpha (the first parameter, selected) a quarter up; the status names the
+    // Right: alpha (the first parameter, selected) a quarter up. It is delivered at once and
+    // applied at the end of the episode in progress; once resumed, the status names the
     // episode the program applied it at.
     common::tmux::tmux(&["send-keys", "-t", &s.0, "Right"]);
+    wait_for(&s, "asked the program to set alpha to 0.125", 20);
+    common::tmux::tmux(&["send-keys", "-t", &s.0, " "]);
     let text = wait_for(&s, "set alpha 0.1 → 0.125 at episode", 20);
     let line = text.lines().find(|l| l.contains("set alpha 0.1")).unwrap();
     let at: u64 = line
@@ -97,7 +100,6 @@ fn the_taxi_loop_on_the_screen_moves_pauses_takes_a_change_and_quits() {
         at >= paused_at && at <= paused_at + 1,
         "{at} vs {paused_at}"
     );
-    common::tmux::tmux(&["send-keys", "-t", &s.0, " "]);
     wait_for(&s, "RUNNING", 20);
     let log = dir.join("program.log");
     let start_t = Instant::now();

@@ -29,19 +29,26 @@ def main():
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--returns", help="write each episode's return here, one per line")
     ap.add_argument("--table", help="save the final Q-table here (numpy .npy)")
+    ap.add_argument("--plain", action="store_true",
+                    help="the tutorial's loop alone, without rltui's lines (what the cost "
+                         "benchmark, scripts/bench_run_cost.py, compares with)")
     args = ap.parse_args()
 
     # The tutorial's raw env: no 200-step time limit.
     env = gym.make(TAXI).unwrapped
-    env = rltui.wrap(env, params={"alpha": 0.1, "gamma": 0.6, "epsilon": 0.1},  # rltui
-                     name="taxi-tutorial", episodes=args.episodes)              # rltui
-    params = env.monitor.params
+    if args.plain:
+        params = {"alpha": 0.1, "gamma": 0.6, "epsilon": 0.1}
+    else:
+        env = rltui.wrap(env, params={"alpha": 0.1, "gamma": 0.6, "epsilon": 0.1},  # rltui
+                         name="taxi-tutorial", episodes=args.episodes)              # rltui
+        params = env.monitor.params
     random.seed(args.seed)
     env.action_space.seed(args.seed)
     env.reset(seed=args.seed)
 
     q_table = np.zeros([env.observation_space.n, env.action_space.n])
-    env.monitor.table(q_table)  # rltui: the heatmap, and `s` saves it
+    if not args.plain:
+        env.monitor.table(q_table)  # rltui: the heatmap, and `s` saves it
     returns = []
     started = time.perf_counter()
     for i in range(1, args.episodes + 1):
@@ -61,11 +68,12 @@ def main():
             state = next_state
             ret += reward
         returns.append(ret)
-        for name in env.monitor.changed:  # rltui: what the keys changed, logged by the loop
-            print(f"episode {i}: now {name} = {params[name]} (from episode {i + 1} on)", flush=True)
-        if env.monitor.should_stop:  # rltui: q asks the loop to stop
-            print(f"stopped after episode {i}, as asked", flush=True)
-            break
+        if not args.plain:
+            for name in env.monitor.changed:  # rltui: what the keys changed, logged by the loop
+                print(f"episode {i}: now {name} = {params[name]} (from episode {i + 1} on)", flush=True)
+            if env.monitor.should_stop:  # rltui: q asks the loop to stop
+                print(f"stopped after episode {i}, as asked", flush=True)
+                break
         if i % 1000 == 0:
             print(f"episode {i}: mean return of the last 1000 {np.mean(returns[-1000:]):.2f}", flush=True)
     wall = time.perf_counter() - started
@@ -75,7 +83,8 @@ def main():
             f.writelines(f"{r!r}\n" for r in returns)
     if args.table:
         np.save(args.table, q_table)
-    env.close()
+    if not args.plain:
+        env.close()
 
 
 if __name__ == "__main__":

@@ -48,6 +48,21 @@ def _num(x):
     return x if math.isfinite(x) else None
 
 
+_KEYS = {}
+
+
+def _numbers(d):
+    """A dict of names to numbers as a JSON object (not finite: null), keys encoded once."""
+    parts = []
+    for k, v in d.items():
+        key = _KEYS.get(k)
+        if key is None:
+            key = _KEYS[k] = json.dumps(str(k))
+        x = _num(v)
+        parts.append(key + ":" + ("null" if x is None else repr(x)))
+    return "{" + ",".join(parts) + "}"
+
+
 def _jsonable(obs):
     """An observation as JSON: an int state, a list of floats, or None."""
     if obs is None:
@@ -108,10 +123,14 @@ class Monitor:
     metrics: the names of metrics ``episode()`` will report (others found in the first
         episode get columns too).
     on_change: ``f(name, old, new)``, called in your loop's thread when a change arrives.
+    apply: when a change made by key lands in ``params``: ``"episode"`` (the default) at the
+        end of the episode in progress, so it holds from the next episode on, as for rltui's
+        own agents; ``"step"`` at the next ``step()`` too (the SB3 callback's: an update in
+        the middle of a long episode uses it).
     """
 
     def __init__(self, env=None, params=None, name=None, episodes=None, metrics=None,
-                 seed=None, on_change=None):
+                 seed=None, on_change=None, apply="episode"):
         self.params = Params()
         decl = []
         for key, v in (params or {}).items():
@@ -125,6 +144,9 @@ class Monitor:
                          "max": _num(hi) if hi is not None else None,
                          "int": isinstance(v, int) and not isinstance(v, bool)})
         self.on_change = on_change
+        if apply not in ("episode", "step"):
+            raise ValueError('apply is "episode" or "step", not %r' % (apply,))
+        self._apply_in_step = apply == "step"
         self.episodes = 0
         self.active = False
         # The one attribute step() looks at: true when anything needs the loop's thread (a
@@ -147,6 +169,8 @@ class Monitor:
         self._lock = threading.Lock()
         self._sock = None
         self._closed = False
+        self._out = []
+        self._sent_values = None
         path = os.environ.get("RLTUI_SOCKET")
         if not path:
             _say("not under `rltui run`, so this monitor does nothing "
@@ -183,8 +207,7 @@ class Monitor:
         self._frames = float(welcome.get("frames_per_s") or 0.0)
         self._regate()
         threading.Thread(target=self._read, name="rltui-reader", daemon=True).start()
-        if self._frames > 0:
-            threading.Thread(target=self._frame_clock, name="rltui-frames", daemon=True).start()
+        threading.Thread(target=self._ticker, name="rltui-ticker", daemon=True).start()
         atexit.register(self.close)
 
     # -- what the loop calls ---------------------------------------------------------------
@@ -195,12 +218,17 @@ class Monitor:
         self.episodes += 1
         if not self.active:
             return
-        msg = {"t": "episode", "ret": _num(ret), "len": int(length or 0)}
+        # Built by hand, not by json.dumps: this runs once an episode, in the user's loop.
+        r = _num(ret)
+        line = '{"t":"episode","ret":%s,"len":%d' % ("null" if r is None else repr(r), int(length or 0))
         if metrics:
-            msg["metrics"] = {k: _num(v) for k, v in metrics.items()}
-        if self.params:
-            msg["params"] = {k: _num(v) for k, v in self.params.items()}
-        self._send(json.dumps(msg).encode() + b"\n")
+            line += ',"metrics":' + _numbers(metrics)
+        values = tuple(self.params.values())
+        if values != self._sent_values:
+            # Only when they changed (by key, or by the loop itself): rltui keeps the last.
+            self._sent_values = values
+            line += ',"params":' + _numbers(self.params)
+        self._queue((line + "}\n").encode())
         if self._planned and self.episodes in self._planned:
             self._pending.extend(self._planned.pop(self.episodes))
         if self._pause_after:
@@ -251,7 +279,7 @@ class Monitor:
         try:
             if self._table is not None:
                 self._send_table("final")
-            self._send(b'{"t": "bye"}\n')
+            self._queue(b'{"t": "bye"}\n', flush=True)
             self._sock.shutdown(socket.SHUT_WR)
         except OSError:
             pass
@@ -267,11 +295,27 @@ class Monitor:
 
     # -- inside ----------------------------------------------------------------------------
 
-    def _send(self, data):
+    def _queue(self, data, flush=False):
+        """Messages go out in batches: at most every 20 ms (the ticker thread), at once when
+        `flush` (a frame, an ack, a table, before a wait), or when 256 are waiting. A syscall
+        and a wake-up of rltui per episode would cost a fast loop more than its messages."""
+        with self._lock:
+            self._out.append(data)
+            if flush or len(self._out) >= 256:
+                self._flush_locked()
+
+    def _flush(self):
+        with self._lock:
+            self._flush_locked()
+
+    def _flush_locked(self):
+        if not self._out or self._sock is None:
+            return
+        data = b"".join(self._out)
+        self._out = []
         try:
-            with self._lock:
-                self._sock.sendall(data)
-        except (OSError, AttributeError):
+            self._sock.sendall(data)
+        except OSError:
             self._lost("the connection to rltui ended; the loop goes on without it")
 
     def _send_table(self, why):
@@ -279,7 +323,7 @@ class Monitor:
             return
         shape, data = _table_bytes(self._table)
         head = {"t": "table", "shape": shape, "dtype": "<f8", "nbytes": len(data), "why": why}
-        self._send(json.dumps(head).encode() + b"\n" + data)
+        self._queue(json.dumps(head).encode() + b"\n" + data, flush=True)
 
     def _lost(self, why):
         if self.active and not self._closed:
@@ -290,8 +334,9 @@ class Monitor:
             _say(why)
 
     def _regate(self):
-        self._gate = bool(self._pending or self._table_want or self._paused or self._stop
-                          or self._frame_due or self._pace[0] == "steps")
+        self._gate = bool((self._pending and self._apply_in_step) or self._table_want
+                          or self._paused or self._stop or self._frame_due
+                          or self._pace[0] == "steps")
 
     def _on_step(self, obs, action, reward, done, ret, t):
         if not self.active:
@@ -308,11 +353,11 @@ class Monitor:
                 msg["ret"] = _num(ret)
             if t is not None:
                 msg["k"] = int(t)
-            self._send(json.dumps(msg).encode() + b"\n")
+            self._queue(json.dumps(msg).encode() + b"\n", flush=True)
         if self._pace[0] == "steps":
             self._steps_seen = True
             self._wait(1.0 / self._pace[1])
-        self._service()
+        self._service(self._apply_in_step)
 
     def _wait(self, dt):
         now = time.monotonic()
@@ -320,13 +365,15 @@ class Monitor:
         self._pace_t = max(self._pace_t + dt, now - 0.25)
         delay = self._pace_t - now
         if delay > 0:
+            self._flush()
             self._wake.wait(delay)
             self._wake.clear()
 
-    def _service(self):
-        """Changes applied, a table sent, and the pause kept, in the loop's own thread."""
+    def _service(self, apply=True):
+        """Changes applied (at an episode's end, or a step's with apply="step"), a table
+        sent, and the pause kept, in the loop's own thread."""
         while True:
-            while self._pending:
+            while apply and self._pending:
                 self._apply(*self._pending.pop(0))
             why = self._table_want
             if why:
@@ -334,6 +381,7 @@ class Monitor:
                 self._send_table(why)
             if not (self._paused and self.active and not self._stop):
                 break
+            self._flush()
             self._wake.wait(0.1)
             self._wake.clear()
         self._regate()
@@ -349,7 +397,7 @@ class Monitor:
         if self.on_change is not None:
             self.on_change(name, old, value)
         ack = {"t": "ack", "id": ident, "name": name, "value": float(value)}
-        self._send(json.dumps(ack).encode() + b"\n")
+        self._queue(json.dumps(ack).encode() + b"\n", flush=True)
 
     def _set_pace(self, pace):
         unit = pace.get("unit", "max")
@@ -358,14 +406,17 @@ class Monitor:
         self._pace_t = time.monotonic()
         self._steps_seen = False
 
-    def _frame_clock(self):
+    def _ticker(self):
+        """Sends what waits every 20 ms, and marks a frame due as often as the screen asks."""
+        next_frame = time.monotonic()
         while self.active:
-            if self._frames <= 0:
-                time.sleep(0.2)
-                continue
-            time.sleep(1.0 / self._frames)
-            self._frame_due = True
-            self._gate = True
+            time.sleep(0.02)
+            if self._out:
+                self._flush()
+            if self._frames > 0 and time.monotonic() >= next_frame:
+                next_frame = time.monotonic() + 1.0 / self._frames
+                self._frame_due = True
+                self._gate = True
 
     def _read(self):
         while True:

@@ -59,7 +59,7 @@ class RltuiCallback(BaseCallback):
         params.update(self._extra)
         self.monitor = Monitor(env=env_id, params=params,
                                name=self._name or type(model).__name__,
-                               on_change=self._apply)
+                               on_change=self._apply, apply="step")
 
     def _on_step(self):
         mon = self.monitor

@@ -194,7 +194,7 @@ fn spawn_accept(
                     std::thread::spawn(move || {
                         let mut r = Reader::new(std::io::BufReader::with_capacity(1 << 16, reader));
                         loop {
-                            let m = r.next();
+                            let m = r.read();
                             let end = matches!(
                                 m,
                                 Read1::End | Read1::Fault(Fault::CutShort(_) | Fault::TooBig(_))
@@ -287,6 +287,13 @@ impl Bridge {
             self.problem(
                 "the program never connected to rltui (it created no rltui Monitor)".into(),
             );
+        }
+        for p in std::mem::take(&mut self.pending) {
+            let name = self.params[p.index].name();
+            self.problem(format!(
+                "the program never applied change {} (of {name}); events.csv does not record it",
+                p.id
+            ));
         }
         let (ended, _) = describe_exit(status);
         if let Some((shape, q, _)) = &self.table {

@@ -165,7 +165,7 @@ impl<R: BufRead> Reader<R> {
     }
 
     /// The next message, fault or end.
-    pub fn next(&mut self) -> Read1 {
+    pub fn read(&mut self) -> Read1 {
         match self.read_line() {
             Ok(Some(())) => {}
             Ok(None) => return Read1::End,
@@ -606,7 +606,7 @@ mod tests {
         let mut r = Reader::new(std::io::BufReader::with_capacity(7, bytes));
         let mut out = Vec::new();
         loop {
-            let m = r.next();
+            let m = r.read();
             let end =
                 m == Read1::End || matches!(m, Read1::Fault(Fault::CutShort(_) | Fault::TooBig(_)));
             out.push(m);

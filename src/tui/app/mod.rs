@@ -624,4 +624,6 @@ pub fn update(app: &mut App, msg: Msg) -> Vec<Command> {
 }
 
 #[cfg(test)]
+mod program_tests;
+#[cfg(test)]
 mod tests;

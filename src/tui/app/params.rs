@@ -54,13 +54,15 @@ impl App {
                     (None, Some(p)) => match p.budget {
                         Budget::Episodes(n) => format!("{} ep", crate::fmt::count(n)),
                         Budget::Steps(n) => format!("{} steps", crate::fmt::count(n)),
+                        // A program of the user's runs for as long as it decides.
+                        Budget::None if self.is_program() => "its own".into(),
                         Budget::None => "-".into(),
                     },
                     (Some(param), Some(p)) => match p.value(param) {
                         Some(v) if param.is_whole() => format!("{v:.0}"),
                         // A learning rate of 3e-4 keeps its digits, where four decimals would
                         // show 0.0003 for 3.75e-4 too.
-                        Some(v) if v != 0.0 && v.abs() < 0.001 => format!("{v:.3e}"),
+                        Some(v) if v != 0.0 && v.abs() < 0.01 => format!("{v:.3e}"),
                         Some(v) => format!("{v:.4}"),
                         None => "-".into(),
                     },

@@ -380,7 +380,7 @@ fn a_dqn_run_lists_its_own_parameters_and_changes_them_live() {
     );
     assert_eq!(rows[3].value, "64");
     assert_eq!(rows[4].value, "10");
-    assert_eq!(rows[0].value, "0.0010");
+    assert_eq!(rows[0].value, "1.000e-3");
 
     // Down to the batch: → doubles it, ← halves it.
     for _ in 0..3 {
