@@ -47,8 +47,7 @@ def headless(rltui, python, episodes, env, folder):
 def screen(rltui, python, episodes, env, folder):
     run = os.path.join(folder, "screen-%d" % time.monotonic_ns())
     sock = "rltui-bench-%d" % os.getpid()
-    cmd = "%s run --out %s -- %s %s --episodes %d; tmux -L %s wait-for -S done" % (
-        rltui, run, python, SCRIPT, episodes, sock)
+    cmd = "%s run --out %s -- %s %s --episodes %d" % (rltui, run, python, SCRIPT, episodes)
     subprocess.run(["tmux", "-L", sock, "new-session", "-d", "-s", "bench", "-x", "120", "-y", "40",
                     "env PYTHONPATH=%s %s" % (env.get("PYTHONPATH", ""), cmd)], check=True)
     # The screen stays once the program has ended; q leaves it.
@@ -59,8 +58,12 @@ def screen(rltui, python, episodes, env, folder):
             sys.exit("the screen run did not finish")
         time.sleep(0.05)
     subprocess.run(["tmux", "-L", sock, "send-keys", "-t", "bench", "q"], check=True)
-    subprocess.run(["tmux", "-L", sock, "wait-for", "done"], check=True)
-    subprocess.run(["tmux", "-L", sock, "kill-server"], capture_output=True)
+    # The session ends with rltui.
+    while subprocess.run(["tmux", "-L", sock, "has-session", "-t", "bench"],
+                         capture_output=True).returncode == 0:
+        if time.monotonic() - start > 600:
+            sys.exit("the screen did not leave on q")
+        time.sleep(0.05)
     return loop_time(open(os.path.join(run, "program.log")).read())
 
 
@@ -88,9 +91,11 @@ def main():
         # The order turns each round, so neither side always runs on a warmer machine.
         order = contenders[r % len(contenders):] + contenders[:r % len(contenders)]
         for name, run in order:
+            began = time.monotonic()
             t = run()
             times[name].append(t)
-            print("round %d  %-30s %.3f s" % (r + 1, name, t), flush=True)
+            print("round %d  %-30s %.3f s  (the whole command %.1f s)"
+                  % (r + 1, name, t, time.monotonic() - began), flush=True)
     base = statistics.median(times["without rltui"])
     print("\n%d episodes of the Taxi tutorial loop, %d rounds, medians (min-max):" % (args.episodes, args.rounds))
     for name, ts in times.items():
