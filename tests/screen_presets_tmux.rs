@@ -32,7 +32,11 @@ fn curve_end(text: &str) -> Option<f64> {
     let lines: Vec<&str> = text.lines().collect();
     let axis = lines
         .iter()
-        .position(|l| l.contains("│    └") || l.contains("│     └") || l.contains("│   └"))?;
+        // The axis line, however wide the y labels make its margin (`│      └───`).
+        .position(|l| {
+            l.strip_prefix('│')
+                .is_some_and(|rest| rest.trim_start_matches(' ').starts_with('└'))
+        })?;
     let labels = lines.get(axis + 1)?;
     let left_box = labels.split("││").next()?;
     count(left_box.trim_end_matches('│').split_whitespace().last()?)

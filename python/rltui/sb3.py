@@ -55,7 +55,7 @@ class RltuiCallback(BaseCallback):
             env_id = None
         params = {"learning_rate": (self._lr(), 0.0, 1.0)}
         if hasattr(model, "exploration_rate"):
-            params["exploration_rate"] = (float(model.exploration_rate), 0.0, 1.0)
+            params["exploration_rate"] = (self._eps(), 0.0, 1.0)
         params.update(self._extra)
         self.monitor = Monitor(env=env_id, params=params,
                                name=self._name or type(model).__name__,
@@ -74,9 +74,14 @@ class RltuiCallback(BaseCallback):
             ep = info.get("episode")
             if ep is None:
                 continue
-            metrics = {"alpha": self._lr()}
+            # SB3's own schedules move them: the panel shows where they are now.
+            lr = self._lr()
+            mon.params["learning_rate"] = lr
+            metrics = {"alpha": lr}
             if hasattr(self.model, "exploration_rate"):
-                metrics["epsilon"] = float(self.model.exploration_rate)
+                eps = self._eps()
+                mon.params["exploration_rate"] = eps
+                metrics["epsilon"] = eps
             loss = self.logger.name_to_value.get("train/loss") if self.logger else None
             if loss is not None:
                 metrics["loss"] = loss
@@ -94,6 +99,13 @@ class RltuiCallback(BaseCallback):
         if opts:
             return float(opts[0].param_groups[0]["lr"])
         return float(self.model.lr_schedule(self.model._current_progress_remaining))
+
+    def _eps(self):
+        """DQN's exploration rate now (before its first step, where its schedule starts)."""
+        model = self.model
+        if model.num_timesteps == 0 and hasattr(model, "exploration_schedule"):
+            return float(model.exploration_schedule(1.0))
+        return float(model.exploration_rate)
 
     def _apply(self, name, old, new):
         model = self.model

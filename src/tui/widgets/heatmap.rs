@@ -58,7 +58,13 @@ fn value_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
 pub fn render(f: &mut Frame, area: Rect, app: &App) {
     let (Some(info), Some(q)) = (&app.info, &app.q) else {
         f.render_widget(
-            Paragraph::new("waiting for the table...").block(panel(" Q-table ".into())),
+            Paragraph::new(if app.is_program() {
+                "no table yet: your program shows one here with mon.table(Q)"
+            } else {
+                "waiting for the table..."
+            })
+            .wrap(ratatui::widgets::Wrap { trim: true })
+            .block(panel(" Q-table ".into())),
             area,
         );
         return;

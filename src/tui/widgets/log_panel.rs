@@ -26,8 +26,12 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
     let width = inner.width as usize;
     if app.output.is_empty() {
         f.render_widget(
-            Paragraph::new("(the program has printed nothing yet)")
-                .style(Style::default().fg(Color::DarkGray)),
+            Paragraph::new(if app.finished.is_some() {
+                "(the program printed nothing)"
+            } else {
+                "(the program has printed nothing yet)"
+            })
+            .style(Style::default().fg(Color::DarkGray)),
             inner,
         );
         return;

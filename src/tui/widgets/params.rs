@@ -25,7 +25,17 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
         .unwrap_or(6)
         .min(MAX_VALUE_W);
     let inner_w = area.width.saturating_sub(2) as usize;
-    let note_w = inner_w.saturating_sub(2 + NAME_W + 1 + value_w + 2);
+    // A program's own names (`exploration_rate`) widen the name column as far as the values
+    // leave room, and are abbreviated beyond that.
+    let longest = rows
+        .iter()
+        .map(|r| r.label.chars().count())
+        .max()
+        .unwrap_or(0);
+    let name_w = longest
+        .min(inner_w.saturating_sub(2 + 1 + value_w + 1))
+        .max(NAME_W);
+    let note_w = inner_w.saturating_sub(2 + name_w + 1 + value_w + 2);
     let grey = Style::default().fg(Color::DarkGray);
     let heading = match note_w {
         8.. => "schedule",
@@ -33,7 +43,7 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
         _ => "",
     };
     let mut lines = vec![Line::styled(
-        format!("  {:<NAME_W$} {:<value_w$} {heading}", "param", "now"),
+        format!("  {:<name_w$} {:<value_w$} {heading}", "param", "now"),
         grey.add_modifier(Modifier::UNDERLINED),
     )];
     for (i, row) in rows.into_iter().enumerate() {
@@ -61,9 +71,9 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
         lines.push(Line::from(vec![
             Span::styled(
                 format!(
-                    "{} {:<NAME_W$} {value:<value_w$}",
+                    "{} {:<name_w$} {value:<value_w$}",
                     if selected { "▶" } else { " " },
-                    row.label
+                    abbrev_label(&row.label, name_w)
                 ),
                 style,
             ),
@@ -79,4 +89,32 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
         Paragraph::new(shown).block(panel(" parameters ".into())),
         area,
     );
+}
+
+/// A parameter's name in at most `w` characters: a snake_case name keeps its last word and
+/// shortens the rest (`explora.rate`), any other is cut after a letter and marked.
+fn abbrev_label(name: &str, w: usize) -> String {
+    if name.chars().count() <= w {
+        return name.to_string();
+    }
+    if let Some((head, last)) = name.rsplit_once('_') {
+        let room = w.saturating_sub(last.chars().count() + 1);
+        if room >= 3 {
+            let head: String = head.chars().take(room).collect();
+            return format!("{head}.{last}");
+        }
+    }
+    let head: String = name.chars().take(w.saturating_sub(1)).collect();
+    format!("{head}.")
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_long_snake_case_name_keeps_its_last_word() {
+        assert_eq!(super::abbrev_label("exploration_rate", 12), "explora.rate");
+        assert_eq!(super::abbrev_label("exploration_rate", 8), "exp.rate");
+        assert_eq!(super::abbrev_label("learning_rate", 13), "learning_rate");
+        assert_eq!(super::abbrev_label("temperature", 8), "tempera.");
+    }
 }
