@@ -73,7 +73,7 @@ fn a_taxi_loop_headless_gives_the_scripts_own_returns_and_table() {
     let (returns, table) = (dir.join("returns.txt"), dir.join("q.npy"));
     let out = run_program(
         &run,
-        &["--change", "150:alpha=0.2"],
+        &["--change", "150:alpha=0.2", "--tensorboard"],
         &py,
         &[
             "examples/python/taxi_q.py",
@@ -122,6 +122,15 @@ fn a_taxi_loop_headless_gives_the_scripts_own_returns_and_table() {
     assert_eq!(s["program"]["params"]["alpha"], 0.2);
     assert_eq!(s["env"], "Taxi-v4");
     assert!(run.join("program.json").is_file());
+    let tb: Vec<_> = std::fs::read_dir(run.join("tb"))
+        .unwrap()
+        .flatten()
+        .collect();
+    assert_eq!(tb.len(), 1, "one TensorBoard event file");
+    assert!(
+        tb[0].metadata().unwrap().len() > 400 * 20,
+        "a record per episode"
+    );
     assert!(
         !run.join("rltui.sock").exists(),
         "the socket is removed at the end"

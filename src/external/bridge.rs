@@ -27,7 +27,7 @@ const PROGRESS_PERIOD: Duration = Duration::from_millis(40);
 /// Frames a screen asks the program for, per second.
 const FRAMES_PER_S: f64 = 20.0;
 /// A program that has not connected by then is said to have not (once).
-const CONNECT_PATIENCE: Duration = Duration::from_secs(10);
+const CONNECT_PATIENCE: Duration = Duration::from_secs(30);
 /// How long a write to the program may block before the program counts as not reading.
 const WRITE_TIMEOUT: Duration = Duration::from_secs(2);
 
@@ -250,7 +250,7 @@ impl Bridge {
                     if !self.connected && !self.warned_connect && self.started.elapsed() > CONNECT_PATIENCE {
                         self.warned_connect = true;
                         self.log(format!(
-                            "the program has not connected to rltui in {} s: does it create an rltui Monitor? (its output is in the log, l shows it)",
+                            "the program has not connected to rltui in {} s (a script without an rltui Monitor never does) · l shows its output",
                             CONNECT_PATIENCE.as_secs()
                         ));
                     }

@@ -330,7 +330,12 @@ impl App {
             Event::Evaluated(p) => self.last_eval = Some(p),
             Event::Saved(path) => {
                 // Only `s` saves: it writes the table (or model) and a checkpoint.
-                self.status = format!("saved {} and a checkpoint", path.display());
+                self.status = if self.is_program() {
+                    // The program's table as it sent it; its training state is its own.
+                    format!("saved {} (numpy.load reads it)", path.display())
+                } else {
+                    format!("saved {} and a checkpoint", path.display())
+                };
                 // What was saved is what the heatmap shows.
                 return vec![Command::Snapshot];
             }

@@ -60,7 +60,11 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
     };
     let x0 = data.first().map_or(0.0, |p| p.0);
     let x1 = data.last().map_or(1.0, |p| p.0).max(x0 + 1.0);
-    let label = |v: f64| if log { short(10f64.powf(v)) } else { short(v) };
+    // ratatui gives the y labels a third of the panel: a narrow panel (80 columns) gets
+    // labels of four characters (`9e-4`, `0.62`), so none is cut.
+    let narrow = inner.width < 24;
+    let fmt = |v: f64| if narrow { tiny(v) } else { short(v) };
+    let label = |v: f64| if log { fmt(10f64.powf(v)) } else { fmt(v) };
     let chart = Chart::new(vec![braille_line(&data, Color::LightRed)])
         .x_axis(Axis::default().bounds([x0, x1]))
         .y_axis(
@@ -70,4 +74,35 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
                 .style(Style::default().fg(Color::DarkGray)),
         );
     f.render_widget(chart, inner);
+}
+
+/// A label of at most four characters: `9e-4`, `0.62`, `1.2`, `312`, `1e5`.
+fn tiny(v: f64) -> String {
+    let a = v.abs();
+    let text = if a != 0.0 && !(0.01..1e4).contains(&a) {
+        format!("{v:.0e}")
+    } else if a >= 10.0 {
+        format!("{v:.0}")
+    } else if a >= 1.0 {
+        format!("{v:.1}")
+    } else {
+        format!("{v:.2}")
+    };
+    text
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn tiny_labels_fit_four_columns() {
+        for (v, want) in [
+            (9.4e-4, "9e-4"),
+            (0.62, "0.62"),
+            (1.23, "1.2"),
+            (312.0, "312"),
+            (2e5, "2e5"),
+        ] {
+            assert_eq!(super::tiny(v), want);
+        }
+    }
 }
