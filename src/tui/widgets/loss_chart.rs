@@ -79,7 +79,7 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
 /// A label of at most four characters: `9e-4`, `0.62`, `1.2`, `312`, `1e5`.
 fn tiny(v: f64) -> String {
     let a = v.abs();
-    let text = if a != 0.0 && !(0.01..1e4).contains(&a) {
+    if a != 0.0 && !(0.01..1e4).contains(&a) {
         format!("{v:.0e}")
     } else if a >= 10.0 {
         format!("{v:.0}")
@@ -87,8 +87,7 @@ fn tiny(v: f64) -> String {
         format!("{v:.1}")
     } else {
         format!("{v:.2}")
-    };
-    text
+    }
 }
 
 #[cfg(test)]
