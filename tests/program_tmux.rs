@@ -160,3 +160,55 @@ fn at_120x40_the_finished_program_shows_its_last_lines() {
         "the terminal is given back"
     );
 }
+
+#[test]
+fn a_program_that_sends_garbage_and_dies_leaves_the_screen_whole_and_the_terminal_restored() {
+    if missing() || common::python::plain_python().is_none() {
+        return;
+    }
+    let dir = temp_dir("program-tmux-hostile");
+    let prog = dir.join("hostile.py");
+    std::fs::write(
+        &prog,
+        r#"
+import json, os, socket, time
+s = socket.socket(socket.AF_UNIX); s.connect(os.environ["RLTUI_SOCKET"])
+s.sendall(b'{"t":"hello","protocol":1,"env":"Taxi-v4","params":[{"name":"alpha","value":0.1}]}\n')
+s.makefile("rb").readline()
+for i in range(30):
+    s.sendall(b'{"t":"episode","ret":-1.0,"len":5}\n')
+s.sendall(b'\x00\xff garbage \n')
+print("about to die", flush=True)
+time.sleep(1)
+s.sendall(b'{"t":"episode","r')
+os._exit(9)
+"#,
+    )
+    .unwrap();
+    let run = dir.join("run");
+    let s = start_sized(
+        "hostile-80".into(),
+        "",
+        &format!("run --out {} -- python3 {}", run.display(), prog.display()),
+        (80, 24),
+    );
+    let text = wait_for(&s, "the program exited with status 9", 60);
+    assert!(
+        text.contains("about to die"),
+        "its last lines are shown:\n{text}"
+    );
+    assert!(text.contains("ep 30"), "{text}");
+    common::tmux::tmux(&["send-keys", "-t", &s.0, "q"]);
+    let text = wait_for(&s, "EXIT=", 30);
+    assert!(text.contains("EXIT=9"), "{text}");
+    assert!(
+        text.contains("rltui: the program sent a message rltui cannot read"),
+        "{text}"
+    );
+    assert!(text.contains("ended in the middle of a message"), "{text}");
+    assert!(
+        !common::tmux::alternate_on(&s),
+        "the terminal is given back"
+    );
+    assert_whole(&run);
+}

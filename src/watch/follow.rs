@@ -372,6 +372,76 @@ mod tests {
     }
 
     #[test]
+    fn a_programs_folder_is_followed_through_its_program_json() {
+        let dir = std::env::temp_dir().join(format!("rltui-follow-program-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = crate::external::ProgramFile {
+            command: vec!["python".into(), "taxi_q.py".into()],
+            name: "taxi-tutorial".into(),
+            env: Some("Taxi-v4".into()),
+            env_known: true,
+            params: vec![("alpha".into(), 0.1), ("gamma".into(), 0.6)],
+            episodes: Some(10),
+            table_shape: vec![500, 6],
+            metrics: vec![],
+            client: String::new(),
+        };
+        std::fs::write(
+            dir.join("program.json"),
+            serde_json::to_string(&file).unwrap(),
+        )
+        .unwrap();
+        let mut f = Follower::new(&dir);
+        assert!(f.poll().unwrap().is_empty() || f.status() == Status::Running);
+        let mut m = std::fs::File::create(dir.join("metrics.csv")).unwrap();
+        writeln!(m, "{}", crate::io::METRICS_HEADER).unwrap();
+        writeln!(m, "1,200,-200,-200,-200,200,0,0.1,0.1,,,,,0.5,,").unwrap();
+        writeln!(m, "2,213,7,7,7,13,0,0.1,0.1,,,,,0.6,,").unwrap();
+        let mut f = Follower::new(&dir);
+        let events = f.poll().unwrap();
+        assert_eq!(kinds(&events), ["started", "frames", "history", "progress"]);
+        let Event::Started(info) = &events[0] else {
+            unreachable!()
+        };
+        assert_eq!(info.program.as_deref(), Some("python taxi_q.py"));
+        assert_eq!(
+            (info.name.as_str(), info.shape.as_slice()),
+            ("taxi-tutorial", &[500][..])
+        );
+        let Event::Progress(p) = &events[3] else {
+            unreachable!()
+        };
+        assert_eq!(
+            (p.episodes, p.budget, p.gamma),
+            (2, Budget::Episodes(10), 0.6)
+        );
+        // Once it has ended, the summary's last values are the panel's.
+        let mut summary = serde_json::json!({
+            "preset": null, "env": "Taxi-v4", "agent": "python taxi_q.py", "seed": 0,
+            "episodes": 2, "steps": 213, "wall_s": 0.6, "steps_per_s": 355.0,
+            "train_mean_return_last100": -96.5, "stopped": "exited", "eval": null,
+            "run_dir": dir.display().to_string(),
+        });
+        summary["program"] = serde_json::json!({
+            "command": ["python", "taxi_q.py"], "exit_code": 0, "ended": "exited with status 0",
+            "connected": true, "params": {"alpha": 0.125, "gamma": 0.6}, "problems": [],
+        });
+        std::fs::write(dir.join("summary.json"), summary.to_string()).unwrap();
+        let events = f.poll().unwrap();
+        let Some(Event::Progress(p)) = events.iter().find(|e| matches!(e, Event::Progress(_)))
+        else {
+            panic!("{:?}", kinds(&events))
+        };
+        assert_eq!(
+            p.own.iter().map(|(_, v)| *v).collect::<Vec<_>>(),
+            [0.125, 0.6]
+        );
+        assert_eq!(f.status(), Status::Done);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
     fn a_growing_folder_is_read_line_by_line_and_a_torn_line_waits() {
         let dir = std::env::temp_dir().join(format!("rltui-follow-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
