@@ -1,0 +1,302 @@
+//! What each message of the program does: the hello sets the run up, an episode is a row,
+//! an ack a change recorded at its episode, a table a snapshot or a save.
+
+use super::*;
+
+impl Bridge {
+    pub(super) fn inbound(&mut self, m: Inbound) -> Result<()> {
+        match m {
+            Inbound::Connected(stream) => {
+                let _ = stream.set_write_timeout(Some(WRITE_TIMEOUT));
+                self.writer = Some(stream);
+                self.connected = true;
+            }
+            Inbound::Refused => self.problem(
+                "the program opened a second connection to rltui; it was refused (one Monitor per run)".into(),
+            ),
+            Inbound::Read(Read1::End) => {
+                self.closed = true;
+                self.writer = None;
+            }
+            Inbound::Read(Read1::Fault(f)) => {
+                if matches!(f, Fault::CutShort(_) | Fault::TooBig(_)) {
+                    self.closed = true;
+                    self.writer = None;
+                }
+                self.problem(f.to_string());
+            }
+            Inbound::Read(Read1::Message(m)) => self.message(*m)?,
+        }
+        Ok(())
+    }
+
+    pub(super) fn message(&mut self, m: Incoming) -> Result<()> {
+        if self.hello.is_none() && !matches!(m, Incoming::Hello(_) | Incoming::Bye) {
+            self.problem("the program sent a message before its hello; it was skipped".into());
+            return Ok(());
+        }
+        match m {
+            Incoming::Hello(h) => self.on_hello(h)?,
+            Incoming::Episode {
+                ret,
+                len,
+                metrics,
+                params,
+            } => self.on_episode(ret, len, &metrics, &params)?,
+            Incoming::Ack { id, value, .. } => self.on_ack(id, value)?,
+            Incoming::Step {
+                obs, ret, t, done, ..
+            } => {
+                if let Some(env) = self.env.as_mut()
+                    && self.opts.screen
+                    && let Some(view) = info::view_of(env.as_mut(), &obs)
+                {
+                    let _ = self.events.try_send(Event::Live(LiveStep {
+                        view,
+                        episode: self.tally.episodes + 1,
+                        step: t.unwrap_or(0),
+                        epsilon: self.tally.epsilon,
+                        explored: None,
+                        ret: ret.unwrap_or(0.0),
+                        done,
+                    }));
+                }
+            }
+            Incoming::Table { shape, why, values } => self.on_table(shape, why, values)?,
+            Incoming::Bye => {
+                self.closed = true;
+            }
+        }
+        Ok(())
+    }
+
+    pub(super) fn on_hello(&mut self, h: Hello) -> Result<()> {
+        if self.hello.is_some() {
+            self.problem("the program said hello twice; the second was skipped".into());
+            return Ok(());
+        }
+        if h.protocol != PROTOCOL {
+            self.send(&Outgoing::Error(format!(
+                "this rltui speaks protocol {PROTOCOL}, the program {}: install the rltui package that came with it (pip install ./python)",
+                h.protocol
+            )));
+            self.problem(format!(
+                "the program speaks protocol {}, this rltui {PROTOCOL}; install the Python package of this rltui (pip install ./python)",
+                h.protocol
+            ));
+            self.writer = None;
+            return Ok(());
+        }
+        let (spec, env) = info::environment(h.env.as_deref());
+        if h.env.is_some() && env.is_none() {
+            self.log(format!(
+                "rltui does not know the environment {}; the run goes on without its view",
+                h.env.as_deref().unwrap_or_default()
+            ));
+        }
+        self.spec = spec;
+        self.env = env;
+        if let Some(env) = self.env.as_mut() {
+            // The map (or the cart) before the first frame comes.
+            env.reset(Some(0));
+            let view = env.view();
+            let _ = self.events.try_send(Event::Frames(crate::train::Replay {
+                frames: vec![view],
+                ..Default::default()
+            }));
+        }
+        self.params = info::params(&h);
+        self.values = h.params.iter().map(|d| d.value).collect();
+        self.file.env = h.env.clone();
+        self.file.env_known = self.env.is_some();
+        self.file.params = self.named_values();
+        self.file.episodes = h.episodes;
+        self.file.metrics = h.metrics.clone();
+        self.file.client = h.client.clone();
+        if let Some(n) = &h.name {
+            self.file.name = n.clone();
+        }
+        self.hello = Some(h);
+        self.write_program_file()?;
+        if self.opts.tensorboard {
+            let text = serde_json::to_string_pretty(&self.file)?;
+            self.run.open_tensorboard(&text)?;
+        }
+        // Changes planned on the command line travel with the welcome: the program applies
+        // each at the end of its episode, exactly, as a preset's `train.changes` are.
+        let mut planned = Vec::new();
+        for c in std::mem::take(&mut self.planned) {
+            let Some(index) = self.params.iter().position(|p| p.name() == c.name) else {
+                self.problem(format!(
+                    "--change names {}, which the program did not declare",
+                    c.name
+                ));
+                continue;
+            };
+            let (lo, hi) = self.params[index].range();
+            let value = c.value.clamp(lo, hi);
+            let id = self.next_id;
+            self.next_id += 1;
+            self.pending.push(Pending {
+                id,
+                index,
+                old: self.values[index],
+            });
+            planned.push(crate::external::wire::Planned {
+                id,
+                episode: c.episode,
+                name: c.name,
+                value,
+            });
+        }
+        self.send(&Outgoing::Welcome {
+            paused: self.paused,
+            pace: self.pace,
+            frames_per_s: if self.opts.screen { FRAMES_PER_S } else { 0.0 },
+            planned,
+        });
+        self.started_event();
+        Ok(())
+    }
+
+    pub(super) fn write_program_file(&self) -> Result<()> {
+        let mut text = serde_json::to_string_pretty(&self.file)?;
+        text.push('\n');
+        crate::io::write_atomic(&self.run.path().join(info::PROGRAM_FILE), text.as_bytes())
+    }
+
+    pub(super) fn on_episode(
+        &mut self,
+        ret: Option<f64>,
+        len: u64,
+        metrics: &[(String, Option<f64>)],
+        params: &[(String, f64)],
+    ) -> Result<()> {
+        let n = self.tally.episodes + 1;
+        let ret = match ret {
+            Some(r) if r.is_finite() => r,
+            other => {
+                self.problem(format!(
+                    "episode {n}'s return is not a number ({}); its row says NaN",
+                    other.map_or("null".into(), |r| r.to_string())
+                ));
+                f64::NAN
+            }
+        };
+        for (k, v) in params {
+            if let Some(i) = self.params.iter().position(|p| p.name() == k) {
+                self.values[i] = *v;
+            }
+        }
+        let declared = self.file.metrics.clone();
+        let wall = self.started.elapsed().as_secs_f64();
+        let values = self.named_values();
+        let fresh = record::episode(
+            &mut self.run,
+            &mut self.tally,
+            &declared,
+            ret,
+            len,
+            metrics,
+            &values,
+            wall,
+        )?;
+        if self.file.metrics != *self.tally.columns.as_ref().unwrap_or(&declared) {
+            self.file.metrics = self.tally.columns.clone().unwrap_or_default();
+            self.write_program_file()?;
+        }
+        for k in fresh {
+            self.problem(format!(
+                "the metric {k} first came after episode 1, so metrics.csv has no column for it (declare it: Monitor(metrics=[\"{k}\"]))"
+            ));
+        }
+        if self.stepping {
+            self.stepping = false;
+            self.set_paused(true);
+        }
+        self.progress(false);
+        Ok(())
+    }
+
+    pub(super) fn on_ack(&mut self, id: u64, value: f64) -> Result<()> {
+        let Some(at) = self.pending.iter().position(|p| p.id == id) else {
+            self.problem(format!(
+                "the program acknowledged change {id}, which rltui never sent"
+            ));
+            return Ok(());
+        };
+        let p = self.pending.remove(at);
+        self.values[p.index] = value;
+        let name = self.params[p.index].name();
+        let (old, new) = (p.old.to_string(), value.to_string());
+        self.record(EventKind::Set, name, &old, &new)?;
+        let _ = self.events.try_send(Event::Applied(Change {
+            episode: self.tally.episodes,
+            steps: self.tally.steps,
+            kind: EventKind::Set,
+            key: name.to_string(),
+            old,
+            new,
+        }));
+        self.progress(true);
+        Ok(())
+    }
+
+    pub(super) fn on_table(
+        &mut self,
+        shape: Vec<usize>,
+        why: TableWhy,
+        values: Vec<f64>,
+    ) -> Result<()> {
+        if let Some((known, _, _)) = &self.table
+            && *known != shape
+        {
+            self.problem(format!(
+                "the program's table changed shape from {known:?} to {shape:?}; rltui keeps the first shape, so it was skipped"
+            ));
+            return Ok(());
+        }
+        let Some(q) = record::as_qtable(&shape, values) else {
+            return Ok(());
+        };
+        if self.table.is_none() {
+            if let Some(n) = self.spec.n_states().filter(|&n| n > 0 && n != q.n_states()) {
+                self.problem(format!(
+                    "the program's table has {} rows of states, {} has {n}; it was skipped",
+                    q.n_states(),
+                    self.spec.id
+                ));
+                return Ok(());
+            }
+            self.file.table_shape = shape.clone();
+            self.write_program_file()?;
+            if self.opts.screen {
+                // The heatmap learns the table's shape.
+                self.started_event();
+            }
+        }
+        let q = Arc::new(q);
+        let saving = why == TableWhy::Save || self.asked == Some(TableWhy::Save);
+        self.asked = None;
+        self.table = Some((shape.clone(), q.clone(), why == TableWhy::Final));
+        let _ = self.events.try_send(Event::Snapshot(q.clone()));
+        if saving {
+            let path =
+                record::write_table(self.run.path(), "qtable.npy", Format::Npy, &shape, &q, None)?;
+            self.record(EventKind::Save, "qtable", "", "qtable.npy")?;
+            let _ = self.events.try_send(Event::Saved(path));
+        }
+        for format in std::mem::take(&mut self.exports) {
+            let name = format!("qtable-ep{}.{}", self.tally.episodes, format.extension());
+            let spec = self.env.as_ref().map(|_| &self.spec);
+            match record::write_table(self.run.path(), &name, format, &shape, &q, spec) {
+                Ok(path) => {
+                    self.record(EventKind::Export, "qtable", "", &name)?;
+                    self.log(format!("exported {}", path.display()));
+                }
+                Err(e) => self.log(format!("{e:#}")),
+            }
+        }
+        Ok(())
+    }
+}
