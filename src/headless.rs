@@ -110,14 +110,25 @@ pub fn follow(handle: Handle) -> Result<Summary> {
 
 /// The lines printed at the end of a headless run.
 pub fn describe(s: &Summary) -> String {
-    let mut out = format!(
-        "trained {} episodes, {} steps in {:.2} s ({} steps/s), stopped: {}",
-        s.episodes,
-        s.steps,
-        s.wall_s,
-        human(s.steps_per_s),
-        s.stopped
-    );
+    let mut out = match &s.program {
+        // A program of the user's: its episodes, and how it ended.
+        Some(p) => format!(
+            "the program ran {} episodes, {} steps in {:.2} s ({} steps/s) and {}",
+            s.episodes,
+            s.steps,
+            s.wall_s,
+            human(s.steps_per_s),
+            p.ended
+        ),
+        None => format!(
+            "trained {} episodes, {} steps in {:.2} s ({} steps/s), stopped: {}",
+            s.episodes,
+            s.steps,
+            s.wall_s,
+            human(s.steps_per_s),
+            s.stopped
+        ),
+    };
     if let Some(m) = s.train_mean_return_last100 {
         out.push_str(&format!("; last-100 mean return {m:.3}"));
     }

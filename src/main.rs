@@ -136,10 +136,14 @@ fn usage_command(text: &str) -> String {
                 .collect()
         })
         .unwrap_or_default();
-    if words.is_empty() {
-        "rltui".to_string()
-    } else {
-        words.join(" ")
+    if !words.is_empty() {
+        return words.join(" ");
+    }
+    // A value clap could not parse comes without a usage line: the subcommand typed, if any.
+    let typed = std::env::args().nth(1).unwrap_or_default();
+    match Cli::command().find_subcommand(&typed) {
+        Some(sub) => format!("rltui {}", sub.get_name()),
+        None => "rltui".to_string(),
     }
 }
 

@@ -48,8 +48,12 @@ pub(crate) fn run_program(args: RunArgs) -> Result<()> {
     let Some(program) = &summary.program else {
         return Ok(());
     };
-    for p in &program.problems {
-        say!("rltui: {p}");
+    if !args.headless {
+        // Said on the status line as they came, which has gone with the screen; headless
+        // runs said each on stderr already.
+        for p in &program.problems {
+            say!("rltui: {p}");
+        }
     }
     match program.shell_status() {
         0 => Ok(()),

@@ -376,7 +376,12 @@ impl Bridge {
 
     /// A fault of the program's: said on the status line, kept once in the summary.
     fn problem(&mut self, text: String) {
-        self.log(text.clone());
+        // Headless, it goes to stderr among the program's own lines: it says whose it is.
+        self.log(if self.opts.screen {
+            text.clone()
+        } else {
+            format!("rltui: {text}")
+        });
         if !self.problems.contains(&text) && self.problems.len() < 20 {
             self.problems.push(text);
         }
