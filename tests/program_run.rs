@@ -475,3 +475,34 @@ fn the_client_in_a_page_of_docs_protocol_md_speaks_the_protocol() {
     assert_eq!(summary(&run)["episodes"], 1000);
     assert_eq!(problems(&run), "[]");
 }
+
+#[test]
+fn report_002s_cartpole_loop_registers_its_binned_table() {
+    let Some(py) = gym_python() else { return };
+    let dir = temp_dir("program-cartpole");
+    let run = dir.join("run");
+    let out = run_program(
+        &run,
+        &[],
+        &py,
+        &[
+            "examples/python/cartpole_q.py",
+            "--episodes",
+            "60",
+            "--test-episodes",
+            "5",
+        ],
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_eq!(summary(&run)["episodes"], 60);
+    assert_eq!(npy(&run.join("qtable.npy")).0, vec![6, 6, 6, 6, 2]);
+    let header = std::fs::read_to_string(run.join("metrics.csv")).unwrap();
+    let first = header.lines().nth(1).unwrap();
+    // epsilon starts at 1.0, reported by the loop with its first episode.
+    assert_eq!(first.split(',').nth(7), Some("1.0"), "{first}");
+    assert!(
+        std::fs::read_to_string(run.join("program.log"))
+            .unwrap()
+            .contains("test: 5 greedy episodes")
+    );
+}

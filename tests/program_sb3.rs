@@ -1,4 +1,5 @@
-//! Stable-Baselines3 under `rltui run`: a DQN on CartPole-v1 gives one metrics row per SB3
+//! Stable-Baselines3 (and the CleanRL-style DQN example) under `rltui run`: a DQN on
+//! CartPole-v1 gives one metrics row per SB3
 //! episode, with the returns of SB3's own monitor.csv, and a learning-rate change made by
 //! command is the optimizer's at SB3's next update. Runs only where a Python with SB3 and
 //! torch is found (see tests/common/python.rs); skipped, saying why, elsewhere.
@@ -98,5 +99,51 @@ fn an_sb3_dqn_gives_a_row_per_episode_and_its_lr_change_reaches_the_optimizer() 
         serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
     assert_eq!(s["program"]["params"]["learning_rate"], 0.0005);
     assert_eq!(s["env"], "CartPole-v1");
+    assert_whole(&run);
+}
+
+#[test]
+fn the_cleanrl_style_dqn_reports_its_episodes_and_takes_a_learning_rate_change() {
+    let Some(py) = sb3_python() else { return };
+    let dir = temp_dir("program-cleanrl");
+    let run = dir.join("run");
+    let out = Command::new(env!("CARGO_BIN_EXE_rltui"))
+        .current_dir(root())
+        .env("PYTHONPATH", root().join("python"))
+        .args([
+            "run",
+            "--headless",
+            "--change",
+            "30:learning_rate=0.0001",
+            "--out",
+        ])
+        .arg(&run)
+        .arg("--")
+        .arg(&py)
+        .args([
+            "examples/python/cleanrl_dqn.py",
+            "--total-timesteps",
+            "3000",
+            "--learning-starts",
+            "500",
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let events = std::fs::read_to_string(run.join("events.csv")).unwrap();
+    assert!(
+        events
+            .lines()
+            .any(|l| l.starts_with("30,") && l.contains(",set,learning_rate,0.00025,0.0001,")),
+        "{events}"
+    );
+    let log = std::fs::read_to_string(run.join("program.log")).unwrap();
+    assert!(log.contains("learning_rate: 0.00025 -> 0.0001"), "{log}");
+    let metrics = std::fs::read_to_string(run.join("metrics.csv")).unwrap();
+    let rows = metrics.lines().count() - 1;
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["episodes"], rows as u64);
+    assert!(rows > 30, "{rows}");
     assert_whole(&run);
 }
