@@ -1,8 +1,8 @@
 //! Stable-Baselines3 (and the CleanRL-style DQN example) under `rltui run`: a DQN on
-//! CartPole-v1 gives one metrics row per SB3
-//! episode, with the returns of SB3's own monitor.csv, and a learning-rate change made by
-//! command is the optimizer's at SB3's next update. Runs only where a Python with SB3 and
-//! torch is found (see tests/common/python.rs); skipped, saying why, elsewhere.
+//! CartPole-v1 gives one metrics row per SB3 episode, with the returns of SB3's own
+//! monitor.csv, and a learning-rate change made by command is the optimizer's at SB3's next
+//! update. Runs only where a Python with SB3 and torch is found (see tests/common/python.rs);
+//! skipped, saying why, elsewhere.
 
 mod common;
 
@@ -11,32 +11,41 @@ use std::process::Command;
 use common::python::{root, sb3_python};
 use common::{assert_whole, stderr, temp_dir};
 
+/// `rltui run --headless --change CHANGE --out RUN -- PYTHON ARGS`, from the repository's root.
+fn headless(
+    run: &std::path::Path,
+    change: &str,
+    py: &std::path::Path,
+    args: &[&str],
+) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_rltui"))
+        .current_dir(root())
+        .env("PYTHONPATH", root().join("python"))
+        .args(["run", "--headless", "--change", change, "--out"])
+        .arg(run)
+        .arg("--")
+        .arg(py)
+        .args(args)
+        .output()
+        .unwrap()
+}
+
 #[test]
 fn an_sb3_dqn_gives_a_row_per_episode_and_its_lr_change_reaches_the_optimizer() {
     let Some(py) = sb3_python() else { return };
     let dir = temp_dir("program-sb3");
     let run = dir.join("run");
-    let out = Command::new(env!("CARGO_BIN_EXE_rltui"))
-        .current_dir(root())
-        .env("PYTHONPATH", root().join("python"))
-        .args([
-            "run",
-            "--headless",
-            "--change",
-            "50:learning_rate=0.0005",
-            "--out",
-        ])
-        .arg(&run)
-        .arg("--")
-        .arg(&py)
-        .args([
+    let out = headless(
+        &run,
+        "50:learning_rate=0.0005",
+        &py,
+        &[
             "examples/python/sb3_dqn_cartpole.py",
             "--timesteps",
             "3000",
             "--log-updates",
-        ])
-        .output()
-        .unwrap();
+        ],
+    );
     assert!(out.status.success(), "{}", stderr(&out));
     // SB3's monitor.csv: a JSON comment line, the header, then r,l,t per episode.
     let monitor = std::fs::read_to_string(run.join("monitor.csv")).unwrap();
