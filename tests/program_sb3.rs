@@ -116,28 +116,18 @@ fn the_cleanrl_style_dqn_reports_its_episodes_and_takes_a_learning_rate_change()
     let Some(py) = sb3_python() else { return };
     let dir = temp_dir("program-cleanrl");
     let run = dir.join("run");
-    let out = Command::new(env!("CARGO_BIN_EXE_rltui"))
-        .current_dir(root())
-        .env("PYTHONPATH", root().join("python"))
-        .args([
-            "run",
-            "--headless",
-            "--change",
-            "30:learning_rate=0.0001",
-            "--out",
-        ])
-        .arg(&run)
-        .arg("--")
-        .arg(&py)
-        .args([
+    let out = headless(
+        &run,
+        "30:learning_rate=0.0001",
+        &py,
+        &[
             "examples/python/cleanrl_dqn.py",
             "--total-timesteps",
             "3000",
             "--learning-starts",
             "500",
-        ])
-        .output()
-        .unwrap();
+        ],
+    );
     assert!(out.status.success(), "{}", stderr(&out));
     let events = std::fs::read_to_string(run.join("events.csv")).unwrap();
     assert!(
