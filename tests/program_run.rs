@@ -399,7 +399,10 @@ while True:
     // Once it has reported episodes, rltui is told to stop, as a Ctrl-C would.
     let start = std::time::Instant::now();
     while !std::fs::read_to_string(run.join("metrics.csv")).is_ok_and(|t| t.lines().count() > 3) {
-        assert!(start.elapsed().as_secs() < 60, "no episodes came");
+        assert!(
+            start.elapsed().as_secs() < 20,
+            "no rows in metrics.csv: it reaches the disk every second"
+        );
         std::thread::sleep(std::time::Duration::from_millis(50));
     }
     unsafe {
@@ -411,7 +414,7 @@ while True:
     assert_eq!(out.status.code(), Some(128 + 15), "{err}");
     let s = summary(&run);
     assert_eq!(s["stopped"], "quit");
-    assert_eq!(s["program"]["ended"], "killed by SIGTERM");
+    assert_eq!(s["program"]["ended"], "was killed by SIGTERM");
     let p = problems(&run);
     assert!(
         p.contains("rltui sent it SIGINT") && p.contains("rltui sent it SIGTERM"),

@@ -192,7 +192,7 @@ pub fn describe_exit(status: ExitStatus) -> (String, i32) {
     match (status.code(), status.signal()) {
         (Some(0), _) => ("exited with status 0".into(), 0),
         (Some(c), _) => (format!("exited with status {c}"), c),
-        (None, Some(s)) => (format!("killed by {}", signal_name(s)), 128 + s),
+        (None, Some(s)) => (format!("was killed by {}", signal_name(s)), 128 + s),
         (None, None) => ("ended".into(), 1),
     }
 }

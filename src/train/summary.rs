@@ -55,7 +55,7 @@ pub struct ProgramSummary {
     pub exit_code: Option<i32>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub signal: Option<i32>,
-    /// How it ended, in words: `exited with status 0`, `killed by SIGTERM`.
+    /// How it ended, in words: `exited with status 0`, `was killed by SIGTERM`.
     pub ended: String,
     /// Whether it ever spoke to rltui (a program without a Monitor never does).
     pub connected: bool,

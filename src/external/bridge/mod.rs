@@ -32,6 +32,8 @@ const PROGRESS_PERIOD: Duration = Duration::from_millis(40);
 const FRAMES_PER_S: f64 = 20.0;
 /// A program that has not connected by then is said to have not (once).
 const CONNECT_PATIENCE: Duration = Duration::from_secs(30);
+/// The run folder's streamed files reach the disk at least this often.
+const FLUSH_PERIOD: Duration = Duration::from_secs(1);
 /// How long a write to the program may block before the program counts as not reading.
 const WRITE_TIMEOUT: Duration = Duration::from_secs(2);
 
@@ -93,6 +95,7 @@ struct Bridge {
     paused_since: Option<Instant>,
     paused_total: Duration,
     last_progress: Instant,
+    last_flush: Instant,
     warned_connect: bool,
 }
 
@@ -151,6 +154,7 @@ pub(super) fn run(parts: Parts) -> Result<Summary> {
         paused_since: None,
         paused_total: Duration::ZERO,
         last_progress: Instant::now(),
+        last_flush: Instant::now(),
         warned_connect: false,
     };
     b.record(EventKind::Start, "program", "", &b.opts.command.join(" "))?;
@@ -251,6 +255,11 @@ impl Bridge {
                         return self.finish(status, inbound, lines);
                     }
                     self.escalate();
+                    // Readers (`rltui watch`) see the rows within a second, as a preset's.
+                    if self.last_flush.elapsed() >= FLUSH_PERIOD {
+                        self.run.flush()?;
+                        self.last_flush = Instant::now();
+                    }
                     if !self.connected && !self.warned_connect && self.started.elapsed() > CONNECT_PATIENCE {
                         self.warned_connect = true;
                         self.log(format!(
@@ -371,17 +380,18 @@ impl Bridge {
     }
 
     fn log(&self, line: String) {
+        // Headless, it goes to stderr among the program's own lines: it says whose it is.
+        let line = if self.opts.screen {
+            line
+        } else {
+            format!("rltui: {line}")
+        };
         let _ = self.events.try_send(Event::Log(line));
     }
 
     /// A fault of the program's: said on the status line, kept once in the summary.
     fn problem(&mut self, text: String) {
-        // Headless, it goes to stderr among the program's own lines: it says whose it is.
-        self.log(if self.opts.screen {
-            text.clone()
-        } else {
-            format!("rltui: {text}")
-        });
+        self.log(text.clone());
         if !self.problems.contains(&text) && self.problems.len() < 20 {
             self.problems.push(text);
         }
