@@ -133,15 +133,7 @@ impl Bridge {
                 ));
                 continue;
             };
-            let (lo, hi) = self.params[index].range();
-            let value = c.value.clamp(lo, hi);
-            let id = self.next_id;
-            self.next_id += 1;
-            self.pending.push(Pending {
-                id,
-                index,
-                old: self.values[index],
-            });
+            let (id, value) = self.pending_change(index, c.value);
             planned.push(crate::external::wire::Planned {
                 id,
                 episode: c.episode,
@@ -188,20 +180,21 @@ impl Bridge {
                 self.values[i] = *v;
             }
         }
-        let declared = self.file.metrics.clone();
+        // The first episode fixes the metric columns: program.json says them from then on.
+        let first = self.tally.columns.is_none();
         let wall = self.started.elapsed().as_secs_f64();
         let values = self.named_values();
         let fresh = record::episode(
             &mut self.run,
             &mut self.tally,
-            &declared,
+            &self.file.metrics,
             ret,
             len,
             metrics,
             &values,
             wall,
         )?;
-        if self.file.metrics != *self.tally.columns.as_ref().unwrap_or(&declared) {
+        if first {
             self.file.metrics = self.tally.columns.clone().unwrap_or_default();
             self.write_program_file()?;
         }

@@ -18,9 +18,10 @@ impl Bridge {
         self.progress(true);
     }
 
-    pub(super) fn ask_set(&mut self, index: usize, value: f64) {
-        let param = self.params[index];
-        let (lo, hi) = param.range();
+    /// A change of parameter `index` to `value` (within its range), numbered and kept until
+    /// the program acknowledges it: what a key and a planned `--change` both send.
+    pub(super) fn pending_change(&mut self, index: usize, value: f64) -> (u64, f64) {
+        let (lo, hi) = self.params[index].range();
         let value = value.clamp(lo, hi);
         let id = self.next_id;
         self.next_id += 1;
@@ -29,6 +30,12 @@ impl Bridge {
             index,
             old: self.values[index],
         });
+        (id, value)
+    }
+
+    pub(super) fn ask_set(&mut self, index: usize, value: f64) {
+        let param = self.params[index];
+        let (id, value) = self.pending_change(index, value);
         self.send(&Outgoing::Set {
             id,
             name: param.name().to_string(),
