@@ -65,7 +65,12 @@ impl App {
             Event::Applied(c) => {
                 if c.kind.changes_learning() {
                     let what = c.what();
-                    self.status = format!("{what} {} → {} at episode {}", c.old, c.new, c.episode);
+                    self.status = format!(
+                        "{what} {} → {} at episode {}",
+                        shown(&c.old),
+                        shown(&c.new),
+                        c.episode
+                    );
                     self.markers.push((c.episode, what));
                 }
             }
@@ -119,5 +124,15 @@ impl App {
             }
         }
         vec![]
+    }
+}
+
+/// A value of a change as the status line shows it: as written where it is short (`0.125`),
+/// in seven characters where a program's schedule left it long (`0.9920675000000001`
+/// shows `0.992`; events.csv keeps every digit).
+fn shown(v: &str) -> String {
+    match v.parse::<f64>() {
+        Ok(x) if v.chars().count() > 8 => crate::fmt::value(x),
+        _ => v.to_string(),
     }
 }

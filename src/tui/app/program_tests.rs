@@ -174,3 +174,20 @@ fn its_output_is_kept_shown_by_l_and_by_itself_at_the_end() {
         app.status
     );
 }
+
+#[test]
+fn a_change_from_a_schedules_long_value_is_shown_short() {
+    let mut app = program_app();
+    update(
+        &mut app,
+        Msg::Worker(Event::Applied(crate::train::protocol::Change {
+            episode: 24,
+            steps: 502,
+            kind: crate::train::protocol::EventKind::Set,
+            key: "learning_rate".into(),
+            old: "0.9920675000000001".into(),
+            new: "1".into(),
+        })),
+    );
+    assert_eq!(app.status, "set learning_rate 0.992 → 1 at episode 24");
+}
