@@ -25,8 +25,8 @@ pub enum Command {
     Presets,
     /// Raw environment stepping speed with pre-drawn random actions
     Bench(BenchArgs),
-    /// List the environment ids rltui knows
-    Envs,
+    /// List the environment ids rltui knows; with ids, their observation and action spaces
+    Envs(EnvsArgs),
     /// Convert a saved Q-table between .npy, .csv and .json
     Export(ExportArgs),
     /// Evaluate a saved Q-table with a preset's (or config's) evaluation block
@@ -82,6 +82,13 @@ fn grace_secs(s: &str) -> Result<f64, String> {
         Ok(v) if v.is_finite() && (0.1..=3600.0).contains(&v) => Ok(v),
         _ => Err(format!("`{s}` is not a number of seconds from 0.1 to 3600")),
     }
+}
+
+#[derive(Debug, Args)]
+pub struct EnvsArgs {
+    /// Environment ids to describe (their spaces, time limit and solved threshold as
+    /// markdown tables); none: list every id
+    pub ids: Vec<String>,
 }
 
 #[derive(Debug, Args)]

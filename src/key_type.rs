@@ -13,6 +13,8 @@ pub enum KeyType {
     Counts,
     /// A number, or a table of schedule keys.
     Schedule,
+    /// A number, or `{ kind = "uniform", low, high }` (`agent.q_init`).
+    QInit,
     /// Any table (checked by the environment itself).
     AnyTable,
     /// A list of `{ episode, key, value }` tables.

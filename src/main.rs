@@ -171,10 +171,19 @@ fn run(cli: Cli) -> Result<()> {
         Some(Command::Export(args)) => run_export(args),
         Some(Command::Eval(args)) => run_eval(args),
         Some(Command::Run(args)) => run_program(args),
-        Some(Command::Envs) => {
+        Some(Command::Envs(args)) if args.ids.is_empty() => {
             for id in env::known_ids() {
                 out!("{id}")?;
             }
+            Ok(())
+        }
+        Some(Command::Envs(args)) => {
+            let tables: Vec<String> = args
+                .ids
+                .iter()
+                .map(|id| env::spaces_table(id))
+                .collect::<Result<_, _>>()?;
+            out!("{}", tables.join("\n").trim_end())?;
             Ok(())
         }
         // `rltui` alone shows the help; any flag without a run (`rltui --headless`) is an

@@ -85,6 +85,84 @@ fn every_figure_runs_with_one_command_and_writes_its_files() {
         assert!(md.contains("| report |"), "{name}.md: {md}");
         let table_rows = md.lines().filter(|l| l.starts_with("| ")).count();
         assert!(table_rows >= 2, "{name}.md has no rows: {md}");
+        // A quick figure says so in its image and never sets the report's numbers beside
+        // its own (the path of a planner is the same at any budget).
+        assert!(svg.contains("QUICK"), "{name}.svg does not say it is quick");
+        if !csv.starts_with("t,state") {
+            assert!(md.contains("Quick settings (`--quick`)"), "{name}.md: {md}");
+            for row in md.lines().filter(|l| {
+                l.starts_with("| ") && !l.starts_with("| run |") && !l.starts_with("| episode |")
+            }) {
+                assert!(
+                    row.trim_end().ends_with("| (not compared: --quick) |"),
+                    "{name}.md sets the report beside a quick result: {row}"
+                );
+            }
+        }
+    }
+}
+
+/// The evaluation curves of report 004's Figs. 8 and 9 start at the first evaluation (not
+/// back-filled to episode 1) and end at the final one (which once never reached the curve),
+/// and the final evaluation is on metrics.csv's last row.
+#[test]
+fn evaluation_curves_start_at_the_first_evaluation_and_end_at_the_last() {
+    let dir = temp_dir("figure-eval-curves").join("fig");
+    let out = rltui(&[
+        "figure",
+        "r004_fig8_9",
+        "--quick",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let run = std::fs::read_dir(dir.join("runs/runs"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.join("eval.csv").exists())
+        .unwrap();
+    let evals: Vec<f64> = std::fs::read_to_string(run.join("eval.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(evals, [10.0, 20.0], "quick: every 10 of 20 episodes");
+    let last_row = std::fs::read_to_string(run.join("metrics.csv")).unwrap();
+    let last_row = last_row.lines().last().unwrap();
+    let header = std::fs::read_to_string(run.join("metrics.csv")).unwrap();
+    let header: Vec<&str> = header.lines().next().unwrap().split(',').collect();
+    let eval_col = header.iter().position(|c| *c == "eval_return").unwrap();
+    let cells: Vec<&str> = last_row.split(',').collect();
+    assert_eq!(cells[0], "20");
+    assert!(
+        cells[eval_col].parse::<f64>().is_ok(),
+        "the final evaluation is on episode 20's row: {last_row}"
+    );
+    let csv = std::fs::read_to_string(dir.join("r004_fig8_9.csv")).unwrap();
+    let mut curves: Vec<(String, Vec<f64>)> = Vec::new();
+    for line in csv.lines().skip(1) {
+        // panel,"curve, with commas",x,y,lo,hi: x is the fourth field from the end.
+        let fields: Vec<&str> = line.rsplitn(5, ',').collect();
+        let x: f64 = fields[3].parse().unwrap();
+        let key = fields[4].to_string();
+        match curves.iter_mut().find(|(k, _)| *k == key) {
+            Some((_, xs)) => xs.push(x),
+            None => curves.push((key, vec![x])),
+        }
+    }
+    assert_eq!(curves.len(), 12, "6 grid points in 2 panels");
+    for (curve, xs) in &curves {
+        assert_eq!(
+            xs.first(),
+            Some(&10.0),
+            "{curve} starts at the first evaluation"
+        );
+        assert_eq!(
+            xs.last(),
+            Some(&20.0),
+            "{curve} ends at the final evaluation"
+        );
     }
 }
 
@@ -175,7 +253,36 @@ fn a_training_log_table_stops_where_the_run_stops() {
         .lines()
         .find(|l| l.starts_with("| 1000 |"))
         .unwrap_or_else(|| panic!("no row for episode 1000: {md}"));
-    assert_eq!(row, "| 1000 | — | -200.0 |", "{md}");
+    assert_eq!(row, "| 1000 | — | (not compared: --quick) |", "{md}");
+}
+
+/// The table without its clock columns (seconds differ from run to run).
+fn without_clock(md: &str) -> String {
+    let mut drop: Vec<usize> = Vec::new();
+    let mut out = String::new();
+    for line in md.lines() {
+        if line.starts_with("| episode |") {
+            drop = line
+                .split('|')
+                .enumerate()
+                .filter(|(_, c)| c.contains("seconds"))
+                .map(|(i, _)| i)
+                .collect();
+        }
+        if line.starts_with('|') {
+            let kept: Vec<&str> = line
+                .split('|')
+                .enumerate()
+                .filter(|(i, _)| !drop.contains(i))
+                .map(|(_, c)| c)
+                .collect();
+            out.push_str(&kept.join("|"));
+        } else {
+            out.push_str(line);
+        }
+        out.push('\n');
+    }
+    out
 }
 
 /// SIGTERM while a figure trains (600,000 episodes a run: seconds, so the signal comes in the
@@ -206,7 +313,8 @@ fn a_figure_stopped_by_a_signal_finishes_with_the_same_command() {
             .collect::<Vec<_>>(),
     );
     assert!(out.status.success(), "{}", stderr(&out));
-    let expected = std::fs::read_to_string(whole.join("r001_cartpole_q.md")).unwrap();
+    let expected =
+        without_clock(&std::fs::read_to_string(whole.join("r001_cartpole_q.md")).unwrap());
     let dir = root.join("stopped");
     let d = dir.to_str().unwrap();
     let child = Command::new(env!("CARGO_BIN_EXE_rltui"))
@@ -233,7 +341,7 @@ fn a_figure_stopped_by_a_signal_finishes_with_the_same_command() {
     if out.status.success() {
         // The signal came after the last run: the figure is simply made.
         assert_eq!(
-            std::fs::read_to_string(dir.join("r001_cartpole_q.md")).unwrap(),
+            without_clock(&std::fs::read_to_string(dir.join("r001_cartpole_q.md")).unwrap()),
             expected
         );
         return;
@@ -252,7 +360,33 @@ fn a_figure_stopped_by_a_signal_finishes_with_the_same_command() {
     let again = rltui(&args(d).iter().map(String::as_str).collect::<Vec<_>>());
     assert!(again.status.success(), "{}", stderr(&again));
     assert_eq!(
-        std::fs::read_to_string(dir.join("r001_cartpole_q.md")).unwrap(),
+        without_clock(&std::fs::read_to_string(dir.join("r001_cartpole_q.md")).unwrap()),
         expected
     );
+}
+
+/// Report 004 §4.1 and §5: the path figure writes the optimal policy (112 actions) and Q* as
+/// `.npy`, and sets the path's discounted return beside V*(start), the numbers that settle
+/// the report's "expected score of around 0.56".
+#[test]
+fn the_path_figure_writes_the_policy_and_q_star_and_their_values() {
+    let dir = temp_dir("figure-path").join("fig");
+    let out = rltui(&["figure", "r004_pi_path", "--out", dir.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let md = stdout(&out);
+    assert!(md.contains("2 x 0.9^11 = 0.6276"), "{md}");
+    assert!(md.contains("V*(start) = 0.5292"), "{md}");
+    let read = |name: &str| {
+        let bytes = std::fs::read(dir.join(name)).unwrap();
+        rltui::io::npy::from_bytes(&bytes).unwrap()
+    };
+    let (shape, policy) = read("r004_pi_path-policy.npy");
+    assert_eq!(shape, [112]);
+    assert!(policy.iter().all(|a| [0.0, 1.0, 2.0, 3.0].contains(a)));
+    // State 0: DOWN, as the report's path starts.
+    assert_eq!(policy[0], 1.0);
+    let (shape, q) = read("r004_pi_path-qstar.npy");
+    assert_eq!(shape, [112, 4]);
+    let v0 = q[..4].iter().copied().fold(f64::MIN, f64::max);
+    assert!((v0 - 0.52919).abs() < 1e-4, "V*(0) = {v0}");
 }

@@ -372,3 +372,83 @@ fn a_visit_count_schedule_counts_per_run_or_per_episode_as_asked() {
         &["agent.epsilon.count", "run", "episode"],
     );
 }
+
+/// `agent.q_init = { kind = "uniform", low, high }`: the table starts at random values in
+/// the range (report 001's "small random values", Sentdex's uniform(-2, 0)), the same for a
+/// seed and different for another; a number still fills it.
+#[test]
+fn a_q_table_can_start_uniform_from_the_runs_seed() {
+    let root = temp_dir("q-init");
+    let uniform = "agent.q_init={kind=\"uniform\",low=-2.0,high=0.0}";
+    let table = |name: &str, seed: &str, init: &str| -> Vec<f64> {
+        let dir = root.join(name);
+        run(
+            "mountaincar_q",
+            &dir,
+            &["--episodes", "1", "--seed", seed, "--set", init],
+        );
+        let bytes = std::fs::read(dir.join("qtable.npy")).unwrap();
+        let (_, values) = rltui::io::npy::from_bytes(&bytes).unwrap();
+        values
+    };
+    let a = table("a", "3", uniform);
+    assert_eq!(a.len(), 20 * 20 * 3);
+    // One episode of 200 steps updates at most 200 entries: the rest are as drawn.
+    let in_range = a.iter().filter(|v| (-2.0..0.0).contains(*v)).count();
+    assert!(in_range > 1000, "{in_range} of {} in [-2, 0)", a.len());
+    let distinct: std::collections::BTreeSet<u64> = a.iter().map(|v| v.to_bits()).collect();
+    assert!(distinct.len() > 1000, "drawn, not one value");
+    assert_eq!(
+        a,
+        table("a-again", "3", uniform),
+        "the same seed draws the same"
+    );
+    assert_ne!(a, table("b", "4", uniform), "another seed draws others");
+    let constant = table("c", "3", "agent.q_init=-1.5");
+    assert!(constant.iter().filter(|v| **v == -1.5).count() > 1000);
+}
+
+#[test]
+fn a_wrong_q_init_is_one_line_naming_the_fix() {
+    for (set, needle) in [
+        (
+            "agent.q_init={kind=\"uniform\",low=0.0,high=0.0}",
+            "needs finite low < high",
+        ),
+        (
+            "agent.q_init={kind=\"normal\",low=0.0,high=1.0}",
+            "is a number or { kind = \"uniform\"",
+        ),
+        ("agent.q_init=\"zeros\"", "agent.q_init"),
+    ] {
+        refused(
+            &["--preset", "mountaincar_q", "--headless", "--set", set],
+            &[needle],
+        );
+    }
+}
+
+/// `rltui envs ID`: the spaces reports 000 and 002 tabulate (report 002's Tables 1-4).
+#[test]
+fn envs_with_ids_print_their_spaces() {
+    let out = rltui(&["envs", "CartPole-v1", "MountainCar-v0", "Taxi-v3"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = stdout(&out);
+    for needle in [
+        "### CartPole-v1",
+        "| 2 | theta | -0.41887903 | 0.41887903 |",
+        "| 3 | theta_dot | -inf | inf |",
+        "| 1 | right |",
+        "### MountainCar-v0",
+        "| 0 | position | -1.2 | 0.6 |",
+        "| 2 | right |",
+        "Time limit: 200 steps.",
+        "Discrete(500), 500 states",
+    ] {
+        assert!(text.contains(needle), "no `{needle}` in\n{text}");
+    }
+    refused(
+        &["envs", "CartPole-v9"],
+        &["unknown environment id `CartPole-v9`"],
+    );
+}

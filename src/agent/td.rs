@@ -175,8 +175,22 @@ impl TdAgent {
         gamma: f64,
         track_visits: bool,
     ) -> Self {
+        Self::starting_at(
+            kind,
+            QTable::new(n_states, n_actions, q_init),
+            gamma,
+            track_visits,
+        )
+    }
+
+    /// A learner whose table (both tables, for Double Q) starts as `q`: `agent.q_init`'s
+    /// uniform draws.
+    ///
+    /// # Panics
+    /// As [`TdAgent::new`].
+    pub fn starting_at(kind: AgentKind, q: QTable, gamma: f64, track_visits: bool) -> Self {
         let rule = rule_of(kind).expect("planners and model agents are not tabular learners");
-        let q = QTable::new(n_states, n_actions, q_init);
+        let n_states = q.n_states();
         let double = rule.two_tables();
         TdAgent {
             kind,
@@ -186,7 +200,7 @@ impl TdAgent {
             } else {
                 BestActions::of(&q)
             },
-            q2: double.then(|| QTable::new(n_states, n_actions, q_init)),
+            q2: double.then(|| q.clone()),
             memory: rule.new_memory(&q),
             q,
             visits: if track_visits {

@@ -152,9 +152,9 @@ pub struct AgentConfig {
     /// Exploration rate: a number, or a schedule table.
     #[serde(default = "default_epsilon", with = "schedule_value")]
     pub epsilon: ScheduleSpec,
-    /// Initial value of every table entry.
+    /// What a learned table starts at: a number, or uniform(low, high) from the run's seed.
     #[serde(default)]
-    pub q_init: f64,
+    pub q_init: QInit,
     /// Planners: stop when no value changes by more than this.
     #[serde(default = "default_theta")]
     pub theta: f64,
@@ -388,6 +388,7 @@ mod build;
 pub mod footprint;
 mod load;
 mod models;
+mod q_init;
 mod schema;
 #[cfg(test)]
 mod tests;
@@ -395,5 +396,6 @@ mod validate;
 
 pub use load::{Overrides, Source, apply_set, load, parse_toml};
 pub use models::{FeaturesConfig, FitFrom};
+pub use q_init::QInit;
 use schema::*;
 pub(crate) use validate::check_schedule_range;

@@ -26,7 +26,7 @@ pub(super) const SCHEMA: &[(&str, Ty)] = &[
     ("agent.alpha", Ty::Schedule),
     ("agent.gamma", Ty::Float),
     ("agent.epsilon", Ty::Schedule),
-    ("agent.q_init", Ty::Float),
+    ("agent.q_init", Ty::QInit),
     ("agent.theta", Ty::Float),
     ("agent.max_iterations", Ty::Int),
     ("features.gammas", Ty::FloatList),
@@ -354,6 +354,44 @@ pub(super) fn check_leaf(path: &str, ty: Ty, v: &mut Value) -> Result<(), Config
                 ));
             }
             None => return wrong(&format!("one of: {}", options.join(", ")), v),
+        },
+        Ty::QInit => match v {
+            Value::Integer(i) => *v = Value::Float(*i as f64),
+            Value::Float(_) => {}
+            Value::Table(t) => {
+                let keys: Vec<&str> = t.keys().map(String::as_str).collect();
+                let kind = t.get("kind").and_then(Value::as_str);
+                if kind != Some("uniform")
+                    || keys.iter().any(|k| !["kind", "low", "high"].contains(k))
+                {
+                    return err(format!(
+                        "`{path}` is a number or {{ kind = \"uniform\", low = L, high = H }}, \
+                         got {}",
+                        describe(v)
+                    ));
+                }
+                for key in ["low", "high"] {
+                    match t.get_mut(key) {
+                        Some(Value::Integer(i)) => {
+                            let f = *i as f64;
+                            t.insert(key.into(), Value::Float(f));
+                        }
+                        Some(Value::Float(_)) => {}
+                        _ => {
+                            return err(format!(
+                                "`{path}.{key}` must be a number (uniform(low, high) draws each \
+                                 entry between them)"
+                            ));
+                        }
+                    }
+                }
+            }
+            other => {
+                return wrong(
+                    "a number or { kind = \"uniform\", low = -2.0, high = 0.0 }",
+                    other,
+                );
+            }
         },
         Ty::Schedule => match v {
             Value::Integer(i) => *v = Value::Float(*i as f64),

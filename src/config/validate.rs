@@ -179,8 +179,8 @@ impl RunConfig {
                 a.gamma
             ));
         }
-        if !a.q_init.is_finite() {
-            return err("`agent.q_init` must be a finite number");
+        if let Some(problem) = a.q_init.problem() {
+            return err(problem);
         }
         if !(a.theta > 0.0 && a.theta.is_finite()) {
             return err(format!(

@@ -164,6 +164,7 @@
 //!     U, R, D, L; Taxi: S, N, E, W, pickup, dropoff).
 
 mod ansi;
+mod describe;
 mod error;
 mod gym_env;
 mod model;
@@ -174,6 +175,7 @@ mod tabular;
 mod view;
 
 pub use blackjack::figure_5_2_sticks;
+pub use describe::spaces_table;
 pub use error::EnvError;
 pub use frozen_lake::{MAP_4X4, MAP_8X8};
 pub use gym_env::GymEnv;

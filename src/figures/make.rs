@@ -9,7 +9,7 @@ use anyhow::{Context, Result, bail};
 
 use super::measure::{self, RunData, Spread};
 use super::path;
-use super::spec::{FigureSpec, MeasureKind, Panel};
+use super::spec::{FigureSpec, MeasureKind, Panel, TimeColumn};
 use crate::io::write_atomic;
 use crate::plot::{self, Figure, PlotOptions};
 use crate::sweep::{self, MANIFEST, Manifest, RUNS_CSV, RunRow, SweepStop, table::read_runs};
@@ -68,17 +68,39 @@ pub fn make(
             None => bail!("{} holds no finished run to follow", runs_dir.display()),
         };
         let found = path::greedy_path(&first)?;
-        let title = format!("{} · greedy path from the start", header(spec));
+        let quick = if opts.quick { " · QUICK" } else { "" };
+        let title = format!("{} · greedy path from the start{quick}", header(spec));
         path::draw(&found, &title, &png)?;
         path::draw(&found, &title, &svg)?;
         write_atomic(&csv, path::csv(&found.steps).as_bytes())?;
-        path::table(spec, &found.steps)
+        let policy: Vec<f64> = found.policy.iter().map(|a| *a as f64).collect();
+        write_atomic(
+            &dir.join(format!("{name}-policy.npy")),
+            &crate::io::npy::to_bytes(&[policy.len()], &policy),
+        )?;
+        let n_states = found.q.len() / found.n_actions.max(1);
+        write_atomic(
+            &dir.join(format!("{name}-qstar.npy")),
+            &crate::io::npy::to_bytes(&[n_states, found.n_actions], &found.q),
+        )?;
+        let v_start = RunData::read(&first)
+            .ok()
+            .and_then(|r| r.summary.planning.map(|p| p.v_start));
+        path::table(spec, &found.steps) + &path::values_note(&found, v_start, name)
     } else {
-        let figs = figures(spec, &spec.panels()?, &manifest, &runs_dir)?;
+        let mut figs = figures(spec, &spec.panels()?, &manifest, &runs_dir)?;
+        if opts.quick
+            && let Some(first) = figs.first_mut()
+        {
+            first.title = format!(
+                "{} · QUICK (a test's budget, not the report's)",
+                first.title
+            );
+        }
         plot::draw_figures(&figs, &png)?;
         plot::draw_figures(&figs, &svg)?;
         write_atomic(&csv, curves_csv(&figs).as_bytes())?;
-        table(spec, &manifest, &runs_dir, &rows)?
+        table(spec, &manifest, &runs_dir, &rows, opts.quick)?
     };
     // Quick results beside the report's are a test's budget, not a reproduction: said first.
     let table = if opts.quick {
@@ -261,11 +283,34 @@ fn curves_csv(figs: &[Figure]) -> String {
 /// The table with a line under its heading saying it was made with `--quick`.
 fn quick_note(table: &str) -> String {
     const NOTE: &str = "**Quick settings (`--quick`)**: a test's small budget and one seed, \
-                        not the report's; these numbers are not comparable with the report's \
-                        column. Run without `--quick` to reproduce it.\n\n";
+                        not the report's, so the report's numbers are not set beside these. \
+                        Run without `--quick` to reproduce the figure.\n\n";
     match table.split_once("\n\n") {
         Some((head, rest)) => format!("{head}\n\n{NOTE}{rest}"),
         None => format!("{NOTE}{table}"),
+    }
+}
+
+/// Seconds over seeds, with the significant digits a per-episode time in microseconds needs.
+fn show_seconds(v: &[f64]) -> String {
+    let Some(s) = Spread::of(v) else {
+        return "—".into();
+    };
+    let digits = |x: f64| {
+        if x >= 100.0 {
+            format!("{x:.0}")
+        } else if x >= 1.0 {
+            format!("{x:.2}")
+        } else if x >= 0.001 {
+            format!("{x:.4}")
+        } else {
+            format!("{x:.3e}")
+        }
+    };
+    if s.n > 1 {
+        format!("{} ± {}", digits(s.mean), digits(s.std))
+    } else {
+        digits(s.mean)
     }
 }
 
@@ -284,6 +329,7 @@ fn table(
     manifest: &Manifest,
     runs_dir: &Path,
     rows: &[RunRow],
+    quick: bool,
 ) -> Result<String> {
     let sweep = &manifest.sweep;
     let points = sweep.points();
@@ -309,15 +355,38 @@ fn table(
         header(spec),
         spec.title,
     );
-    let report = |i: usize| spec.table.report.get(i).cloned().unwrap_or_default();
+    // A quick run is no reproduction: the report's numbers stay out of its table.
+    let report = |i: usize| {
+        if quick {
+            "(not compared: --quick)".to_string()
+        } else {
+            spec.table.report.get(i).cloned().unwrap_or_default()
+        }
+    };
     match spec.table.measure {
         MeasureKind::At => {
+            let time = spec.table.time;
             let _ = write!(out, "| episode |");
             for p in 0..points.len() {
                 let _ = write!(out, " {} |", label(p));
+                match time {
+                    Some(TimeColumn::PerEpisode) => {
+                        let _ = write!(out, " seconds per episode |");
+                    }
+                    Some(TimeColumn::Elapsed) => {
+                        let _ = write!(out, " seconds since the start |");
+                    }
+                    None => {}
+                }
             }
             let _ = writeln!(out, " report |");
-            let _ = writeln!(out, "|---:|{}---|", "---:|".repeat(points.len()));
+            let per_point = 1 + usize::from(time.is_some());
+            let _ = writeln!(
+                out,
+                "|---:|{}---|",
+                "---:|".repeat(points.len() * per_point)
+            );
+            let show = |v: &[f64]| Spread::of(v).map_or("—".into(), |s| s.show());
             for (i, &e) in spec.table.at.iter().enumerate() {
                 let _ = write!(out, "| {e} |");
                 for runs in &data {
@@ -325,11 +394,20 @@ fn table(
                         .iter()
                         .filter_map(|r| measure::mean_at(&r.rows, e, spec.table.window))
                         .collect();
-                    let _ = write!(
-                        out,
-                        " {} |",
-                        Spread::of(&v).map_or("—".into(), |s| s.show())
-                    );
+                    let _ = write!(out, " {} |", show(&v));
+                    let clock: Option<Vec<f64>> = time.map(|t| {
+                        runs.iter()
+                            .filter_map(|r| match t {
+                                TimeColumn::PerEpisode => {
+                                    measure::seconds_per_episode(&r.rows, e, spec.table.window)
+                                }
+                                TimeColumn::Elapsed => measure::elapsed_at(&r.rows, e),
+                            })
+                            .collect()
+                    });
+                    if let Some(c) = clock {
+                        let _ = write!(out, " {} |", show_seconds(&c));
+                    }
                 }
                 let _ = writeln!(out, " {} |", report(i));
             }
@@ -338,6 +416,23 @@ fn table(
                 "\nEach cell: the mean return of the {} episodes up to that episode.",
                 spec.table.window
             );
+            match time {
+                Some(TimeColumn::PerEpisode) => {
+                    let _ = writeln!(
+                        out,
+                        "Seconds per episode: the wall clock over those episodes (metrics.csv's \
+                         wall_s), on this machine, with the other runs of the figure beside it."
+                    );
+                }
+                Some(TimeColumn::Elapsed) => {
+                    let _ = writeln!(
+                        out,
+                        "Seconds since the start: metrics.csv's wall_s at that episode, on this \
+                         machine, with the other runs of the figure beside it."
+                    );
+                }
+                None => {}
+            }
         }
         _ => {
             let metrics = spec.table_metrics()?;

@@ -8,7 +8,7 @@ use std::path::Path;
 use anyhow::{Context, Result};
 
 use super::spec::{FigureSpec, MeasureKind};
-use crate::io::{MetricsRow, read_metrics};
+use crate::io::{MetricsRow, read_evaluations, read_metrics};
 use crate::plot::{Metric, XAxis, series};
 use crate::train::Summary;
 
@@ -102,9 +102,30 @@ pub fn mean_at(rows: &[MetricsRow], episode: u64, window: u64) -> Option<f64> {
     (weight > 0.0 && prev >= episode).then(|| sum / weight)
 }
 
+/// Seconds since the run began at the first row that reaches `episode`.
+pub fn elapsed_at(rows: &[MetricsRow], episode: u64) -> Option<f64> {
+    rows.iter().find(|r| r.episode >= episode).map(|r| r.wall_s)
+}
+
+/// The mean seconds per episode over the `window` episodes up to `episode`: the clock's
+/// advance between the rows that bound the stretch, over the episodes between them.
+pub fn seconds_per_episode(rows: &[MetricsRow], episode: u64, window: u64) -> Option<f64> {
+    let end = rows.iter().find(|r| r.episode >= episode)?;
+    let start_episode = episode.saturating_sub(window);
+    let (from_episode, from_wall) = rows
+        .iter()
+        .rev()
+        .find(|r| r.episode <= start_episode)
+        .map_or((0, 0.0), |r| (r.episode, r.wall_s));
+    let n = end.episode.saturating_sub(from_episode);
+    (n > 0).then(|| (end.wall_s - from_wall) / n as f64)
+}
+
 /// One run's folder, read once for every measure.
 pub struct RunData {
     pub rows: Vec<MetricsRow>,
+    /// `eval.csv`'s evaluations, each one (empty where the run evaluated none).
+    pub evals: Vec<MetricsRow>,
     pub summary: Summary,
 }
 
@@ -116,7 +137,22 @@ impl RunData {
             .with_context(|| format!("cannot read {}", path.display()))?;
         let summary = serde_json::from_str(&text)
             .with_context(|| format!("{} is damaged", path.display()))?;
-        Ok(RunData { rows, summary })
+        let evals = read_evaluations(&dir.join("eval.csv")).unwrap_or_default();
+        Ok(RunData {
+            rows,
+            evals,
+            summary,
+        })
+    }
+
+    /// The rows `metric` is read from: every evaluation for an evaluation's figure (the
+    /// last one is the final evaluation), the training log otherwise.
+    pub fn rows_for(&self, metric: Metric) -> &[MetricsRow] {
+        if metric.column.of_evaluation() && !self.evals.is_empty() {
+            &self.evals
+        } else {
+            &self.rows
+        }
     }
 }
 
@@ -168,7 +204,7 @@ pub fn point_figures(
                 .map(|m| {
                     let v: Vec<f64> = runs
                         .iter()
-                        .filter_map(|r| final_value(&r.rows, *m, spec.table.window))
+                        .filter_map(|r| final_value(r.rows_for(*m), *m, spec.table.window))
                         .collect();
                     Spread::of(&v)
                 })
@@ -213,6 +249,15 @@ mod tests {
 
     #[test]
     fn a_log_line_is_the_mean_of_the_window_before_it() {
+        let mut timed: Vec<MetricsRow> = (1..=4).map(|e| row(e * 10, 0.0)).collect();
+        for (i, r) in timed.iter_mut().enumerate() {
+            r.wall_s = (i + 1) as f64 * 2.0;
+        }
+        // 10 episodes took 2 s: 0.2 s each; at episode 30, 6 s had passed.
+        assert_eq!(seconds_per_episode(&timed, 30, 10), Some(0.2));
+        assert_eq!(seconds_per_episode(&timed, 20, 20), Some(0.2));
+        assert_eq!(elapsed_at(&timed, 30), Some(6.0));
+        assert_eq!(elapsed_at(&timed, 50), None);
         let rows: Vec<MetricsRow> = (1..=300).map(|e| row(e, e as f64)).collect();
         // Episodes 101..=200 average 150.5.
         assert_eq!(mean_at(&rows, 200, 100), Some(150.5));

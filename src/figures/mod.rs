@@ -51,6 +51,8 @@ figures! {
     "r002_fig12",
     "r002_fig13",
     "r002_fig14_15",
+    "r002_s11_4_bins",
+    "r002_s11_4_trends",
     "r003_training_log",
     "r003_test",
     "r004_pi_path",

@@ -25,11 +25,23 @@ pub struct Step {
     pub cell: Option<(usize, usize)>,
 }
 
-/// A greedy path and the map it is drawn on (every state's cell).
+/// A greedy path and the map it is drawn on (every state's cell), with the policy and table
+/// it follows.
 #[derive(Clone, Debug, PartialEq)]
 pub struct GreedyPath {
     pub steps: Vec<Step>,
     pub cells: Vec<(usize, usize)>,
+    /// The discount of the run the table comes from.
+    pub gamma: f64,
+    /// The path's discounted return, sum of gamma^t r(t+1), without slips.
+    pub path_return: f64,
+    /// The reward at the path's end (the flags held at the maze's goal).
+    pub final_reward: f64,
+    /// The greedy action of every state, in state order (report 004's 112-element array).
+    pub policy: Vec<usize>,
+    /// The table the policy is greedy in (Q* for a planner's run), row-major.
+    pub q: Vec<f64>,
+    pub n_actions: usize,
 }
 
 /// The greedy path of the table a run folder holds, from the likeliest start.
@@ -74,6 +86,8 @@ pub fn greedy_path(run_dir: &Path) -> Result<GreedyPath> {
     let mut s = (0..initial.len())
         .max_by(|a, b| initial[*a].total_cmp(&initial[*b]).then(b.cmp(a)))
         .unwrap_or(0);
+    let gamma = config.agent.gamma;
+    let (mut path_return, mut final_reward) = (0.0, 0.0);
     let mut steps = Vec::new();
     for t in 0..=model.n_states() {
         let row = &table.values[s * n_actions..(s + 1) * n_actions];
@@ -92,6 +106,8 @@ pub fn greedy_path(run_dir: &Path) -> Result<GreedyPath> {
             action: spec.action_names.get(a).copied().unwrap_or("?").to_string(),
             cell: cell(s),
         });
+        path_return += gamma.powi(t as i32) * o.reward;
+        final_reward = o.reward;
         if o.terminated {
             steps.push(Step {
                 t: t + 1,
@@ -107,7 +123,50 @@ pub fn greedy_path(run_dir: &Path) -> Result<GreedyPath> {
     let mut cells: Vec<(usize, usize)> = (0..model.n_states()).filter_map(cell).collect();
     cells.sort_unstable();
     cells.dedup();
-    Ok(GreedyPath { steps, cells })
+    let policy = table
+        .values
+        .chunks(n_actions)
+        .map(crate::agent::qtable::argmax)
+        .collect();
+    Ok(GreedyPath {
+        steps,
+        cells,
+        gamma,
+        path_return,
+        final_reward,
+        policy,
+        q: table.values,
+        n_actions,
+    })
+}
+
+/// What the path is worth, beside the start's optimal value, and the policy array: the
+/// numbers that settle report 004's "expected score of around 0.56".
+pub fn values_note(path: &GreedyPath, v_start: Option<f64>, name: &str) -> String {
+    let moves = path.steps.len().saturating_sub(1);
+    let mut out = format!(
+        "\nWithout slips the path takes {moves} moves and ends with a reward of {r}: its \
+         discounted return is {r} x {g}^{e} = {ret:.4} (the reward of move t is discounted by \
+         {g}^t from t = 0).",
+        r = path.final_reward,
+        g = path.gamma,
+        e = moves.saturating_sub(1),
+        ret = path.path_return,
+    );
+    if let Some(v) = v_start {
+        let _ = write!(
+            out,
+            " The optimal value of the start, with the maze's slip, is V*(start) = {v:.4} \
+             (the planner's, in summary.json)."
+        );
+    }
+    let _ = write!(
+        out,
+        "\n\nThe optimal policy, one action per state in state order (0 UP, 1 DOWN, 2 LEFT, 3 \
+         RIGHT; also `{name}-policy.npy`, and Q* as `{name}-qstar.npy`):\n\n    {:?}\n",
+        path.policy
+    );
+    out
 }
 
 /// The path on its map.

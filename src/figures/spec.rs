@@ -102,6 +102,19 @@ pub struct TablePart {
     /// The report's numbers: one per grid point, in grid order (or per `at` episode).
     #[serde(default)]
     pub report: Vec<String>,
+    /// An `at` table's clock column beside each point's: report 001's "Time Average"
+    /// (seconds per episode) or report 003's time to train so far.
+    pub time: Option<TimeColumn>,
+}
+
+/// What an `at` table's clock column gives, from `metrics.csv`'s `wall_s`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TimeColumn {
+    /// The mean seconds per episode over the window up to the episode.
+    PerEpisode,
+    /// Seconds since the run began, at the episode.
+    Elapsed,
 }
 
 fn hundred() -> u64 {

@@ -79,6 +79,58 @@ pub fn read_metrics(path: &Path) -> Result<Vec<MetricsRow>> {
         .collect())
 }
 
+/// Every evaluation of `eval.csv` as a row carrying only what an evaluation measures (its
+/// episode, steps, seconds and figures; the training columns NaN), or `None` when the run
+/// folder has no `eval.csv`.
+///
+/// Why not `metrics.csv`'s evaluation cells: a row holds one evaluation, the latest of its
+/// window, so evaluations every 50 steps in episodes of 150 left two in three out, and an
+/// evaluation after a row was written waited for the next one. `eval.csv` has each.
+pub fn read_evaluations(path: &Path) -> Option<Vec<MetricsRow>> {
+    let text = fs::read_to_string(path).ok()?;
+    let complete = text.rfind('\n').map_or("", |end| &text[..end]);
+    Some(
+        complete
+            .lines()
+            .skip(1)
+            .filter_map(parse_eval_line)
+            .collect(),
+    )
+}
+
+fn parse_eval_line(line: &str) -> Option<MetricsRow> {
+    let num = |f: Option<&str>| f.and_then(|v| v.parse::<f64>().ok());
+    let mut f = line.split(',');
+    let episode = f.next()?.parse().ok()?;
+    let steps = f.next()?.parse().ok()?;
+    let _episodes = f.next()?;
+    let mean = num(f.next())?;
+    let _std = f.next()?;
+    let length = num(f.next());
+    let success = num(f.next());
+    let q_rmse = num(f.next());
+    let wall_s = num(f.next()).unwrap_or(0.0);
+    let q_rmse_reachable = num(f.next());
+    Some(MetricsRow {
+        episode,
+        steps,
+        ret: f64::NAN,
+        ret_min: f64::NAN,
+        ret_max: f64::NAN,
+        length: f64::NAN,
+        success: f64::NAN,
+        epsilon: f64::NAN,
+        alpha: f64::NAN,
+        eval_return: Some(mean),
+        eval_success: success,
+        q_rmse,
+        q_rmse_reachable,
+        eval_length: length,
+        loss: None,
+        wall_s,
+    })
+}
+
 /// One `metrics.csv` line, or `None` for anything else (a header, a torn line).
 pub fn parse_metrics_line(line: &str) -> Option<MetricsRow> {
     let num = |f: Option<&str>| f.and_then(|v| v.parse::<f64>().ok());

@@ -18,7 +18,8 @@ mod timestamp;
 pub use atomic::{is_unfinished_write, write_atomic};
 pub use lock::{FolderLock, LOCK_FILE};
 pub use metrics_row::{
-    EVAL_HEADER, EVENTS_HEADER, METRICS_HEADER, MetricsRow, parse_metrics_line, read_metrics,
+    EVAL_HEADER, EVENTS_HEADER, METRICS_HEADER, MetricsRow, parse_metrics_line, read_evaluations,
+    read_metrics,
 };
 pub use run_dir::{FileLengths, RunDir, claim_empty};
 pub use strict_json::check_no_duplicate_keys;

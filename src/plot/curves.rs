@@ -7,7 +7,7 @@ use std::path::Path;
 use anyhow::{Context, Result, bail};
 
 use super::select::{Band, Metric, PlotOptions, Series, XAxis, running_extremes, series};
-use crate::io::{MetricsRow, read_metrics};
+use crate::io::{MetricsRow, read_evaluations, read_metrics};
 use crate::sweep::{Manifest, RUNS_CSV, table::read_runs};
 
 /// One line of a figure, with an optional band around it.
@@ -117,8 +117,21 @@ fn name_of(dir: &Path) -> String {
     )
 }
 
+/// The rows a metric is read from: `eval.csv`'s for an evaluation's figure (every
+/// evaluation at its own episode and step, the last one too), `metrics.csv`'s otherwise and
+/// for folders without evaluations there (a program's run).
+pub fn rows_for(dir: &Path, metric: Metric) -> Result<Vec<MetricsRow>> {
+    if metric.column.of_evaluation()
+        && let Some(rows) = read_evaluations(&dir.join("eval.csv"))
+        && !rows.is_empty()
+    {
+        return Ok(rows);
+    }
+    rows_of(dir)
+}
+
 fn series_of(dir: &Path, opts: &PlotOptions) -> Result<(Vec<MetricsRow>, Series)> {
-    let rows = rows_of(dir)?;
+    let rows = rows_for(dir, opts.metric())?;
     let s = series(&rows, opts.metric(), opts.x, &dir.display().to_string())?;
     Ok((rows, s))
 }
@@ -221,8 +234,10 @@ pub fn run_figure(dir: &Path, opts: &PlotOptions) -> Result<Figure> {
 }
 
 /// The mean of a run's values falling in each of `bins` equal stretches of x up to `last`,
-/// each weighed as its series says. An empty stretch repeats the one before; a stretch past
-/// the run's own end has no value (the run stopped there).
+/// each weighed as its series says. An empty stretch repeats the one before; a stretch
+/// before the run's first point or past its end has no value: an evaluation every 50
+/// episodes starts at episode 50, not back-filled to episode 1, and a run that stopped
+/// early ends there.
 fn resample(s: &Series, x_axis: XAxis, last: f64, bins: usize) -> Vec<Option<f64>> {
     let mut sum = vec![0.0; bins];
     let mut weight = vec![0.0; bins];
@@ -243,7 +258,7 @@ fn resample(s: &Series, x_axis: XAxis, last: f64, bins: usize) -> Vec<Option<f64
     }
     let end = s.x.last().map_or(0, |x| bin_of(*x));
     let mut out = Vec::with_capacity(bins);
-    let mut last_value = s.y.first().copied();
+    let mut last_value = None;
     for (b, (total, w)) in sum.iter().zip(&weight).enumerate() {
         if *w > 0.0 {
             last_value = Some(total / w);
@@ -306,7 +321,12 @@ pub fn sweep_figure(dir: &Path, opts: &PlotOptions) -> Result<Figure> {
             .collect();
         let mut mean = Vec::new();
         let mut std = Vec::new();
-        for b in 0..bins {
+        // The curve starts at the first stretch a seed has a value in and ends where the
+        // last seed's values end.
+        let first = (0..bins)
+            .find(|&b| resampled.iter().any(|r| r[b].is_some()))
+            .unwrap_or(bins);
+        for b in first..bins {
             let here: Vec<f64> = resampled.iter().filter_map(|r| r[b]).collect();
             if here.is_empty() {
                 break;
@@ -325,7 +345,7 @@ pub fn sweep_figure(dir: &Path, opts: &PlotOptions) -> Result<Figure> {
             } else {
                 label
             },
-            x: x[..m.len()].to_vec(),
+            x: x[first..first + m.len()].to_vec(),
             band: banded.then(|| {
                 (
                     m.iter().zip(&s).map(|(a, b)| a - b).collect(),
@@ -406,6 +426,13 @@ mod tests {
         // Empty bins repeat the value before.
         let r = resampled(&[row(1, 5.0), row(4, 1.0)], 4.0, 4);
         assert_eq!(r, [Some(5.0), Some(5.0), Some(5.0), Some(1.0)]);
+    }
+
+    #[test]
+    fn a_series_that_starts_late_is_not_back_filled() {
+        // Evaluations at episodes 50 and 100 of a 100-episode run, in 4 stretches of 25.
+        let r = resampled(&[row(50, -150.0), row(100, -120.0)], 100.0, 4);
+        assert_eq!(r, [None, Some(-150.0), Some(-150.0), Some(-120.0)]);
     }
 
     #[test]

@@ -103,6 +103,118 @@ pub enum Lines {
     Brushed,
 }
 
+/// A legend line: its label, colour and dashes (`None`: solid), its stroke width.
+struct Entry {
+    label: String,
+    color: RGBAColor,
+    dashes: Option<(u32, u32)>,
+    width: u32,
+}
+
+/// What a figure's legend lists: the thin raw line, each curve, epsilon.
+fn entries(fig: &Figure) -> Vec<Entry> {
+    let mut out = Vec::new();
+    if let Some(raw) = &fig.raw {
+        out.push(Entry {
+            label: raw.label.clone(),
+            color: color(0).mix(0.3),
+            dashes: None,
+            width: 1,
+        });
+    }
+    for (i, c) in fig.curves.iter().enumerate() {
+        out.push(Entry {
+            label: c.label.clone(),
+            color: color(i).to_rgba(),
+            dashes: dashes(i),
+            width: 3,
+        });
+    }
+    if fig.epsilon.is_some() {
+        out.push(Entry {
+            label: "epsilon (right axis)".into(),
+            color: EPSILON_COLOR.to_rgba(),
+            dashes: None,
+            width: 2,
+        });
+    }
+    out
+}
+
+/// Characters a legend label keeps; a longer one ends in `…` (the CSV keeps it whole).
+const LEGEND_CHARS: usize = 56;
+/// Pixels per character of the legend's 16-pixel font (a little over its mean advance).
+const LEGEND_CHAR_PX: u32 = 8;
+/// The line sample and the gap before the label.
+const LEGEND_SAMPLE_PX: u32 = 52;
+
+fn legend_label(label: &str) -> String {
+    if label.chars().count() <= LEGEND_CHARS {
+        label.to_string()
+    } else {
+        let kept: String = label.chars().take(LEGEND_CHARS - 1).collect();
+        format!("{kept}…")
+    }
+}
+
+/// The width of the legend column beside the plots: the longest label's, so a legend never
+/// lies over the curves (inside the plot it covered a third of some report figures).
+pub fn legend_width(figs: &[Figure]) -> u32 {
+    let longest = figs
+        .iter()
+        .flat_map(entries)
+        .map(|e| legend_label(&e.label).chars().count())
+        .max();
+    longest.map_or(0, |n| LEGEND_SAMPLE_PX + 24 + n as u32 * LEGEND_CHAR_PX)
+}
+
+/// Draws a figure's legend in its own column: a line sample in the curve's colour and
+/// dashes, then the label, a row each from the plot's top.
+fn draw_legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, fig: &Figure) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let list = entries(fig);
+    if list.is_empty() {
+        return Ok(());
+    }
+    let (_, height) = area.dim_in_pixel();
+    let top = 64i32;
+    let room = (height as i32 - top - 60).max(40);
+    let row = (room / list.len() as i32).clamp(12, 24);
+    let font = ("sans-serif", if row >= 18 { 16 } else { 12 });
+    for (k, e) in list.iter().enumerate() {
+        let y = top + k as i32 * row;
+        let style = ShapeStyle {
+            color: e.color,
+            filled: false,
+            stroke_width: e.width,
+        };
+        let spans: Vec<(i32, i32)> = match e.dashes {
+            None => vec![(8, 44)],
+            Some((dash, gap)) => {
+                let (dash, step) = (dash as i32, (dash + gap) as i32);
+                (0..)
+                    .map(|j| 8 + j * step)
+                    .take_while(|a| *a < 44)
+                    .map(|a| (a, (a + dash).min(44)))
+                    .collect()
+            }
+        };
+        for (a, b) in spans {
+            area.draw(&PathElement::new(vec![(a, y), (b, y)], style))
+                .map_err(err)?;
+        }
+        area.draw(&Text::new(
+            legend_label(&e.label),
+            (LEGEND_SAMPLE_PX as i32, y - 8),
+            font.into_font().color(&BLACK),
+        ))
+        .map_err(err)?;
+    }
+    Ok(())
+}
+
 /// Draws the figures one under the other, filling `root`: one panel per figure.
 pub fn draw_panels<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
@@ -126,8 +238,12 @@ where
     } else {
         40
     };
+    let legend = legend_width(figs);
     for (area, fig) in root.split_evenly((figs.len().max(1), 1)).iter().zip(figs) {
-        draw(area, fig, lines, (x0, x1), right)?;
+        let (w, _) = area.dim_in_pixel();
+        let (plot, beside) = area.split_horizontally(w.saturating_sub(legend));
+        draw(&plot, fig, lines, (x0, x1), right)?;
+        draw_legend(&beside, fig)?;
     }
     root.present().map_err(err)?;
     Ok(())
@@ -215,9 +331,7 @@ where
                 raw.x.iter().copied().zip(raw.y.iter().copied()),
                 color(0).mix(0.3).stroke_width(1),
             ))
-            .map_err(err)?
-            .label(&raw.label)
-            .legend(|(x, y)| PathElement::new([(x, y), (x + 24, y)], color(0).mix(0.3)));
+            .map_err(err)?;
     }
     for (i, c) in fig.curves.iter().enumerate() {
         let style = color(i).stroke_width(3);
@@ -248,16 +362,7 @@ where
                 chart.draw_series(DashedLineSeries::new(points, dash, gap, style))
             }
         };
-        drawn.map_err(err)?.label(&c.label).legend(move |(x, y)| {
-            // The legend's sample is drawn in the curve's own dashes.
-            let segments: [(i32, i32); 3] = match dashes(i) {
-                None => [(0, 8), (8, 16), (16, 24)],
-                Some((dash, _)) if dash > 6 => [(0, 10), (15, 24), (24, 24)],
-                Some(_) => [(0, 3), (10, 13), (20, 23)],
-            };
-            let seg = |(a, b): (i32, i32)| PathElement::new(vec![(a, 0), (b, 0)], style);
-            EmptyElement::at((x, y)) + seg(segments[0]) + seg(segments[1]) + seg(segments[2])
-        });
+        drawn.map_err(err)?;
     }
     if let Some(eps) = &fig.epsilon {
         chart
@@ -273,18 +378,8 @@ where
                 thinned(&eps.x, &eps.y, MAX_LINE_POINTS),
                 style,
             ))
-            .map_err(err)?
-            .label("epsilon (right axis)")
-            .legend(move |(x, y)| PathElement::new([(x, y), (x + 24, y)], style));
+            .map_err(err)?;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
-        .label_font(("sans-serif", 16))
-        .background_style(WHITE.mix(0.85))
-        .border_style(RGBColor(180, 180, 180))
-        .draw()
-        .map_err(err)?;
     Ok(())
 }
 

@@ -11,7 +11,7 @@ use std::sync::Once;
 use anyhow::{Context, Result, bail};
 use plotters::prelude::*;
 
-pub use curves::{Curve, Figure, run_figure, runs_figure, smooth, sweep_figure};
+pub use curves::{Curve, Figure, rows_for, run_figure, runs_figure, smooth, sweep_figure};
 pub use grid::PathStep;
 pub use select::{Band, Column, Metric, PlotOptions, Series, XAxis, series};
 
@@ -93,6 +93,8 @@ pub fn draw_figures(figs: &[Figure], out: &Path) -> Result<()> {
         1 => SIZE,
         n => (SIZE.0, 480 * n as u32),
     };
+    // The legend has its own column beside the plots, which keep their width.
+    let size = (size.0 + draw::legend_width(figs), size.1);
     render(
         out,
         size,

@@ -89,6 +89,18 @@ impl Column {
         v.filter(|v| v.is_finite())
     }
 
+    /// An evaluation's figure: `eval.csv` has every one (see [`crate::io::read_evaluations`]).
+    pub fn of_evaluation(self) -> bool {
+        matches!(
+            self,
+            Column::EvalReturn
+                | Column::EvalSuccess
+                | Column::EvalLength
+                | Column::QRmse
+                | Column::QRmseReachable
+        )
+    }
+
     /// A mean over the episodes of each row's window (so a cumulative mean weighs a row by
     /// its episodes); evaluations and losses are one figure per row.
     pub fn per_episode(self) -> bool {

@@ -69,5 +69,7 @@ pub fn heat_labels(kind: AgentKind) -> (&'static str, &'static str) {
 /// `agent.q_init`; nothing for a planner or a model.
 pub fn q_start(config: &RunConfig) -> Option<f64> {
     let kind = config.agent.kind;
-    (!kind.is_model() && !kind.is_planning()).then_some(config.agent.q_init)
+    (!kind.is_model() && !kind.is_planning())
+        .then(|| config.agent.q_init.constant())
+        .flatten()
 }

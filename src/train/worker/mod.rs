@@ -237,18 +237,13 @@ impl Trainer {
         } else {
             let agent = if a.kind.is_planning() {
                 // Until the plan is made, the table it starts from.
-                let q = QTable::new(map.n_states(), spec.n_actions(), a.q_init);
+                let q = QTable::new(map.n_states(), spec.n_actions(), 0.0);
                 TdAgent::from_table(a.kind, q, a.gamma)
             } else {
-                TdAgent::new(
-                    a.kind,
-                    map.n_states(),
-                    spec.n_actions(),
-                    a.q_init,
-                    a.gamma,
-                    track_visits,
-                )
-                .configured(&config.sections)
+                let q = a
+                    .q_init
+                    .table(map.n_states(), spec.n_actions(), config.train.seed);
+                TdAgent::starting_at(a.kind, q, a.gamma, track_visits).configured(&config.sections)
             };
             (Learner::Table(agent), None)
         };

@@ -148,16 +148,22 @@ impl Trainer {
         self.returns.row.push(ep.ret, ep.len, success);
         self.returns.last100.push(ep.ret);
         self.returns.stop_window.push(ep.ret);
+        // The evaluation first: it goes on the row of the episode it follows, and the last
+        // one (at the budget's end) reaches metrics.csv instead of waiting for a row that
+        // never comes.
+        if let Budget::Episodes(_) = self.budget
+            && self.config.eval.every > 0
+            && self.episodes.is_multiple_of(self.config.eval.every)
+        {
+            self.periodic_eval()?;
+        }
         if self.returns.row.episodes >= self.metrics_every {
             self.write_row()?;
         }
-        if let Budget::Episodes(total) = self.budget {
-            if self.config.eval.every > 0 && self.episodes.is_multiple_of(self.config.eval.every) {
-                self.periodic_eval()?;
-            }
-            if self.episodes >= total {
-                self.stopped = Some(StopReason::Budget);
-            }
+        if let Budget::Episodes(total) = self.budget
+            && self.episodes >= total
+        {
+            self.stopped = Some(StopReason::Budget);
         }
         if let Some(target) = self.config.train.stop_mean
             && self.returns.stop_window.is_full()
