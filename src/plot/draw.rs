@@ -399,6 +399,33 @@ mod tests {
     }
 
     #[test]
+    fn the_legend_has_a_column_as_wide_as_its_longest_label_and_long_ones_end_in_an_ellipsis() {
+        let curve = |label: &str| Curve {
+            label: label.into(),
+            x: vec![1.0],
+            y: vec![1.0],
+            band: None,
+        };
+        let fig = |labels: &[&str]| Figure {
+            title: String::new(),
+            x_label: String::new(),
+            y_label: String::new(),
+            curves: labels.iter().map(|l| curve(l)).collect(),
+            raw: None,
+            epsilon: None,
+            smoothing: 1,
+        };
+        let short = legend_width(&[fig(&["a"])]);
+        let long = legend_width(&[fig(&["a", "agent.gamma=0.99, agent.alpha=0.001"])]);
+        assert!(long > short && short > 0);
+        assert_eq!(legend_width(&[fig(&[])]), 0, "nothing to list: no column");
+        let very = "x".repeat(80);
+        let kept = legend_label(&very);
+        assert_eq!(kept.chars().count(), LEGEND_CHARS);
+        assert!(kept.ends_with('…'));
+    }
+
+    #[test]
     fn thirty_curves_each_have_their_own_colour_and_dash() {
         type Style = ((u8, u8, u8), Option<(u32, u32)>);
         let styles: std::collections::HashSet<Style> = (0..30)
