@@ -39,6 +39,15 @@ fn the_list_covers_the_five_reports() {
     }
 }
 
+/// `rltui figure NAME --quick` into a new folder named after `tag`: the folder and what the
+/// command printed, once it succeeded.
+fn quick_figure(name: &str, tag: &str) -> (std::path::PathBuf, String) {
+    let dir = temp_dir(tag).join("fig");
+    let out = rltui(&["figure", name, "--quick", "--out", dir.to_str().unwrap()]);
+    assert!(out.status.success(), "{name}: {}", stderr(&out));
+    (dir, stdout(&out))
+}
+
 /// Every figure at its small budget: the image, the CSV of what it draws and the table.
 #[test]
 fn every_figure_runs_with_one_command_and_writes_its_files() {
@@ -107,15 +116,7 @@ fn every_figure_runs_with_one_command_and_writes_its_files() {
 /// and the final evaluation is on metrics.csv's last row.
 #[test]
 fn evaluation_curves_start_at_the_first_evaluation_and_end_at_the_last() {
-    let dir = temp_dir("figure-eval-curves").join("fig");
-    let out = rltui(&[
-        "figure",
-        "r004_fig8_9",
-        "--quick",
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
-    assert!(out.status.success(), "{}", stderr(&out));
+    let (dir, _) = quick_figure("r004_fig8_9", "figure-eval-curves");
     let run = std::fs::read_dir(dir.join("runs/runs"))
         .unwrap()
         .map(|e| e.unwrap().path())
@@ -128,10 +129,9 @@ fn evaluation_curves_start_at_the_first_evaluation_and_end_at_the_last() {
         .map(|l| l.split(',').next().unwrap().parse().unwrap())
         .collect();
     assert_eq!(evals, [10.0, 20.0], "quick: every 10 of 20 episodes");
-    let last_row = std::fs::read_to_string(run.join("metrics.csv")).unwrap();
-    let last_row = last_row.lines().last().unwrap();
-    let header = std::fs::read_to_string(run.join("metrics.csv")).unwrap();
-    let header: Vec<&str> = header.lines().next().unwrap().split(',').collect();
+    let metrics = std::fs::read_to_string(run.join("metrics.csv")).unwrap();
+    let last_row = metrics.lines().last().unwrap();
+    let header: Vec<&str> = metrics.lines().next().unwrap().split(',').collect();
     let eval_col = header.iter().position(|c| *c == "eval_return").unwrap();
     let cells: Vec<&str> = last_row.split(',').collect();
     assert_eq!(cells[0], "20");
@@ -227,15 +227,7 @@ fn a_mistyped_figure_name_is_one_line_with_the_nearest() {
 /// run's end are dashes, not numbers made up.
 #[test]
 fn a_training_log_table_stops_where_the_run_stops() {
-    let dir = temp_dir("figure-log").join("fig");
-    let out = rltui(&[
-        "figure",
-        "r001_mountaincar_log",
-        "--quick",
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
-    assert!(out.status.success(), "{}", stderr(&out));
+    let (dir, md) = quick_figure("r001_mountaincar_log", "figure-log");
     let metrics = std::fs::read_dir(dir.join("runs/runs"))
         .unwrap()
         .map(|e| e.unwrap().path().join("metrics.csv"))
@@ -248,7 +240,6 @@ fn a_training_log_table_stops_where_the_run_stops() {
         .map(|l| l.split(',').next().unwrap().to_string())
         .collect();
     assert_eq!(episodes, ["100", "200", "300", "400", "500"]);
-    let md = stdout(&out);
     let row = md
         .lines()
         .find(|l| l.starts_with("| 1000 |"))

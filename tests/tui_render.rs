@@ -71,17 +71,7 @@ fn app_after(preset: &str, sets: &[&str]) -> (App, Vec<String>) {
 }
 
 fn screen(app: &App, w: u16, h: u16) -> String {
-    let mut t = Terminal::new(TestBackend::new(w, h)).unwrap();
-    t.draw(|f| ui::draw(f, app)).unwrap();
-    let buf = t.backend().buffer().clone();
-    (0..h)
-        .map(|y| {
-            (0..w)
-                .map(|x| buf[(x, y)].symbol().to_string())
-                .collect::<String>()
-        })
-        .collect::<Vec<_>>()
-        .join("\n")
+    ui::screen_text(app, w, h)
 }
 
 fn has_all(s: &str, needles: &[&str]) {

@@ -293,9 +293,6 @@ fn quick_note(table: &str) -> String {
 
 /// Seconds over seeds, with the significant digits a per-episode time in microseconds needs.
 fn show_seconds(v: &[f64]) -> String {
-    let Some(s) = Spread::of(v) else {
-        return "—".into();
-    };
     let digits = |x: f64| {
         if x >= 100.0 {
             format!("{x:.0}")
@@ -307,11 +304,7 @@ fn show_seconds(v: &[f64]) -> String {
             format!("{x:.3e}")
         }
     };
-    if s.n > 1 {
-        format!("{} ± {}", digits(s.mean), digits(s.std))
-    } else {
-        digits(s.mean)
-    }
+    Spread::of(v).map_or("—".into(), |s| s.show_with(digits))
 }
 
 fn csv_field(text: &str) -> String {

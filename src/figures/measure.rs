@@ -40,17 +40,18 @@ impl Spread {
     pub fn show(&self) -> String {
         // Counts (episodes trained) as the whole numbers they are: `300`, not `300.0`.
         if self.mean.fract() == 0.0 && self.std == 0.0 {
-            return if self.n > 1 {
-                format!("{:.0} ± 0", self.mean)
-            } else {
-                format!("{:.0}", self.mean)
-            };
+            return self.show_with(|v| format!("{v:.0}"));
         }
         let d = decimals(self.mean.abs().max(self.std));
+        self.show_with(|v| format!("{v:.d$}"))
+    }
+
+    /// `mean ± std` (the mean alone for one seed), each number written by `number`.
+    pub fn show_with(&self, number: impl Fn(f64) -> String) -> String {
         if self.n > 1 {
-            format!("{:.d$} ± {:.d$}", self.mean, self.std)
+            format!("{} ± {}", number(self.mean), number(self.std))
         } else {
-            format!("{:.d$}", self.mean)
+            number(self.mean)
         }
     }
 }

@@ -17,6 +17,20 @@ use super::widgets::{
 pub const MIN_WIDTH: u16 = 80;
 pub const MIN_HEIGHT: u16 = 24;
 
+/// The screen `app` draws on a `w` x `h` terminal, as text, a line per row: what the screen
+/// tests read (with a test backend, no terminal).
+pub fn screen_text(app: &App, w: u16, h: u16) -> String {
+    let backend = ratatui::backend::TestBackend::new(w, h);
+    let mut t = ratatui::Terminal::new(backend).expect("a test backend always starts");
+    t.draw(|f| draw(f, app))
+        .expect("a test backend always draws");
+    let buf = t.backend().buffer();
+    (0..h)
+        .map(|y| (0..w).map(|x| buf[(x, y)].symbol()).collect::<String>())
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
 pub fn draw(f: &mut Frame, app: &App) {
     let area = f.area();
     if area.width < MIN_WIDTH || area.height < MIN_HEIGHT {
