@@ -16,13 +16,14 @@ fn main() {
         .nth(1)
         .and_then(|v| v.parse().ok())
         .unwrap_or(5);
+    // Each preset's own budget.
     let runs: [Floor; 4] = [
-        ("cartpole_q", floors::cartpole_q),
-        ("mountaincar_q", floors::mountaincar_q),
+        ("cartpole_q", || floors::cartpole_q(2000)),
+        ("mountaincar_q", || floors::mountaincar_q(6000)),
         ("mountaincar_q, arithmetic bins", || {
-            floors::mountaincar(Bins::Arithmetic)
+            floors::mountaincar(Bins::Arithmetic, 6000)
         }),
-        ("taxi_q", floors::taxi_q),
+        ("taxi_q", || floors::taxi_q(100_000)),
     ];
     for (name, run) in runs {
         let mut rates: Vec<f64> = (0..repeats).map(|_| run().steps_per_s()).collect();

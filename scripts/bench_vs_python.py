@@ -4,7 +4,9 @@
 Runs `rltui bench --json`, then the Python reference `a_stepping.py` (gym.make + pre-generated
 actions), then rltui again, and prints each env's rates and the ratio (rltui's mean of its two
 runs over Python's median). With --train: `rltui bench --train` against the Python training
-loops (plain and numba), shortened with --episodes where they would take minutes. Needs a Python with gymnasium==1.4.0 and numpy==2.4.6:
+loops (plain and numba), shortened with --episodes where they would take minutes, and the
+numba loop also at 20,000 and 50,000 episodes beside rltui at the same budgets. Needs a Python
+with gymnasium==1.4.0 and numpy==2.4.6 (and numba for --train):
 
     python3 -m venv .venv-bench && .venv-bench/bin/pip install gymnasium==1.4.0 numpy==2.4.6
     python3 scripts/bench_vs_python.py --python .venv-bench/bin/python
@@ -30,21 +32,38 @@ def rltui(binary, envs):
     return json.loads(subprocess.run(args, check=True, capture_output=True, text=True).stdout)
 
 
-# Training workloads: rltui preset, Python script and arguments, Python figure's key, target,
-# and rltui's figure to set beside it: the plain loops time training alone; the numba loop
-# times its 2000 training and 200 test episodes together, so it meets rltui's rate over
-# training and evaluation together (the preset's same 200 test episodes).
+# Training workloads: label, rltui preset, rltui's run (a key of RLTUI_RUNS) and its budget
+# row, Python script and arguments, Python figure's key, target, and rltui's figure to set
+# beside it. The plain loops time training alone; the numba loop times its training and 200
+# test episodes together, so it meets rltui's rate over training and evaluation together (the
+# preset's same 200 test episodes). The numba loop runs at the preset's 2000 episodes (about
+# 20 ms, where the machine's moods weigh as much as the code), at 20,000 and at rltui's long
+# budget of 50,000 (about a second).
 TRAIN = [
-    ("cartpole_q", ["b_cartpole_tabular.py", "--algo", "qlearning", "--variant", "natural",
-                    "--episodes", "300"], "train_steps_per_s", 300, "train_steps_per_s_median"),
-    ("cartpole_q", ["b_cartpole_numba.py"], "total_steps_per_s", None,
-     "with_eval_steps_per_s_median"),
-    ("mountaincar_q", ["c_mountaincar_tabular.py", "--algo", "qlearning", "--episodes", "300",
-                       "--test-episodes", "10"], "train_steps_per_s", 300,
-     "train_steps_per_s_median"),
-    ("taxi_q", ["e_taxi_tutorial.py", "--episodes", "3000"], "train_steps_per_s", 300,
-     "train_steps_per_s_median"),
+    ("plain", "cartpole_q", "main", "own",
+     ["b_cartpole_tabular.py", "--algo", "qlearning", "--variant", "natural", "--episodes",
+      "300"], "train_steps_per_s", 300, "train_steps_per_s_median"),
+    ("numba 2000 ep", "cartpole_q", "main", "own", ["b_cartpole_numba.py"],
+     "total_steps_per_s", 1.2, "with_eval_steps_per_s_median"),
+    ("numba 20000 ep", "cartpole_q", "20k", "long",
+     ["b_cartpole_numba.py", "--episodes", "20000", "--repeats", "5"],
+     "total_steps_per_s", 1.2, "with_eval_steps_per_s_median"),
+    ("numba 50000 ep", "cartpole_q", "main", "long",
+     ["b_cartpole_numba.py", "--episodes", "50000", "--repeats", "3"],
+     "total_steps_per_s", 1.2, "with_eval_steps_per_s_median"),
+    ("plain", "mountaincar_q", "main", "own",
+     ["c_mountaincar_tabular.py", "--algo", "qlearning", "--episodes", "300",
+      "--test-episodes", "10"], "train_steps_per_s", 300, "train_steps_per_s_median"),
+    ("plain", "taxi_q", "main", "own", ["e_taxi_tutorial.py", "--episodes", "3000"],
+     "train_steps_per_s", 300, "train_steps_per_s_median"),
 ]
+
+# rltui's runs each round: every preset at its own and its long budget, and cartpole_q at
+# the numba line's 20,000 episodes.
+RLTUI_RUNS = {
+    "main": [],
+    "20k": ["--preset", "cartpole_q", "--budget", "long", "--long-episodes", "20000"],
+}
 
 
 def python_json(args, python, cwd):
@@ -55,41 +74,47 @@ def python_json(args, python, cwd):
 def train_main(args):
     """Alternates: rltui, every Python loop, rltui, ... for --rounds rounds. Each Python
     figure is set against the mean of the rltui runs just before and just after it, and the
-    median of those ratios over the rounds is printed, so a change in the machine's load
-    during the sitting falls on both sides."""
+    median of those ratios over the rounds is printed with their range, so a change in the
+    machine's load during the sitting falls on both sides."""
     def ours():
-        return {r["preset"]: r for r in json.loads(subprocess.run(
-            [args.rltui, "bench", "--train", "--json"], check=True, capture_output=True,
-            text=True).stdout)}
+        rows = {}
+        for name, extra in RLTUI_RUNS.items():
+            out = subprocess.run(
+                [args.rltui, "bench", "--train", "--json", "--repeats", str(args.repeats),
+                 *extra], check=True, capture_output=True, text=True).stdout
+            for r in json.loads(out):
+                rows[(name, r["preset"], r["budget"])] = r
+        return rows
 
     runs = [ours()]
     pythons = []
     for _ in range(args.rounds):
-        pythons.append([python_json(script, args.python, args.bench_dir)[key]
-                        for _, script, key, _, _ in TRAIN])
+        pythons.append([python_json(row[4], args.python, args.bench_dir)[row[5]]
+                        for row in TRAIN])
         runs.append(ours())
 
     def median(xs):
         xs = sorted(xs)
         return xs[len(xs) // 2]
 
-    print(f"{'preset':<14} {'python loop':<26} {'python/s':>10} {'rltui/s':>10} {'ratio':>8} "
-          f"{'range':>13} {'target':>7} {'train/raw':>9} {'/floor':>6}")
-    for i, (preset, script, _, target, ours_key) in enumerate(TRAIN):
+    print(f"{'preset':<14} {'python loop':<16} {'rltui ep':>8} {'python/s':>10} "
+          f"{'rltui/s':>10} {'ratio':>8} {'range':>13} {'target':>7} {'/floor':>6}")
+    ok = True
+    for i, (label, preset, run, budget, script, _, target, ours_key) in enumerate(TRAIN):
+        key = (run, preset, budget)
         ratios, pys, oursv = [], [], []
         for k in range(args.rounds):
-            side = (runs[k][preset][ours_key] + runs[k + 1][preset][ours_key]) / 2
+            side = (runs[k][key][ours_key] + runs[k + 1][key][ours_key]) / 2
             ratios.append(side / pythons[k][i])
             pys.append(pythons[k][i])
             oursv.append(side)
-        raw = median([r[preset]["ratio_to_raw"] for r in runs])
-        floor = [r[preset].get("ratio_to_floor") for r in runs]
+        floor = [r[key].get("ratio_to_floor") for r in runs]
         floor = f"{median(floor):.2f}" if None not in floor else "-"
-        t = f"{target}x" if target else "1.2x"
-        print(f"{preset:<14} {script[0]:<26} {median(pys):>10.3e} {median(oursv):>10.3e} "
-              f"{median(ratios):>7.2f}x {min(ratios):>6.2f}-{max(ratios):<6.2f} {t:>7} "
-              f"{raw:>9.2f} {floor:>6}")
-    return 0
+        ok &= median(ratios) >= target
+        print(f"{preset:<14} {label:<16} {runs[0][key]['episodes']:>8} {median(pys):>10.3e} "
+              f"{median(oursv):>10.3e} {median(ratios):>7.2f}x "
+              f"{min(ratios):>6.2f}-{max(ratios):<6.2f} {target:>6}x {floor:>6}")
+    return 0 if ok else 1
 
 
 def main():
@@ -97,13 +122,17 @@ def main():
     ap.add_argument("--python", default=sys.executable, help="a Python with gymnasium 1.4.0")
     ap.add_argument("--bench-dir", default=os.path.join(ROOT, "benches", "python"))
     ap.add_argument("--rltui", default=os.path.join(ROOT, "target", "release", "rltui"))
-    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--repeats", type=int, default=5,
+                    help="timed runs per figure (rltui's and the stepping script's)")
     ap.add_argument("--envs", nargs="*", default=list(TARGETS))
     ap.add_argument("--rounds", type=int, default=3,
                     help="with --train: rounds of rltui and the Python loops, alternating")
     ap.add_argument("--train", action="store_true",
                     help="compare headless training with the reports' Python loops instead")
     args = ap.parse_args()
+    # The loops run in --bench-dir: a relative path to the interpreter is the caller's.
+    if os.sep in args.python:
+        args.python = os.path.abspath(args.python)
     if args.train:
         return train_main(args)
 

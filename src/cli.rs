@@ -339,12 +339,22 @@ pub struct BenchArgs {
     /// Episodes per run with --tui
     #[arg(long, default_value_t = 200_000)]
     pub episodes: u64,
+    /// Budgets to time with --train: the preset's own episodes, a long run of at least half a second, or both
+    #[arg(long, value_name = "own|long|both", default_value = "both", value_parser = parse_budgets)]
+    pub budget: rltui::bench::Budgets,
+    /// With --train: the long budget's episodes instead of each preset's own long budget
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    pub long_episodes: Option<u64>,
     /// Seconds aimed at for one timed run
     #[arg(long, default_value_t = 0.3, value_parser = positive_seconds)]
     pub seconds: f64,
     /// Timed runs per environment (the median is reported)
     #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=1000))]
     pub repeats: u32,
+}
+
+fn parse_budgets(s: &str) -> Result<rltui::bench::Budgets, String> {
+    s.parse()
 }
 
 fn parse_pace(s: &str) -> Result<rltui::pace::Pace, String> {

@@ -63,6 +63,8 @@ fn train_bench_sets_each_preset_beside_its_floor() {
         "frozenlake_q",
         "--repeats",
         "2",
+        "--budget",
+        "own",
     ]);
     assert!(
         out.status.success(),
@@ -77,6 +79,12 @@ fn train_bench_sets_each_preset_beside_its_floor() {
     let ratio = cartpole["ratio_to_floor"].as_f64().unwrap();
     assert!(ratio > 0.0 && ratio.is_finite(), "{ratio}");
     assert!(rows[1]["ratio_to_floor"].is_null(), "{}", rows[1]);
+    assert_eq!((rows.len(), &cartpole["budget"]), (2, &"own".into()));
+    let (lo, hi) = (
+        cartpole["ratio_to_floor_min"].as_f64().unwrap(),
+        cartpole["ratio_to_floor_max"].as_f64().unwrap(),
+    );
+    assert!(lo <= ratio && ratio <= hi, "{cartpole}");
 
     let table = rltui(&[
         "bench",
@@ -90,4 +98,38 @@ fn train_bench_sets_each_preset_beside_its_floor() {
     assert!(text.lines().next().unwrap().contains("/floor"), "{text}");
     let row = text.lines().nth(1).unwrap();
     assert!(row.split_whitespace().any(|c| c == "-"), "{text}");
+}
+
+/// The long budget is each floor preset's fixed one, or the episodes given; the floor runs
+/// at the same episodes, and the table names the budget of each row.
+#[test]
+fn train_bench_times_a_long_budget_beside_the_floor_at_the_same_episodes() {
+    let out = rltui(&[
+        "bench",
+        "--train",
+        "--preset",
+        "cartpole_q",
+        "--repeats",
+        "1",
+        "--long-episodes",
+        "3000",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    let rows: Vec<Vec<&str>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split_whitespace().collect())
+        .collect();
+    assert_eq!(rows.len(), 2, "{text}");
+    assert_eq!(&rows[0][..3], ["cartpole_q", "own", "2000"], "{text}");
+    assert_eq!(&rows[1][..3], ["cartpole_q", "long", "3000"], "{text}");
+    let bad = rltui(&["bench", "--train", "--budget", "short"]);
+    assert_eq!(bad.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(err.contains("give own, long or both"), "{err}");
 }

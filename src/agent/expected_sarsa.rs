@@ -22,7 +22,7 @@ impl Rule for ExpectedSarsa {
         epsilon: f64,
         _rng: &mut Rng,
     ) {
-        let greedy = agent.best.get(tr.3);
+        let greedy = agent.best.get(&agent.q, tr.3);
         let t = target(&agent.q, tr, greedy, terminated, agent.gamma, epsilon);
         agent.best.nudge(&mut agent.q, tr.0, tr.1, t, alpha);
     }

@@ -3,6 +3,7 @@
 //! file (its spec, its behaviour, its config section) and one line of the list below.
 
 mod best;
+mod coin;
 pub mod memory;
 pub mod model;
 pub mod nn;
@@ -13,10 +14,11 @@ mod td;
 
 use serde::{Deserialize, Serialize};
 
+pub use coin::Coin;
 pub use qtable::{Fault, QTable};
 pub use spec::{AgentSpec, Family, LiveParam, Note, Section, SectionConfig};
 pub use td::rule as td_rule;
-pub use td::{Coin, Rule, TdAgent, Transition as TdTransition};
+pub use td::{Rule, TdAgent, Transition as TdTransition};
 
 use crate::param::Param;
 

@@ -23,6 +23,9 @@ pub struct Mlp {
     pub layers: Vec<Layer>,
 }
 
+/// Units [`Mlp::forward_one`] sums side by side.
+const UNITS: usize = 8;
+
 /// Gradients of one batch, the shape of an [`Mlp`].
 #[derive(Clone, Debug, Default)]
 pub struct Grads {
@@ -102,6 +105,10 @@ impl Mlp {
 
     /// One observation through the net with plain loops (a batch of one through sgemm is
     /// several times slower). `scratch` holds two buffers of the widest layer.
+    ///
+    /// Each unit's sum is a chain of additions in input order (its bits are the order's);
+    /// [`UNITS`] units are summed side by side, so the chains overlap instead of each
+    /// waiting on the one before (one unit at a time, the adder's latency set the pace).
     pub fn forward_one(&self, x: &[f32], out: &mut [f32], scratch: &mut [Vec<f32>; 2]) {
         let [a, b] = scratch;
         a.clear();
@@ -109,13 +116,28 @@ impl Mlp {
         let last = self.layers.len() - 1;
         for (li, l) in self.layers.iter().enumerate() {
             b.clear();
-            for o in 0..l.outputs {
-                let row = &l.w[o * l.inputs..(o + 1) * l.inputs];
+            let relu = |s: f32| if li < last { s.max(0.0) } else { s };
+            let n = l.inputs;
+            let mut o = 0;
+            while o + UNITS <= l.outputs {
+                let rows: [&[f32]; UNITS] =
+                    std::array::from_fn(|k| &l.w[(o + k) * n..(o + k + 1) * n]);
+                let mut s: [f32; UNITS] = std::array::from_fn(|k| l.b[o + k]);
+                for (i, v) in a.iter().enumerate().take(n) {
+                    for k in 0..UNITS {
+                        s[k] += rows[k][i] * v;
+                    }
+                }
+                b.extend(s.map(relu));
+                o += UNITS;
+            }
+            for o in o..l.outputs {
+                let row = &l.w[o * n..(o + 1) * n];
                 let mut s = l.b[o];
                 for (w, v) in row.iter().zip(a.iter()) {
                     s += w * v;
                 }
-                b.push(if li < last { s.max(0.0) } else { s });
+                b.push(relu(s));
             }
             std::mem::swap(a, b);
         }
@@ -181,7 +203,7 @@ impl Mlp {
             let l = &self.layers[li];
             let input = &tape.acts[li];
             let gw = &mut grads.w[li];
-            gw.clear();
+            // sgemm writes every value with beta 0 and reads none: no need to zero it first.
             gw.resize(l.w.len(), 0.0);
             // dW[out x in] = delta^T[out x rows] * input[rows x in]
             unsafe {
@@ -217,7 +239,7 @@ impl Mlp {
                 break;
             }
             // delta_prev[rows x in] = delta[rows x out] * W[out x in], through the ReLU.
-            tape.delta_prev.clear();
+            // Written whole by sgemm (beta 0), as the weights' gradient is.
             tape.delta_prev.resize(rows * l.inputs, 0.0);
             unsafe {
                 matrixmultiply::sgemm(
@@ -288,7 +310,29 @@ impl Adam {
         got(&self.m) == want && got(&self.v) == want && self.lr.is_finite()
     }
 
+    /// One Adam step over every weight.
+    ///
+    /// On a CPU with AVX2 the same loop is compiled for eight lanes instead of SSE2's four:
+    /// a division and a square root per weight made it a tenth of an update. Each lane's
+    /// operations are the same correctly rounded ones (no fused multiply-add is allowed
+    /// either way), so the weights are the same to the bit.
     pub fn step(&mut self, net: &mut Mlp, grads: &Grads) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2, checked just above.
+            return unsafe { self.step_avx2(net, grads) };
+        }
+        self.step_portable(net, grads);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn step_avx2(&mut self, net: &mut Mlp, grads: &Grads) {
+        self.step_portable(net, grads);
+    }
+
+    #[inline(always)]
+    fn step_portable(&mut self, net: &mut Mlp, grads: &Grads) {
         self.t += 1;
         let t = self.t.min(i32::MAX as u64) as i32;
         let c1 = 1.0 - BETA1.powi(t);

@@ -1,5 +1,6 @@
 //! Q-learning (Watkins): bootstrap on the best next action, whatever the policy does next.
 
+use super::qtable::{argmax, argmax_max};
 use super::spec::AgentSpec;
 use super::td::{Rule, TdAgent, Transition, rule};
 use crate::env::Rng;
@@ -40,11 +41,28 @@ pub fn target(r: f64, best_next: f64, terminated: bool, gamma: f64) -> f64 {
 /// no load waits on a store.
 #[inline(always)]
 pub(super) fn update(agent: &mut TdAgent, (s, a, r, s2): Transition, terminated: bool, alpha: f64) -> usize {
-    let next_best = agent.best.get(s2);
+    let next_best = agent.best.get(&agent.q, s2);
     let best_next = agent.q.get(s2, next_best);
     let t = target(r, best_next, terminated, agent.gamma);
     let updated = agent.best.nudge(&mut agent.q, s, a, t, alpha);
     if s == s2 { updated } else { next_best }
+}
+
+/// [`update`] on a table `N` actions wide, `N` fixed when the loop is compiled (the
+/// environment's action count) and narrow enough that no greedy actions are kept
+/// ([`super::best::SCAN_ALWAYS`]): the bootstrap and the next greedy action are scans of
+/// fixed-size rows. The greedy action is read after the update, which may have changed it.
+#[inline(always)]
+pub(super) fn update_narrow<const N: usize>(
+    agent: &mut TdAgent,
+    (s, a, r, s2): Transition,
+    terminated: bool,
+    alpha: f64,
+) -> usize {
+    let (_, best_next) = argmax_max(agent.q.row_n::<N>(s2));
+    let t = target(r, best_next, terminated, agent.gamma);
+    agent.q.nudge(s, a, t, alpha);
+    argmax(agent.q.row_n::<N>(s2))
 }
 
 /// One step of the loop compiled for Q-learning: learns and gives the next action.

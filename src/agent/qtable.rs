@@ -65,6 +65,16 @@ impl QTable {
         &self.values[s * self.n_actions..(s + 1) * self.n_actions]
     }
 
+    /// Row `s` of a table `N` actions wide, as an array: scanned with no loop and no bounds
+    /// check, as a hand-written loop over a table of constant width is.
+    #[inline(always)]
+    pub fn row_n<const N: usize>(&self, s: usize) -> &[f64; N] {
+        debug_assert_eq!(self.n_actions, N, "a row of the table's width");
+        self.values[s * N..s * N + N]
+            .try_into()
+            .expect("a slice of N values")
+    }
+
     #[inline]
     pub fn get(&self, s: usize, a: usize) -> f64 {
         self.values[s * self.n_actions + a]

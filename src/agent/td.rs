@@ -3,11 +3,12 @@
 
 use std::borrow::Cow;
 
-use rand::{Rng as _, RngExt};
+use rand::RngExt;
 
 use serde::ser::SerializeStruct;
 
 use super::best::BestActions;
+use super::coin::{Coin, uniform_action};
 use super::memory::Memory;
 use super::{AgentKind, AgentSections, QTable, q_learning, sarsa};
 use crate::env::Rng;
@@ -307,7 +308,7 @@ impl TdAgent {
     #[inline]
     pub fn greedy(&self, s: usize) -> usize {
         match &self.q2 {
-            None => self.best.get(s),
+            None => self.best.get(&self.q, s),
             Some(q2) => {
                 let (r1, r2) = (self.q.row(s), q2.row(s));
                 let mut best = 0;
@@ -371,8 +372,11 @@ impl TdAgent {
 
     /// [`Self::step`] for the lean loop: no visits are counted (the agent keeps none) and
     /// the explore-or-not draw is [`Coin`]'s integer compare. Same draws, same table.
+    ///
+    /// `N` is the table's width when the loop is compiled for it ([`Self::narrow`]; 0 when
+    /// not): its rows are then fixed-size arrays.
     #[inline(always)]
-    pub fn step_lean<const RULE: u8>(
+    pub fn step_lean<const RULE: u8, const N: usize>(
         &mut self,
         tr: (usize, usize, f64, usize),
         terminated: bool,
@@ -381,13 +385,23 @@ impl TdAgent {
         rng: &mut Rng,
     ) -> usize {
         debug_assert!(!self.track_visits && !self.uniform && self.q2.is_none());
+        debug_assert!(N == 0 || self.narrow(N));
         match RULE {
+            rule::Q_LEARNING if N > 0 => {
+                let best = q_learning::update_narrow::<N>(self, tr, terminated, alpha);
+                coin.choose(best, N, rng)
+            }
+            rule::SARSA if N > 0 => {
+                let a2 = coin.choose(super::qtable::argmax(self.q.row_n::<N>(tr.3)), N, rng);
+                sarsa::update(self, tr, a2, terminated, alpha);
+                a2
+            }
             rule::Q_LEARNING => {
                 let best = q_learning::update(self, tr, terminated, alpha);
                 coin.choose(best, self.q.n_actions(), rng)
             }
             rule::SARSA => {
-                let a2 = coin.choose(self.best.get(tr.3), self.q.n_actions(), rng);
+                let a2 = coin.choose(self.best.get(&self.q, tr.3), self.q.n_actions(), rng);
                 sarsa::update(self, tr, a2, terminated, alpha);
                 a2
             }
@@ -402,6 +416,49 @@ impl TdAgent {
             && !self.uniform
             && self.q2.is_none()
             && matches!(self.rule(), rule::Q_LEARNING | rule::SARSA)
+    }
+
+    /// Whether the lean loop may treat this agent's rows as arrays of `n` values: its table
+    /// is `n` actions wide and keeps no greedy actions ([`super::best::SCAN_ALWAYS`]).
+    pub fn narrow(&self, n: usize) -> bool {
+        n > 0 && self.q.n_actions() == n && n <= super::best::SCAN_ALWAYS
+    }
+
+    /// [`Self::step_lean`] for an environment whose type fixes its action count (`width`,
+    /// a constant once the loop is compiled for the type, so only one arm is left of the
+    /// match): narrow tables get the fixed-size rows. The caller checks the width once with
+    /// [`Self::assert_width`].
+    #[inline(always)]
+    pub fn step_lean_for<const RULE: u8>(
+        &mut self,
+        width: Option<usize>,
+        tr: (usize, usize, f64, usize),
+        terminated: bool,
+        alpha: f64,
+        coin: Coin,
+        rng: &mut Rng,
+    ) -> usize {
+        match width {
+            Some(2) => self.step_lean::<RULE, 2>(tr, terminated, alpha, coin, rng),
+            Some(3) => self.step_lean::<RULE, 3>(tr, terminated, alpha, coin, rng),
+            Some(4) => self.step_lean::<RULE, 4>(tr, terminated, alpha, coin, rng),
+            _ => self.step_lean::<RULE, 0>(tr, terminated, alpha, coin, rng),
+        }
+    }
+
+    /// Checks, once before a stretch of [`Self::step_lean_for`], that the environment's
+    /// fixed width is this table's.
+    ///
+    /// # Panics
+    /// If it is not (the table is built for the environment, so never in a run).
+    pub fn assert_width(&self, width: Option<usize>) {
+        if let Some(n) = width {
+            assert_eq!(
+                self.q.n_actions(),
+                n,
+                "a table built for another environment"
+            );
+        }
     }
 
     /// The [`rule`] to build the training loop for.
@@ -465,106 +522,10 @@ pub mod rule {
     pub const ANY: u8 = 2;
 }
 
-/// Epsilon-greedy's coin as one integer compare. `rng.random::<f64>()` is `(x >> 11) *
-/// 2^-53` for the generator's next `x`, so `random() < epsilon` holds exactly when `x >> 11`
-/// is below `ceil(epsilon * 2^53)` (a scaling by a power of two, exact): the same draw and
-/// the same answer as the float compare, without the conversion and multiply on every step.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Coin {
-    below: u64,
-}
-
-impl Coin {
-    pub fn new(epsilon: f64) -> Self {
-        const ONE: f64 = (1u64 << 53) as f64;
-        let below = if epsilon.is_nan() || epsilon <= 0.0 {
-            0
-        } else if epsilon >= 1.0 {
-            1 << 53
-        } else {
-            (epsilon * ONE).ceil() as u64
-        };
-        Coin { below }
-    }
-
-    /// Whether to explore: draws one value, as `rng.random::<f64>() < epsilon` does.
-    #[inline(always)]
-    pub fn explores(self, rng: &mut Rng) -> bool {
-        (rng.next_u64() >> 11) < self.below
-    }
-
-    /// Epsilon-greedy given the greedy action.
-    #[inline(always)]
-    pub fn choose(self, greedy: usize, n_actions: usize, rng: &mut Rng) -> usize {
-        if self.explores(rng) {
-            uniform_action(rng, n_actions)
-        } else {
-            greedy
-        }
-    }
-}
-
-/// A uniform action, drawn as `rng.random_range(0..n)` draws it. rand keeps that call out of
-/// line; given the caller's generator itself, the generator's address escapes and the whole
-/// training loop keeps it in memory. Given a copy, only this rare path pays.
-#[inline(always)]
-pub(super) fn uniform_action(rng: &mut Rng, n: usize) -> usize {
-    let mut copy = rng.clone();
-    let a = copy.random_range(0..n);
-    *rng = copy;
-    a
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use rand::SeedableRng;
-
-    /// The integer coin answers as the float compare it stands for, on the same draws, at
-    /// the epsilons the schedules give and at the edges (0, 1, NaN, past 1, subnormal, the
-    /// two halves of a power of two).
-    #[test]
-    fn the_integer_coin_is_the_float_compare() {
-        let mut epsilons = vec![
-            0.0,
-            -0.0,
-            1.0,
-            0.5,
-            0.1,
-            0.01,
-            1e-300,
-            f64::MIN_POSITIVE / 4.0,
-            1.5,
-            -1.0,
-            f64::NAN,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            1.0 - f64::EPSILON / 2.0,
-        ];
-        let mut e = 1.0f64;
-        for _ in 0..1500 {
-            e = (e * 0.995).max(0.01);
-            epsilons.push(e);
-        }
-        let mut rng = Rng::seed_from_u64(9);
-        for eps in epsilons {
-            let coin = Coin::new(eps);
-            for _ in 0..200 {
-                let mut copy = rng.clone();
-                let by_float = rng.random::<f64>() < eps;
-                assert_eq!(coin.explores(&mut copy), by_float, "epsilon {eps}");
-                assert_eq!(copy, rng, "the same draw");
-            }
-        }
-        // Draws at the threshold itself: m = ceil(eps * 2^53) - 1 explores, m + 1 does not.
-        for eps in [0.1, 0.3, 0.7, 0.01] {
-            let below = (eps * (1u64 << 53) as f64).ceil() as u64;
-            for (m, explores) in [(below - 1, true), (below, false)] {
-                assert_eq!((m as f64) * (1.0 / (1u64 << 53) as f64) < eps, explores);
-                assert_eq!(m < Coin::new(eps).below, explores, "epsilon {eps}, m {m}");
-            }
-        }
-    }
 
     #[test]
     fn terminal_transitions_do_not_bootstrap_truncated_ones_do() {

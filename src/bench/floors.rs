@@ -30,7 +30,7 @@ impl FloorRun {
 }
 
 /// The floor of a preset, if it has one.
-pub fn floor_of(preset: &str) -> Option<fn() -> FloorRun> {
+pub fn floor_of(preset: &str) -> Option<fn(u64) -> FloorRun> {
     match preset {
         "cartpole_q" => Some(cartpole_q),
         "mountaincar_q" => Some(mountaincar_q),
@@ -90,8 +90,9 @@ fn mean_last(returns: &[f64]) -> f64 {
 
 /// `cartpole_q`: CartPole-v1 (Gymnasium's equations in f64, the observation rounded to f32,
 /// the 500-step limit), 6 bins a dimension (`np.digitize` on `linspace` edges), Q-learning
-/// with alpha 0.1, gamma 0.99, epsilon 1.0 x 0.995 an episode down to 0.01, 2000 episodes.
-pub fn cartpole_q() -> FloorRun {
+/// with alpha 0.1, gamma 0.99, epsilon 1.0 x 0.995 an episode down to 0.01, for `episodes`
+/// episodes (the preset's 2000, or a longer budget).
+pub fn cartpole_q(episodes: u64) -> FloorRun {
     const BINS: usize = 6;
     let bounds = [(-2.4f64, 2.4f64), (-3.0, 3.0), (-0.418, 0.418), (-3.5, 3.5)];
     let edges: Vec<Vec<f64>> = bounds
@@ -137,7 +138,7 @@ pub fn cartpole_q() -> FloorRun {
     let mut returns = Vec::new();
     let mut steps = 0u64;
     let t0 = Instant::now();
-    for _ in 0..2000 {
+    for _ in 0..episodes {
         let mut x: [f64; 4] = std::array::from_fn(|_| rng.random_range(-0.05..0.05));
         let mut s = state_of(&x);
         let mut ret = 0.0;
@@ -166,9 +167,9 @@ pub fn cartpole_q() -> FloorRun {
 /// `mountaincar_q`: MountainCar-v0 (Gymnasium's equations in f64, the observation rounded to
 /// f32, the 200-step limit), 20 x 20 bins over [-1.2, 0.6] x [-0.07, 0.07] (`np.digitize` on
 /// `linspace` edges, as the preset's), Q-learning with alpha 0.1, gamma 0.99, epsilon 1.0 x
-/// 0.995 an episode down to 0.01, 6000 episodes.
-pub fn mountaincar_q() -> FloorRun {
-    mountaincar(Bins::Digitize)
+/// 0.995 an episode down to 0.01, for `episodes` episodes (the preset's 6000, or longer).
+pub fn mountaincar_q(episodes: u64) -> FloorRun {
+    mountaincar(Bins::Digitize, episodes)
 }
 
 /// How the MountainCar floor finds a bin.
@@ -182,7 +183,7 @@ pub enum Bins {
 }
 
 /// The MountainCar floor with the given way of finding bins.
-pub fn mountaincar(bins: Bins) -> FloorRun {
+pub fn mountaincar(bins: Bins, episodes: u64) -> FloorRun {
     const BINS: usize = 20;
     let edges = |lo: f64, hi: f64| -> Vec<f64> {
         let step = (hi - lo) / BINS as f64;
@@ -207,7 +208,7 @@ pub fn mountaincar(bins: Bins) -> FloorRun {
     let mut returns = Vec::new();
     let mut steps = 0u64;
     let t0 = Instant::now();
-    for _ in 0..6000 {
+    for _ in 0..episodes {
         let (mut pos, mut vel): (f64, f64) = (rng.random_range(-0.6..-0.4), 0.0);
         let mut s = state_of(pos, vel);
         let mut ret = 0.0;
@@ -242,8 +243,8 @@ pub fn mountaincar(bins: Bins) -> FloorRun {
 /// `taxi_q`: Taxi-v3 through Gymnasium's transition table `P[s][a]` (built once, as
 /// Gymnasium's constructor does; Taxi is deterministic, so one outcome each) and its start
 /// distribution, no time limit, Q-learning with alpha 0.1, gamma 0.6, epsilon 0.1, 100,000
-/// episodes: the loop of the tutorial the preset follows.
-pub fn taxi_q() -> FloorRun {
+/// episodes (the preset's) or `episodes`: the loop of the tutorial the preset follows.
+pub fn taxi_q(episodes: u64) -> FloorRun {
     let env = crate::env::make("Taxi-v3", &Default::default()).expect("Taxi-v3 is registered");
     let model = env.model().expect("Taxi has a transition table");
     let (n_states, n) = (model.n_states(), model.n_actions());
@@ -260,7 +261,7 @@ pub fn taxi_q() -> FloorRun {
     let mut returns = Vec::new();
     let mut steps = 0u64;
     let t0 = Instant::now();
-    for _ in 0..100_000 {
+    for _ in 0..episodes {
         let mut s = model.sample_initial(&mut rng);
         let mut ret = 0.0;
         loop {
@@ -291,11 +292,11 @@ mod tests {
     /// above a random agent's (CartPole ~22, MountainCar -200, Taxi ~ -770).
     #[test]
     fn every_floor_learns() {
-        let c = cartpole_q();
+        let c = cartpole_q(2000);
         assert!(c.last100 > 60.0, "cartpole {}", c.last100);
-        let t = taxi_q();
+        let t = taxi_q(100_000);
         assert!(t.last100 > 0.0, "taxi {}", t.last100);
-        let m = mountaincar_q();
+        let m = mountaincar_q(6000);
         assert!(m.last100 > -200.0, "mountaincar {}", m.last100);
         assert!(floor_of("maze_q").is_none() && floor_of("taxi_q").is_some());
     }

@@ -13,6 +13,11 @@ use serde::Serialize;
 use crate::env::{Env, EnvError, EnvVisitor, Kwargs, Obs, Rng, make_with};
 
 pub mod floors;
+mod training;
+
+pub use training::{
+    Budget, Budgets, DEFAULT_TRAIN_PRESETS, TrainBench, bench_training, format_train_table,
+};
 
 /// The environments `rltui bench` measures by default: one per family, both FrozenLake maps.
 pub const DEFAULT_ENVS: &[&str] = &[
@@ -185,142 +190,6 @@ mod tests {
     }
 }
 
-/// The presets `rltui bench --train` measures by default: the three workloads.
-pub const DEFAULT_TRAIN_PRESETS: &[&str] = &["cartpole_q", "mountaincar_q", "taxi_q"];
-
-/// Headless training throughput of one preset, beside raw stepping of its environment.
-#[derive(Clone, Debug, Serialize)]
-pub struct TrainBench {
-    pub preset: String,
-    pub env: String,
-    pub episodes: u64,
-    pub steps: u64,
-    pub train_steps_per_s_median: f64,
-    pub train_steps_per_s_min: f64,
-    pub train_steps_per_s_max: f64,
-    pub raw_steps_per_s: f64,
-    /// Training over raw stepping.
-    pub ratio_to_raw: f64,
-    /// Evaluation episodes after training (the preset's), and the median rate over training
-    /// and evaluation together: what a loop that times both at once (the numba reference)
-    /// is compared with.
-    pub eval_episodes: u64,
-    pub eval_steps: u64,
-    pub with_eval_steps_per_s_median: f64,
-    /// The preset's hand-written floor ([`floors`]), run alternately with it: its median
-    /// rate and the median over pairs of the preset's rate over the floor's.
-    pub floor_steps_per_s_median: Option<f64>,
-    pub ratio_to_floor: Option<f64>,
-}
-
-/// Trains `preset` `repeats` times (into throw-away run folders, with its final evaluation)
-/// and measures raw stepping of its environment in the same sitting. The training rate is
-/// timed on training alone.
-pub fn bench_training(preset: &str, repeats: usize) -> anyhow::Result<TrainBench> {
-    use crate::config::{Overrides, Source, load};
-    let config = load(Source::Preset(preset), &Overrides::default())?;
-    let floor = floors::floor_of(preset);
-    let mut rates = Vec::new();
-    let mut with_eval = Vec::new();
-    let (mut floor_rates, mut pair_ratios) = (Vec::new(), Vec::new());
-    let mut last = None;
-    for i in 0..repeats.max(1) {
-        // Alternating, and each pair in the other order from the last, so a change in the
-        // machine's load falls on both sides alike.
-        let floor_first = i % 2 == 1;
-        let floor_rate = |rates: &mut Vec<f64>| {
-            floor.map(|f| {
-                let r = f().steps_per_s();
-                rates.push(r);
-                r
-            })
-        };
-        let before = if floor_first {
-            floor_rate(&mut floor_rates)
-        } else {
-            None
-        };
-        let (s, _) = run_once(&config, &format!("{preset}-{i}"), false)?;
-        let after = if floor_first {
-            None
-        } else {
-            floor_rate(&mut floor_rates)
-        };
-        if let Some(f) = before.or(after) {
-            pair_ratios.push(s.steps_per_s / f);
-        }
-        rates.push(s.steps_per_s);
-        let eval_steps = s.eval.as_ref().map_or(0, |e| e.steps);
-        let secs = s.wall_s + s.eval_wall_s.unwrap_or(0.0);
-        with_eval.push((s.steps + eval_steps) as f64 / secs.max(1e-9));
-        last = Some(s);
-    }
-    rates.sort_by(f64::total_cmp);
-    with_eval.sort_by(f64::total_cmp);
-    let s = last.expect("at least one run");
-    let raw = bench_env(&config.env.id, &BenchOptions::default())?;
-    let train_median = rates[rates.len() / 2];
-    Ok(TrainBench {
-        preset: preset.to_string(),
-        env: s.env,
-        episodes: s.episodes,
-        steps: s.steps,
-        train_steps_per_s_median: train_median,
-        train_steps_per_s_min: rates[0],
-        train_steps_per_s_max: rates[rates.len() - 1],
-        raw_steps_per_s: raw.steps_per_s_median,
-        ratio_to_raw: train_median / raw.steps_per_s_median,
-        eval_episodes: s.eval.as_ref().map_or(0, |e| e.episodes),
-        eval_steps: s.eval.as_ref().map_or(0, |e| e.steps),
-        with_eval_steps_per_s_median: with_eval[with_eval.len() / 2],
-        floor_steps_per_s_median: median(floor_rates),
-        ratio_to_floor: median(pair_ratios),
-    })
-}
-
-/// The median of some values (the upper one of an even count), if there are any.
-fn median(mut v: Vec<f64>) -> Option<f64> {
-    v.sort_by(f64::total_cmp);
-    v.get(v.len() / 2).copied()
-}
-
-/// Formats training results as `rltui bench --train` prints them.
-pub fn format_train_table(results: &[TrainBench]) -> String {
-    let mut out = format!(
-        "{:<16} {:<15} {:>7} {:>9} {:>8} {:>8} {:>10} {:>6} {:>8} {:>6} {:>12}\n",
-        "preset",
-        "env",
-        "episodes",
-        "steps",
-        "train/s",
-        "min",
-        "raw env/s",
-        "ratio",
-        "floor/s",
-        "/floor",
-        "train+eval/s"
-    );
-    let dash = || "-".to_string();
-    for r in results {
-        out.push_str(&format!(
-            "{:<16} {:<15} {:>7} {:>9} {:>8} {:>8} {:>10} {:>6.2} {:>8} {:>6} {:>12}\n",
-            r.preset,
-            r.env,
-            r.episodes,
-            r.steps,
-            crate::fmt::human(r.train_steps_per_s_median),
-            crate::fmt::human(r.train_steps_per_s_min),
-            crate::fmt::human(r.raw_steps_per_s),
-            r.ratio_to_raw,
-            r.floor_steps_per_s_median
-                .map_or_else(dash, crate::fmt::human),
-            r.ratio_to_floor.map_or_else(dash, |x| format!("{x:.2}")),
-            crate::fmt::human(r.with_eval_steps_per_s_median),
-        ));
-    }
-    out
-}
-
 /// Training with the screen attached (drawn on a TestBackend at 200x60, 30 frames a second)
 /// beside the same run headless.
 #[derive(Clone, Debug, Serialize)]
@@ -334,7 +203,7 @@ pub struct TuiBench {
     pub frame_ms_200x60: f64,
 }
 
-fn run_once(
+pub(crate) fn run_once(
     config: &crate::config::RunConfig,
     tag: &str,
     tui: bool,

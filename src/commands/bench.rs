@@ -144,7 +144,12 @@ pub(crate) fn run_train_bench(args: BenchArgs) -> Result<()> {
         if !args.json {
             eprint!("training {p}...\r");
         }
-        results.push(bench::bench_training(p, args.repeats as usize)?);
+        results.extend(bench::bench_training(
+            p,
+            args.repeats as usize,
+            args.budget,
+            args.long_episodes,
+        )?);
     }
     if args.json {
         out!("{}", serde_json::to_string(&results)?)?;

@@ -275,6 +275,8 @@ impl Acrobot {
 }
 
 impl Dynamics for Acrobot {
+    const ACTIONS: usize = 3;
+
     fn reset(&mut self, rng: &mut Rng) -> Obs {
         // Gymnasium draws in f64 and stores float32 until the first step.
         for v in &mut self.state {

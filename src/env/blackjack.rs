@@ -168,6 +168,8 @@ impl Blackjack {
 }
 
 impl Dynamics for Blackjack {
+    const ACTIONS: usize = 2;
+
     fn reset(&mut self, rng: &mut Rng) -> Obs {
         self.deal(rng)
     }

@@ -173,6 +173,8 @@ impl CartPole {
 }
 
 impl Dynamics for CartPole {
+    const ACTIONS: usize = 2;
+
     fn reset(&mut self, rng: &mut Rng) -> Obs {
         for v in &mut self.state {
             *v = self.reset.sample(rng);

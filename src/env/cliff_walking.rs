@@ -128,6 +128,7 @@ impl CliffWalking {
 }
 
 impl TabularWorld for CliffWorld {
+    const ACTIONS: usize = 4;
     const NAME: &'static str = "CliffWalking";
 
     fn view(&self, s: usize) -> View {

@@ -244,6 +244,7 @@ fn check_desc(rows: &[String]) -> Result<(), String> {
 }
 
 impl TabularWorld for LakeWorld {
+    const ACTIONS: usize = 4;
     const NAME: &'static str = "FrozenLake";
 
     fn view(&self, s: usize) -> View {

@@ -31,7 +31,16 @@ pub struct GymEnv<D> {
 }
 
 impl<D: Dynamics> GymEnv<D> {
+    /// # Panics
+    /// If the spec's action space is not the type's `Discrete(D::ACTIONS)` (a programming
+    /// error in the environment's `make`).
     pub fn new(dynamics: D, spec: EnvSpec) -> Self {
+        assert_eq!(
+            spec.n_actions(),
+            D::ACTIONS,
+            "{}: the spec's actions and the type's differ",
+            spec.id
+        );
         let mut env = GymEnv {
             n_actions: spec.n_actions(),
             limit: limit_of(spec.max_episode_steps),
@@ -83,6 +92,10 @@ impl<D: Dynamics> Env for GymEnv<D> {
             terminated,
             truncated,
         }
+    }
+
+    fn fixed_actions() -> Option<usize> {
+        Some(D::ACTIONS)
     }
 
     fn state(&self) -> EnvState {

@@ -184,6 +184,7 @@ impl Maze {
 }
 
 impl TabularWorld for MazeWorld {
+    const ACTIONS: usize = 4;
     const NAME: &'static str = "Maze";
 
     fn view(&self, s: usize) -> View {

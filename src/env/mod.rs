@@ -265,6 +265,10 @@ pub enum EnvState {
 /// The generator is passed in rather than owned so that [`GymEnv`] can keep the one generator
 /// of the run and reseed it on `reset(Some(seed))` as Gymnasium does.
 pub trait Dynamics: Send {
+    /// The size of the action space, `Discrete(ACTIONS)`: fixed for each environment class,
+    /// as in Gymnasium, so a training loop compiled for the type can treat a Q-table row as
+    /// an array of this many values.
+    const ACTIONS: usize;
     /// Draws a start state from the environment's reset distribution.
     fn reset(&mut self, rng: &mut Rng) -> Obs;
     /// Advances one step; returns observation, reward and `terminated`.
@@ -296,6 +300,14 @@ pub trait Env: Send {
     /// One step, with the time limit applied. `action` must be below `spec().n_actions()`:
     /// an out-of-range action is a programming error in the caller and panics with its value.
     fn step(&mut self, action: usize) -> Step;
+    /// The number of actions when the type fixes it (every environment class does; a boxed
+    /// one does not say): what a training loop compiled for the type can rely on.
+    fn fixed_actions() -> Option<usize>
+    where
+        Self: Sized,
+    {
+        None
+    }
     fn state(&self) -> EnvState;
     /// Starts an episode from a given internal state: resets the step counter, then sets the
     /// state, as a fixture replay does after `reset()`.

@@ -120,6 +120,8 @@ impl MountainCar {
 }
 
 impl Dynamics for MountainCar {
+    const ACTIONS: usize = 3;
+
     fn reset(&mut self, rng: &mut Rng) -> Obs {
         self.position = self.reset.sample(rng);
         self.velocity = 0.0;

@@ -10,6 +10,8 @@ use super::{Dynamics, EnvError, EnvState, Obs, Rng, TabularModel, View};
 pub trait TabularWorld: Send + Sync {
     /// Name used in error messages.
     const NAME: &'static str;
+    /// The size of its action space ([`Dynamics::ACTIONS`]).
+    const ACTIONS: usize;
     fn view(&self, s: usize) -> View;
     fn render_ansi(&self, s: usize, last_action: Option<usize>) -> String;
     fn action_mask(&self, _s: usize) -> Option<Vec<bool>> {
@@ -48,6 +50,8 @@ impl<W: TabularWorld> Tabular<W> {
 }
 
 impl<W: TabularWorld> Dynamics for Tabular<W> {
+    const ACTIONS: usize = W::ACTIONS;
+
     fn reset(&mut self, rng: &mut Rng) -> Obs {
         self.s = self.model.sample_initial(rng);
         self.row = self.model.row(self.s);

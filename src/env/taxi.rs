@@ -239,6 +239,7 @@ impl Taxi {
 }
 
 impl TabularWorld for TaxiWorld {
+    const ACTIONS: usize = 6;
     const NAME: &'static str = "Taxi";
 
     fn view(&self, s: usize) -> View {

@@ -2,8 +2,9 @@
 //!
 //! Why: a short run writes a row per episode, and formatting its nine floats was most of what
 //! an episode cost besides its steps. Most cells repeat the row before (alpha, a floored
-//! epsilon) or hold whole numbers (CartPole's returns and lengths, every success rate of a
-//! one-episode row); both are written without the shortest-float search, as the same text.
+//! epsilon), the cell before (a one-episode row's return, lowest and highest return, and on
+//! CartPole its length) or hold whole numbers (CartPole's returns, every success rate of a
+//! one-episode row); all are written without the shortest-float search, as the same text.
 
 /// Whole numbers below this are written as an integer and `.0`, which is what the shortest
 /// form is for them (from 1e16 it switches to exponent form).
@@ -22,6 +23,13 @@ impl FloatCells {
         if self.last.len() <= col {
             self.last
                 .resize_with(col + 1, || (f64::NAN.to_bits() ^ 1, String::new()));
+        }
+        if col > 0 && self.last[col - 1].0 == v.to_bits() && self.last[col].0 != v.to_bits() {
+            // The cell before holds the same value: its text, without formatting again.
+            let (before, this) = self.last.split_at_mut(col);
+            let (bits, text) = &mut this[0];
+            *bits = v.to_bits();
+            text.clone_from(&before[col - 1].1);
         }
         let (bits, text) = &mut self.last[col];
         if *bits != v.to_bits() {
@@ -78,7 +86,7 @@ mod tests {
             values.push(x);
         }
         for (i, &v) in values.iter().chain(values.iter().rev()).enumerate() {
-            for col in [0, 3] {
+            for col in [0, 1, 3] {
                 let mut line = String::new();
                 cells.push(&mut line, col, v);
                 let want = zmij::Buffer::new().format(v).to_string();

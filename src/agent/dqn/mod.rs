@@ -127,7 +127,9 @@ impl Replay {
         self.actions.is_empty()
     }
 
-    fn push(&mut self, tr: &Transition) {
+    /// Stores a transition; gives the slot it went to.
+    fn push(&mut self, tr: &Transition) -> usize {
+        let slot = self.head;
         let d = self.dims;
         let f = |v: &[f64]| v.iter().map(|x| *x as f32).collect::<Vec<f32>>();
         if self.len() < self.capacity {
@@ -145,6 +147,7 @@ impl Replay {
             self.terminated[i] = tr.terminated;
         }
         self.head = (self.head + 1) % self.capacity;
+        slot
     }
 
     fn is_consistent(&self) -> bool {
@@ -186,6 +189,49 @@ struct Work {
     one_in: Vec<f32>,
     one_out: Vec<f32>,
     scratch: [Vec<f32>; 2],
+    targets: TargetCache,
+    /// The picks whose target outputs the cache lacks.
+    missing: Vec<usize>,
+}
+
+/// The target network's outputs at each replay slot's next observation, kept until the
+/// target network or the slot changes.
+///
+/// Why: the target network changes only every `target_every` episodes or steps, while each
+/// update draws 64 of a few thousand slots, so most draws were already worked out by the same
+/// network; its forward pass was a quarter of an update. A row's outputs are its own dot
+/// products, in the same order whatever else is in the batch (one block of `k`, alpha and
+/// beta 1), so a kept row is the bit-for-bit row a full batch would give.
+#[derive(Clone, Debug, Default)]
+struct TargetCache {
+    values: Vec<f32>,
+    /// The network each slot's values came from (0: none).
+    made_by: Vec<u64>,
+    /// The target network's number: one more at every copy from the online one.
+    current: u64,
+}
+
+impl TargetCache {
+    /// Sized for `slots` slots of `n` outputs (anything kept before is dropped if not).
+    fn fit(&mut self, slots: usize, n: usize) {
+        if self.values.len() != slots * n || self.made_by.len() != slots {
+            self.values = vec![0.0; slots * n];
+            self.made_by = vec![0; slots];
+        }
+        self.current = self.current.max(1);
+    }
+
+    /// The target network changed: nothing kept is its.
+    fn forget_all(&mut self) {
+        self.current += 1;
+    }
+
+    /// Slot `i` holds another transition now.
+    fn forget(&mut self, i: usize) {
+        if let Some(v) = self.made_by.get_mut(i) {
+            *v = 0;
+        }
+    }
 }
 
 impl PartialEq for Work {
@@ -293,7 +339,8 @@ impl Dqn {
         explore: &Explore,
         rng: &mut Rng,
     ) -> (usize, Option<f64>) {
-        self.replay.push(tr);
+        let slot = self.replay.push(tr);
+        self.work.targets.forget(slot);
         self.steps += 1;
         let p = &self.params;
         let mut loss = None;
@@ -310,6 +357,7 @@ impl Dqn {
             && self.steps.is_multiple_of(self.params.target_every.max(1))
         {
             self.target.clone_from(&self.online);
+            self.work.targets.forget_all();
         }
         (self.act(tr.next, explore, rng), loss)
     }
@@ -323,6 +371,7 @@ impl Dqn {
                 .is_multiple_of(self.params.target_every.max(1))
         {
             self.target.clone_from(&self.online);
+            self.work.targets.forget_all();
         }
     }
 
@@ -334,21 +383,39 @@ impl Dqn {
         w.picks.clear();
         w.picks.extend((0..b).map(|_| rng.random_range(0..r.len())));
         w.x.clear();
-        w.x2.clear();
         for &i in &w.picks {
             w.x.extend_from_slice(&r.obs[i * d..(i + 1) * d]);
-            w.x2.extend_from_slice(&r.next[i * d..(i + 1) * d]);
         }
-        self.target.forward(&w.x2, b, &mut w.target_tape);
+        // The target network's outputs at the picks' next observations: worked out only for
+        // the slots it has not given them for yet, in one batch.
+        let cache = &mut w.targets;
+        cache.fit(r.capacity, n_actions);
+        w.x2.clear();
+        w.missing.clear();
+        for &i in &w.picks {
+            if cache.made_by[i] != cache.current {
+                cache.made_by[i] = cache.current;
+                w.missing.push(i);
+                w.x2.extend_from_slice(&r.next[i * d..(i + 1) * d]);
+            }
+        }
+        if !w.missing.is_empty() {
+            self.target
+                .forward(&w.x2, w.missing.len(), &mut w.target_tape);
+            let out = self.target.outputs_of(&w.target_tape);
+            for (row, &i) in w.missing.iter().enumerate() {
+                cache.values[i * n_actions..(i + 1) * n_actions]
+                    .copy_from_slice(&out[row * n_actions..(row + 1) * n_actions]);
+            }
+        }
         self.online.forward(&w.x, b, &mut w.tape);
-        let next_q = self.target.outputs_of(&w.target_tape);
         let q = self.online.outputs_of(&w.tape);
         w.d_out.clear();
         w.d_out.resize(b * n_actions, 0.0);
         let gamma = self.params.gamma as f32;
         let mut loss = 0.0f64;
         for (row, &i) in w.picks.iter().enumerate() {
-            let best = next_q[row * n_actions..(row + 1) * n_actions]
+            let best = w.targets.values[i * n_actions..(i + 1) * n_actions]
                 .iter()
                 .fold(f32::NEG_INFINITY, |m, v| m.max(*v));
             let y = if r.terminated[i] {
@@ -373,5 +440,78 @@ impl Dqn {
         self.adam.step(&mut self.online, &w.grads);
         self.updates += 1;
         loss / b as f64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    /// The target outputs an update reads from the cache are, bit for bit, those of the
+    /// whole minibatch through the target network, while slots are written over and the
+    /// target network is copied again.
+    #[test]
+    fn kept_target_outputs_are_the_full_batch_outputs() {
+        let params = DqnParams {
+            hidden: vec![16, 16],
+            batch: 8,
+            replay: 40,
+            warmup: 10,
+            train_every: 1,
+            gradient_steps: 1,
+            max_grad_norm: None,
+            target_every: 25,
+            target_unit: Period::Steps,
+            loss: Loss::Huber,
+            gamma: 0.99,
+        };
+        let mut rng = Rng::seed_from_u64(3);
+        let mut dqn = Dqn::new(3, 2, params, 1e-3, &mut rng);
+        let explore = Explore {
+            epsilon: 0.5,
+            alpha: 1e-3,
+        };
+        let (mut kept_rows, mut checked) = (0, 0);
+        for t in 0..300 {
+            let obs = [rng.random::<f64>(), rng.random::<f64>(), t as f64 * 0.01];
+            let next = [rng.random::<f64>(), -rng.random::<f64>(), 0.5];
+            let tr = Transition {
+                obs: &obs,
+                action: t % 2,
+                reward: 1.0,
+                next: &next,
+                terminated: t % 7 == 0,
+            };
+            dqn.step(&tr, &explore, &mut rng);
+            if dqn.updates == 0 {
+                continue;
+            }
+            let w = &dqn.work;
+            kept_rows += w.picks.len() - w.missing.len();
+            let d = dqn.replay.dims;
+            let x2: Vec<f32> = w
+                .picks
+                .iter()
+                .flat_map(|&i| dqn.replay.next[i * d..(i + 1) * d].to_vec())
+                .collect();
+            let mut tape = Tape::default();
+            // The network the update used: copied after it on the copy's steps.
+            if !dqn.steps.is_multiple_of(25) {
+                dqn.target.forward(&x2, w.picks.len(), &mut tape);
+                let full = dqn.target.outputs_of(&tape);
+                for (row, &i) in w.picks.iter().enumerate() {
+                    let kept = &w.targets.values[i * 2..i * 2 + 2];
+                    let whole = &full[row * 2..row * 2 + 2];
+                    assert_eq!(
+                        kept.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                        whole.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                        "step {t}, slot {i}"
+                    );
+                    checked += 1;
+                }
+            }
+        }
+        assert!(kept_rows > 500 && checked > 1000, "{kept_rows} {checked}");
     }
 }

@@ -199,6 +199,12 @@ pub(super) fn advance<E: Env, const RULE: u8, const LEAN: bool>(
         unreachable!("model agents train in advance_model");
     };
     let dynamic = !LEAN && t.dynamic;
+    // The environment's type fixes its action count; the lean step treats narrow rows as
+    // arrays of that many values.
+    let width = E::fixed_actions();
+    if LEAN {
+        agent.assert_width(width);
+    }
     let mut eps = t.epsilon.value();
     let mut alpha = t.alpha.value();
     let coin = Coin::new(eps);
@@ -234,7 +240,7 @@ pub(super) fn advance<E: Env, const RULE: u8, const LEAN: bool>(
         }
         let tr = (s, a, step.reward, s2);
         let a2 = if LEAN {
-            agent.step_lean::<RULE>(tr, step.terminated, alpha, coin, &mut rng)
+            agent.step_lean_for::<RULE>(width, tr, step.terminated, alpha, coin, &mut rng)
         } else {
             agent.step::<RULE>(tr, step.terminated, alpha, eps, &mut rng)
         };
