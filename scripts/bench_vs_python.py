@@ -32,38 +32,33 @@ def rltui(binary, envs):
     return json.loads(subprocess.run(args, check=True, capture_output=True, text=True).stdout)
 
 
-# Training workloads: label, rltui preset, rltui's run (a key of RLTUI_RUNS) and its budget
-# row, Python script and arguments, Python figure's key, target, and rltui's figure to set
-# beside it. The plain loops time training alone; the numba loop times its training and 200
+# Training workloads: label, `rltui bench --train` arguments (a preset and its budget),
+# Python script and arguments, Python figure's key, target, and rltui's figure to set beside
+# it. The plain loops time training alone; the numba loop times its training and 200
 # test episodes together, so it meets rltui's rate over training and evaluation together (the
 # preset's same 200 test episodes). The numba loop runs at the preset's 2000 episodes (about
 # 20 ms, where the machine's moods weigh as much as the code), at 20,000 and at rltui's long
 # budget of 50,000 (about a second).
 TRAIN = [
-    ("plain", "cartpole_q", "main", "own",
+    ("plain", ["--preset", "cartpole_q", "--budget", "own"],
      ["b_cartpole_tabular.py", "--algo", "qlearning", "--variant", "natural", "--episodes",
       "300"], "train_steps_per_s", 300, "train_steps_per_s_median"),
-    ("numba 2000 ep", "cartpole_q", "main", "own", ["b_cartpole_numba.py"],
+    ("numba 2000 ep", ["--preset", "cartpole_q", "--budget", "own"], ["b_cartpole_numba.py"],
      "total_steps_per_s", 1.2, "with_eval_steps_per_s_median"),
-    ("numba 20000 ep", "cartpole_q", "20k", "long",
+    ("numba 20000 ep",
+     ["--preset", "cartpole_q", "--budget", "long", "--long-episodes", "20000"],
      ["b_cartpole_numba.py", "--episodes", "20000", "--repeats", "5"],
      "total_steps_per_s", 1.2, "with_eval_steps_per_s_median"),
-    ("numba 50000 ep", "cartpole_q", "main", "long",
+    ("numba 50000 ep", ["--preset", "cartpole_q", "--budget", "long"],
      ["b_cartpole_numba.py", "--episodes", "50000", "--repeats", "3"],
      "total_steps_per_s", 1.2, "with_eval_steps_per_s_median"),
-    ("plain", "mountaincar_q", "main", "own",
+    ("plain", ["--preset", "mountaincar_q", "--budget", "own"],
      ["c_mountaincar_tabular.py", "--algo", "qlearning", "--episodes", "300",
       "--test-episodes", "10"], "train_steps_per_s", 300, "train_steps_per_s_median"),
-    ("plain", "taxi_q", "main", "own", ["e_taxi_tutorial.py", "--episodes", "3000"],
+    ("plain", ["--preset", "taxi_q", "--budget", "own"],
+     ["e_taxi_tutorial.py", "--episodes", "3000"],
      "train_steps_per_s", 300, "train_steps_per_s_median"),
 ]
-
-# rltui's runs each round: every preset at its own and its long budget, and cartpole_q at
-# the numba line's 20,000 episodes.
-RLTUI_RUNS = {
-    "main": [],
-    "20k": ["--preset", "cartpole_q", "--budget", "long", "--long-episodes", "20000"],
-}
 
 
 def python_json(args, python, cwd):
@@ -72,26 +67,16 @@ def python_json(args, python, cwd):
 
 
 def train_main(args):
-    """Alternates: rltui, every Python loop, rltui, ... for --rounds rounds. Each Python
-    figure is set against the mean of the rltui runs just before and just after it, and the
-    median of those ratios over the rounds is printed with their range, so a change in the
-    machine's load during the sitting falls on both sides."""
-    def ours():
-        rows = {}
-        for name, extra in RLTUI_RUNS.items():
-            out = subprocess.run(
-                [args.rltui, "bench", "--train", "--json", "--repeats", str(args.repeats),
-                 *extra], check=True, capture_output=True, text=True).stdout
-            for r in json.loads(out):
-                rows[(name, r["preset"], r["budget"])] = r
-        return rows
-
-    runs = [ours()]
-    pythons = []
-    for _ in range(args.rounds):
-        pythons.append([python_json(row[4], args.python, args.bench_dir)[row[5]]
-                        for row in TRAIN])
-        runs.append(ours())
+    """Interleaves the contenders run by run: for each workload, rltui, its Python loop,
+    rltui again, --rounds times. Each Python figure is set against the mean of the two rltui
+    runs on either side of it (seconds apart, so a change in the machine's speed falls on
+    both sides), and the median of those ratios over the rounds is printed with their
+    range."""
+    def ours(extra):
+        out = subprocess.run(
+            [args.rltui, "bench", "--train", "--json", "--repeats", str(args.repeats), *extra],
+            check=True, capture_output=True, text=True).stdout
+        return json.loads(out)[0]
 
     def median(xs):
         xs = sorted(xs)
@@ -100,20 +85,22 @@ def train_main(args):
     print(f"{'preset':<14} {'python loop':<16} {'rltui ep':>8} {'python/s':>10} "
           f"{'rltui/s':>10} {'ratio':>8} {'range':>13} {'target':>7} {'/floor':>6}")
     ok = True
-    for i, (label, preset, run, budget, script, _, target, ours_key) in enumerate(TRAIN):
-        key = (run, preset, budget)
-        ratios, pys, oursv = [], [], []
-        for k in range(args.rounds):
-            side = (runs[k][key][ours_key] + runs[k + 1][key][ours_key]) / 2
-            ratios.append(side / pythons[k][i])
-            pys.append(pythons[k][i])
+    for label, extra, script, py_key, target, ours_key in TRAIN:
+        ratios, pys, oursv, floors = [], [], [], []
+        for _ in range(args.rounds):
+            before = ours(extra)
+            py = python_json(script, args.python, args.bench_dir)[py_key]
+            after = ours(extra)
+            side = (before[ours_key] + after[ours_key]) / 2
+            ratios.append(side / py)
+            pys.append(py)
             oursv.append(side)
-        floor = [r[key].get("ratio_to_floor") for r in runs]
-        floor = f"{median(floor):.2f}" if None not in floor else "-"
+            floors += [r.get("ratio_to_floor") for r in (before, after)]
+        floor = f"{median(floors):.2f}" if None not in floors else "-"
         ok &= median(ratios) >= target
-        print(f"{preset:<14} {label:<16} {runs[0][key]['episodes']:>8} {median(pys):>10.3e} "
+        print(f"{before['preset']:<14} {label:<16} {before['episodes']:>8} {median(pys):>10.3e} "
               f"{median(oursv):>10.3e} {median(ratios):>7.2f}x "
-              f"{min(ratios):>6.2f}-{max(ratios):<6.2f} {target:>6}x {floor:>6}")
+              f"{min(ratios):>6.2f}-{max(ratios):<6.2f} {target:>6}x {floor:>6}", flush=True)
     return 0 if ok else 1
 
 
