@@ -335,10 +335,8 @@ pub fn bench_tensorboard(preset: &str, repeats: usize) -> anyhow::Result<Tensorb
         b.push(t);
         ratios.push(t / p);
     }
-    let median = |v: &mut Vec<f64>| {
-        v.sort_by(f64::total_cmp);
-        v[v.len() / 2]
-    };
+    let median =
+        |v: &mut Vec<f64>| training::Spread::of(std::mem::take(v)).map_or(0.0, |s| s.median);
     // The ratio is the median of each pair's (runs side by side): a machine whose speed
     // drifts over the sitting moves both runs of a pair alike.
     Ok(TensorboardBench {
@@ -396,10 +394,8 @@ pub fn bench_sweep(name: &str, jobs: usize, repeats: usize) -> anyhow::Result<Sw
     })();
     let _ = std::fs::remove_dir_all(&base);
     result?;
-    let median = |v: &mut Vec<f64>| {
-        v.sort_by(f64::total_cmp);
-        v[v.len() / 2]
-    };
+    let median =
+        |v: &mut Vec<f64>| training::Spread::of(std::mem::take(v)).map_or(0.0, |s| s.median);
     let (one, many) = (median(&mut times[0]), median(&mut times[1]));
     Ok(SweepBench {
         sweep: name.to_string(),

@@ -68,6 +68,16 @@ pub enum Budget {
     Long,
 }
 
+impl Budget {
+    /// Its name in the table, the run folders' tags and the JSON.
+    fn name(self) -> &'static str {
+        match self {
+            Budget::Own => "own",
+            Budget::Long => "long",
+        }
+    }
+}
+
 /// The median of some rates with their smallest and largest: the spread a figure is read with.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Spread {
@@ -204,10 +214,7 @@ fn bench_at(
     let (mut rates, mut with_eval, mut seconds) = (Vec::new(), Vec::new(), Vec::new());
     let (mut floor_rates, mut pair_ratios) = (Vec::new(), Vec::new());
     let mut last = None;
-    let tag = match budget {
-        Budget::Own => "own",
-        Budget::Long => "long",
-    };
+    let tag = budget.name();
     for i in 0..repeats.max(1) {
         // Alternating, and each pair in the other order from the last, so a change in the
         // machine's load falls on both sides alike.
@@ -263,11 +270,30 @@ fn bench_at(
 }
 
 impl TrainBench {
-    fn spread(median: Option<f64>, min: Option<f64>, max: Option<f64>) -> Option<Spread> {
+    /// The training rates' spread, as measured.
+    fn train(&self) -> Spread {
+        Spread {
+            median: self.train_steps_per_s_median,
+            min: self.train_steps_per_s_min,
+            max: self.train_steps_per_s_max,
+        }
+    }
+
+    /// The floor's rates' spread, for a preset with a floor.
+    fn floor(&self) -> Option<Spread> {
         Some(Spread {
-            median: median?,
-            min: min?,
-            max: max?,
+            median: self.floor_steps_per_s_median?,
+            min: self.floor_steps_per_s_min?,
+            max: self.floor_steps_per_s_max?,
+        })
+    }
+
+    /// The pairs' ratios' spread, for a preset with a floor.
+    fn ratio(&self) -> Option<Spread> {
+        Some(Spread {
+            median: self.ratio_to_floor?,
+            min: self.ratio_to_floor_min?,
+            max: self.ratio_to_floor_max?,
         })
     }
 }
@@ -305,24 +331,10 @@ pub fn format_train_table(results: &[TrainBench]) -> String {
     let mut out = row(header.map(str::to_string));
     let dash = || "-".to_string();
     for r in results {
-        let train = Spread {
-            median: r.train_steps_per_s_median,
-            min: r.train_steps_per_s_min,
-            max: r.train_steps_per_s_max,
-        };
-        let floor = TrainBench::spread(
-            r.floor_steps_per_s_median,
-            r.floor_steps_per_s_min,
-            r.floor_steps_per_s_max,
-        );
-        let ratio =
-            TrainBench::spread(r.ratio_to_floor, r.ratio_to_floor_min, r.ratio_to_floor_max);
+        let (train, floor, ratio) = (r.train(), r.floor(), r.ratio());
         out.push_str(&row([
             r.preset.clone(),
-            match r.budget {
-                Budget::Own => "own".into(),
-                Budget::Long => "long".into(),
-            },
+            r.budget.name().into(),
             r.episodes.to_string(),
             r.steps.to_string(),
             format!("{:.3}", r.seconds_median),

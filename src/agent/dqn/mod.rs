@@ -356,10 +356,15 @@ impl Dqn {
         if self.params.target_unit == Period::Steps
             && self.steps.is_multiple_of(self.params.target_every.max(1))
         {
-            self.target.clone_from(&self.online);
-            self.work.targets.forget_all();
+            self.copy_target();
         }
         (self.act(tr.next, explore, rng), loss)
+    }
+
+    /// The target network becomes the online one; what the cache kept was the old one's.
+    fn copy_target(&mut self) {
+        self.target.clone_from(&self.online);
+        self.work.targets.forget_all();
     }
 
     /// An episode ended: the target network follows on an episode period.
@@ -370,8 +375,7 @@ impl Dqn {
                 .episodes
                 .is_multiple_of(self.params.target_every.max(1))
         {
-            self.target.clone_from(&self.online);
-            self.work.targets.forget_all();
+            self.copy_target();
         }
     }
 
