@@ -20,7 +20,10 @@ import atexit
 import json
 import math
 import os
+import signal
 import socket
+import stat
+import struct
 import sys
 import threading
 import time
@@ -29,7 +32,96 @@ __all__ = ["Monitor", "wrap", "PROTOCOL", "__version__"]
 __version__ = "0.1.0"
 PROTOCOL = 1
 _MAX_LINE = 64 * 1024
+# How long a send may block before rltui counts as gone: a peer that stops reading never
+# holds the loop up longer than this.
+_WRITE_TIMEOUT_S = 10.0
+# Paces rltui can ask for (per second): anything else is not rltui's.
+_PACE_RANGE = (1e-3, 1e9)
 _said = set()
+
+
+class _Unusable(Exception):
+    """What the peer sent cannot be used: the monitor turns into the no-op one."""
+
+
+def _peer(sock):
+    """(pid, uid) of the socket's other end, as the kernel recorded them."""
+    raw = sock.getsockopt(socket.SOL_SOCKET, socket.SO_PEERCRED, struct.calcsize("3i"))
+    pid, uid, _gid = struct.unpack("3i", raw)
+    return pid, uid
+
+
+def _check_peer(sock):
+    """The other end must be rltui: this user's, and the pid rltui gave (RLTUI_PID)."""
+    pid, uid = _peer(sock)
+    if uid != os.geteuid():
+        raise _Unusable("the socket's other end belongs to another user (uid %d), not to rltui" % uid)
+    want = os.environ.get("RLTUI_PID")
+    if want and want.isdigit() and int(want) != pid:
+        raise _Unusable("the socket's other end is pid %d, not rltui (pid %s)" % (pid, want))
+
+
+def _connect():
+    """The connection to rltui: the inherited descriptor (RLTUI_FD), else the socket path
+    (RLTUI_SOCKET). None where neither is set."""
+    fd = os.environ.pop("RLTUI_FD", None)
+    if fd is not None:
+        try:
+            n = int(fd)
+            if not stat.S_ISSOCK(os.fstat(n).st_mode):
+                raise _Unusable("RLTUI_FD=%s is not a socket" % fd)
+            sock = socket.socket(fileno=n)
+        except (ValueError, OSError) as e:
+            raise _Unusable("RLTUI_FD=%s cannot be used (%s)" % (fd, e))
+        # The loop's own children do not inherit it (nor find it in their environment).
+        os.set_inheritable(sock.fileno(), False)
+        return sock
+    path = os.environ.get("RLTUI_SOCKET")
+    if not path:
+        return None
+    sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    sock.settimeout(10)
+    sock.connect(path)
+    sock.settimeout(None)
+    return sock
+
+
+def _finite(x, what):
+    if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
+        raise _Unusable("%s is %r, not a number" % (what, x))
+    return x
+
+
+def _pace_of(p):
+    """A pace rltui sent, checked: ("max", 0) or (unit, per_s)."""
+    if not isinstance(p, dict):
+        raise _Unusable("a pace that is not an object: %r" % (p,))
+    unit = p.get("unit", "max")
+    if unit == "max":
+        return ("max", 0.0)
+    if unit not in ("episodes", "steps"):
+        raise _Unusable("a pace in unknown units: %r" % (unit,))
+    per_s = _finite(p.get("per_s"), "the pace")
+    if not _PACE_RANGE[0] <= per_s <= _PACE_RANGE[1]:
+        raise _Unusable("a pace of %r per second" % (per_s,))
+    return (unit, float(per_s))
+
+
+def _planned_of(items):
+    """The welcome's planned changes, checked: {episode: [(id, name, value)]}."""
+    if not isinstance(items, list):
+        raise _Unusable("planned changes that are not a list: %r" % (items,))
+    out = {}
+    for c in items:
+        if not isinstance(c, dict):
+            raise _Unusable("a planned change that is not an object: %r" % (c,))
+        ep, ident, name = c.get("episode"), c.get("id"), c.get("name")
+        if isinstance(ep, bool) or not isinstance(ep, int) or ep < 1:
+            raise _Unusable("a planned change at episode %r" % (ep,))
+        if isinstance(ident, bool) or not isinstance(ident, int) or not isinstance(name, str):
+            raise _Unusable("a planned change without its id and name: %r" % (c,))
+        out.setdefault(ep, []).append((ident, name, _finite(c.get("value"), "a planned value")))
+    return out
 
 
 def _say(text):
@@ -171,8 +263,12 @@ class Monitor:
         self._closed = False
         self._out = []
         self._sent_values = None
-        path = os.environ.get("RLTUI_SOCKET")
-        if not path:
+        try:
+            sock = _connect()
+        except (OSError, _Unusable) as e:
+            _say("cannot reach rltui ({}); the loop runs without it".format(e))
+            return
+        if sock is None:
             _say("not under `rltui run`, so this monitor does nothing "
                  "(run `rltui run -- python ...` to watch and steer this loop)")
             return
@@ -181,30 +277,38 @@ class Monitor:
                  "episodes": int(episodes) if episodes else None,
                  "metrics": list(metrics or []), "seed": seed}
         try:
-            sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+            _check_peer(sock)
             sock.settimeout(10)
-            sock.connect(path)
             sock.sendall((json.dumps(hello) + "\n").encode())
             self._rfile = sock.makefile("rb")
             welcome = json.loads(self._rfile.readline(_MAX_LINE) or b"{}")
             sock.settimeout(None)
-        except (OSError, ValueError) as e:
-            _say("cannot reach rltui at $RLTUI_SOCKET ({}); the loop runs without it".format(e))
-            return
-        if welcome.get("t") != "welcome":
-            _say("rltui refused this monitor: {}".format(welcome.get("text", welcome)))
+            # A send blocks at most this long (the kernel's timer: the reader thread's
+            # blocking reads are not affected).
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_SNDTIMEO,
+                            struct.pack("ll", int(_WRITE_TIMEOUT_S), 0))
+            if not isinstance(welcome, dict):
+                raise _Unusable("a welcome that is not an object: %r" % (welcome,))
+            if welcome.get("t") == "error":
+                raise _Unusable("rltui refused this monitor: {}".format(welcome.get("text")))
+            if welcome.get("t") != "welcome":
+                raise _Unusable("rltui answered %r, not a welcome" % (welcome.get("t"),))
+            # Changes planned on rltui's command line (--change EPISODE:NAME=VALUE): applied
+            # at the end of their episode exactly.
+            planned = _planned_of(welcome.get("planned") or [])
+            pace = _pace_of(welcome.get("pace") or {})
+            frames = _finite(welcome.get("frames_per_s") or 0.0, "frames_per_s")
+        except (OSError, ValueError, _Unusable) as e:
+            _say("cannot use rltui's connection ({}); the loop runs without it".format(e))
             sock.close()
             return
         self._sock = sock
         self.active = True
         self._paused = bool(welcome.get("paused"))
-        # Changes planned on rltui's command line (--change EPISODE:NAME=VALUE): applied at
-        # the end of their episode exactly.
-        self._planned = {}
-        for c in welcome.get("planned") or []:
-            self._planned.setdefault(int(c["episode"]), []).append((c["id"], c["name"], c["value"]))
-        self._set_pace(welcome.get("pace") or {})
-        self._frames = float(welcome.get("frames_per_s") or 0.0)
+        self._planned = planned
+        self._pace = pace
+        self._pace_t = time.monotonic()
+        self._frames = max(0.0, float(frames))
         self._regate()
         threading.Thread(target=self._read, name="rltui-reader", daemon=True).start()
         threading.Thread(target=self._ticker, name="rltui-ticker", daemon=True).start()
@@ -253,7 +357,15 @@ class Monitor:
 
     def table(self, q):
         """Registers the table the heatmap shows and ``s`` saves (a numpy array, or nested
-        lists, the actions on the last axis). It is read only when rltui asks for it."""
+        lists, the actions on the last axis). It is read only when rltui asks for it; one
+        that cannot be sent is said once on stderr and not registered."""
+        if self.active:
+            try:
+                _table_bytes(q)
+            except Exception as e:  # noqa: BLE001 - whatever the object, the loop goes on
+                _say("mon.table: cannot send this table ({}: {}); give a numpy array or "
+                     "nested lists of numbers, the actions last".format(type(e).__name__, e))
+                return
         self._table = q
         if self.active:
             self._send_table("snapshot")
@@ -281,7 +393,7 @@ class Monitor:
                 self._send_table("final")
             self._queue(b'{"t": "bye"}\n', flush=True)
             self._sock.shutdown(socket.SHUT_WR)
-        except OSError:
+        except Exception:  # noqa: BLE001 - close() never raises into the user's loop
             pass
         self.active = False
         self._gate = False
@@ -321,7 +433,12 @@ class Monitor:
     def _send_table(self, why):
         if self._table is None:
             return
-        shape, data = _table_bytes(self._table)
+        try:
+            shape, data = _table_bytes(self._table)
+        except Exception as e:  # noqa: BLE001 - the table changed into something unsendable
+            _say("cannot send the registered table any more ({}); it was dropped".format(e))
+            self._table = None
+            return
         head = {"t": "table", "shape": shape, "dtype": "<f8", "nbytes": len(data), "why": why}
         self._queue(json.dumps(head).encode() + b"\n" + data, flush=True)
 
@@ -399,13 +516,6 @@ class Monitor:
         ack = {"t": "ack", "id": ident, "name": name, "value": float(value)}
         self._queue(json.dumps(ack).encode() + b"\n", flush=True)
 
-    def _set_pace(self, pace):
-        unit = pace.get("unit", "max")
-        per_s = _num(pace.get("per_s")) or 0.0
-        self._pace = (unit, per_s) if unit in ("episodes", "steps") and per_s > 0 else ("max", 0.0)
-        self._pace_t = time.monotonic()
-        self._steps_seen = False
-
     def _ticker(self):
         """Sends what waits every 20 ms, and marks a frame due as often as the screen asks."""
         next_frame = time.monotonic()
@@ -425,38 +535,76 @@ class Monitor:
             except (OSError, ValueError):
                 line = b""
             if not line:
+                if self.active and not self._closed and not self._stop:
+                    self._rltui_gone()
                 self._lost("rltui closed the connection; the loop goes on without it")
                 return
             try:
-                m = json.loads(line)
-            except ValueError:
-                continue
-            kind = m.get("t")
-            if kind == "set":
-                self._pending.append((m.get("id"), m.get("name"), m.get("value")))
-            elif kind == "pause":
-                self._paused = True
-            elif kind == "resume":
-                self._paused = False
-                self._pause_after = False
-            elif kind == "step_episode":
-                self._paused = False
-                self._pause_after = True
-            elif kind == "pace":
-                self._set_pace(m.get("pace") or {})
-            elif kind == "table":
-                # A save outranks a snapshot asked for before it.
-                if self._table_want != "save":
-                    self._table_want = m.get("why", "snapshot")
-            elif kind == "frames":
-                self._frames = float(m.get("per_s") or 0.0)
-            elif kind == "stop":
-                self._stop = True
-                self._paused = False
-            elif kind == "error":
-                _say(str(m.get("text")))
+                self._take(json.loads(line))
+            except (ValueError, _Unusable) as e:
+                # Anything rltui would never send: the peer is not rltui, or is broken.
+                self._lost("rltui sent what this monitor cannot use ({}); the loop goes on "
+                           "without it".format(e))
+                return
             self._regate()
             self._wake.set()
+
+    def _take(self, m):
+        """One message of rltui's, checked before anything of it is used."""
+        if not isinstance(m, dict):
+            raise _Unusable("a message that is not an object: %r" % (m,))
+        kind = m.get("t")
+        if kind == "set":
+            ident, name = m.get("id"), m.get("name")
+            if isinstance(ident, bool) or not isinstance(ident, int) or not isinstance(name, str):
+                raise _Unusable("a set without its id and name")
+            self._pending.append((ident, name, _finite(m.get("value"), "a set's value")))
+        elif kind == "pause":
+            self._paused = True
+        elif kind == "resume":
+            self._paused = False
+            self._pause_after = False
+        elif kind == "step_episode":
+            self._paused = False
+            self._pause_after = True
+        elif kind == "pace":
+            self._pace = _pace_of(m.get("pace"))
+            self._pace_t = time.monotonic()
+            self._steps_seen = False
+        elif kind == "table":
+            why = m.get("why", "snapshot")
+            if why not in ("snapshot", "save"):
+                raise _Unusable("a table asked for as %r" % (why,))
+            # A save outranks a snapshot asked for before it.
+            if self._table_want != "save":
+                self._table_want = why
+        elif kind == "frames":
+            per_s = _finite(m.get("per_s"), "frames per second")
+            self._frames = max(0.0, min(float(per_s), 1000.0))
+        elif kind == "stop":
+            self._stop = True
+            self._paused = False
+        elif kind == "error":
+            _say(str(m.get("text"))[:400])
+        else:
+            raise _Unusable("a message of type %r" % (kind,))
+
+    def _rltui_gone(self):
+        """The connection ended without a stop: if rltui itself has gone (a kill -9), the
+        loop stops as rltui's death signal would have stopped it, also where a wrapper
+        (`bash run.sh`, `uv run`) stood between them and the signal could not reach."""
+        pid = os.environ.get("RLTUI_PID", "")
+        if not pid.isdigit():
+            return
+        try:
+            os.kill(int(pid), 0)
+            return
+        except ProcessLookupError:
+            pass
+        except OSError:
+            return
+        _say("rltui (pid %s) has gone; stopping this loop as it would have (SIGTERM)" % pid)
+        os.kill(os.getpid(), signal.SIGTERM)
 
 
 def wrap(env, monitor=None, **monitor_kwargs):

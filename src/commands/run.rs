@@ -33,9 +33,10 @@ pub(crate) fn run_program(args: RunArgs) -> Result<()> {
     let summary = match started {
         Ok(s) => s,
         Err(e) => {
-            if !dir.join("summary.json").exists() {
+            if e.downcast_ref::<external::NotStarted>().is_some() {
                 // The program never started (a wrong name): the folder made for it goes, so
-                // the same command, corrected, can use it.
+                // the same command, corrected, can use it. Any other error (a full disk) keeps
+                // every row the run recorded.
                 for name in ["metrics.csv", "events.csv", "eval.csv", "program.log"] {
                     let _ = std::fs::remove_file(dir.join(name));
                 }

@@ -3,7 +3,7 @@
 //! to stop, rather than killing it mid-write), its output copied line by line into
 //! `program.log` and handed on, and stopped by escalation when it will not stop when asked.
 
-use std::io::{BufRead, BufReader, Read, Write};
+use std::io::{Read, Write};
 use std::os::unix::process::{CommandExt, ExitStatusExt};
 use std::path::Path;
 use std::process::{Child, Command, ExitStatus, Stdio};
@@ -45,10 +45,25 @@ pub struct Program {
     readers: Vec<std::thread::JoinHandle<()>>,
 }
 
-/// Starts `command` with the socket's path in its environment.
+/// The variable that names the descriptor of the connection the program inherits.
+pub const FD_VAR: &str = "RLTUI_FD";
+/// rltui's pid, which the client checks the connection's other end against.
+pub const PID_VAR: &str = "RLTUI_PID";
+
+/// How the program reaches rltui: the inherited end of a socket pair, and the socket's path
+/// for programs that cannot inherit it.
+pub struct Ways<'a> {
+    pub fd: std::os::fd::RawFd,
+    pub socket: Option<&'a Path>,
+}
+
+/// Starts `command` with the ways to rltui in its environment, in a session of its own: its
+/// own process group (a Ctrl-C at the terminal reaches rltui, which asks first) and no
+/// controlling terminal, so it cannot write to the screen through `/dev/tty` past the log
+/// panel.
 pub fn start(
     command: &[String],
-    socket: &Path,
+    ways: Ways,
     run_dir: &Path,
     echo: Echo,
     lines: Sender<OutputLine>,
@@ -56,12 +71,19 @@ pub fn start(
     let (program, args) = command
         .split_first()
         .context("give the program to run after --: rltui run -- python train.py")?;
-    let log = std::fs::File::create(run_dir.join(LOG_FILE))
+    let what = what_is(program);
+    if let Some(problem) = &what {
+        if !problem.runnable {
+            return Err(anyhow::anyhow!("{}", problem.text));
+        }
+    }
+    let log = crate::io::safe_fs::create_new(&run_dir.join(LOG_FILE))
         .with_context(|| format!("cannot create {}", run_dir.join(LOG_FILE).display()))?;
     let log = Arc::new(Mutex::new(std::io::BufWriter::new(log)));
     let mut cmd = Command::new(program);
     cmd.args(args)
-        .env(SOCKET_VAR, socket)
+        .env(FD_VAR, ways.fd.to_string())
+        .env(PID_VAR, std::process::id().to_string())
         .env(RUN_DIR_VAR, run_dir)
         // Python's output is block-buffered into a pipe: unbuffered, each line shows as it is
         // printed.
@@ -72,21 +94,34 @@ pub fn start(
             Stdio::null()
         })
         .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .process_group(0);
-    // SAFETY: prctl is async-signal-safe and touches nothing of the parent's: the child is
-    // sent SIGTERM if rltui dies without stopping it (a kill -9), instead of running on.
+        .stderr(Stdio::piped());
+    match ways.socket {
+        Some(s) => cmd.env(SOCKET_VAR, s),
+        None => cmd.env_remove(SOCKET_VAR),
+    };
+    let fd = ways.fd;
+    // SAFETY: setsid, fcntl and prctl are async-signal-safe and touch nothing of the
+    // parent's. The pair's end is made inheritable in the child alone; the child is sent
+    // SIGTERM if rltui dies without stopping it (a kill -9), instead of running on.
     unsafe {
-        cmd.pre_exec(|| {
+        cmd.pre_exec(move || {
+            if libc::setsid() < 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            if libc::fcntl(fd, libc::F_SETFD, 0) < 0 {
+                return Err(std::io::Error::last_os_error());
+            }
             libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM);
             Ok(())
         });
     }
-    let mut child = cmd.spawn().map_err(|e| match e.kind() {
-        std::io::ErrorKind::NotFound => anyhow::anyhow!(
+    let mut child = cmd.spawn().map_err(|e| match (e.kind(), &what) {
+        // A file that is there but whose interpreter is not (`#!/usr/bin/python9`).
+        (std::io::ErrorKind::NotFound, Some(w)) => anyhow::anyhow!("{}", w.text),
+        (std::io::ErrorKind::NotFound, None) => anyhow::anyhow!(
             "cannot run {program}: no such program (check its name, or give its path)"
         ),
-        std::io::ErrorKind::PermissionDenied => anyhow::anyhow!(
+        (std::io::ErrorKind::PermissionDenied, _) => anyhow::anyhow!(
             "cannot run {program}: permission denied (is it executable? chmod +x it, or run it through its interpreter)"
         ),
         _ => anyhow::anyhow!("cannot run {program}: {e}"),
@@ -106,56 +141,127 @@ pub fn start(
     })
 }
 
+/// What is known of a program before it starts: a folder cannot run at all, and a script
+/// whose `#!` interpreter is missing would otherwise be "no such program".
+struct Before {
+    runnable: bool,
+    text: String,
+}
+
+fn what_is(program: &str) -> Option<Before> {
+    let path = if program.contains('/') {
+        Some(std::path::PathBuf::from(program))
+    } else {
+        std::env::var_os("PATH").and_then(|paths| {
+            std::env::split_paths(&paths)
+                .map(|d| d.join(program))
+                .find(|p| p.exists())
+        })
+    }?;
+    let meta = std::fs::metadata(&path).ok()?;
+    if meta.is_dir() {
+        return Some(Before {
+            runnable: false,
+            text: format!(
+                "cannot run {program}: it is a folder; give the program to run (rltui run -- python {program}/train.py)"
+            ),
+        });
+    }
+    let mut head = [0u8; 256];
+    let n = std::fs::File::open(&path)
+        .and_then(|mut f| f.read(&mut head))
+        .ok()?;
+    let first = head[..n].split(|&b| b == b'\n').next()?;
+    let line = std::str::from_utf8(first.strip_prefix(b"#!")?).ok()?;
+    let interpreter = line.split_whitespace().next()?;
+    (!Path::new(interpreter).exists()).then(|| Before {
+        runnable: true,
+        text: format!(
+            "cannot run {program}: its first line names the interpreter {interpreter}, which is not installed (fix its #! line, or run it through one: rltui run -- python3 {program})"
+        ),
+    })
+}
+
+/// Copies the program's output into `program.log` byte for byte, as it came, and hands on
+/// its lines: to the log panel cut at [`MAX_OUTPUT_LINE`] (the log keeps them whole), or
+/// through to rltui's own stream.
 fn copy_lines(
-    stream: impl Read + Send + 'static,
+    mut stream: impl Read + Send + 'static,
     stderr: bool,
     log: Arc<Mutex<std::io::BufWriter<std::fs::File>>>,
     echo: Echo,
     lines: Sender<OutputLine>,
 ) -> std::thread::JoinHandle<()> {
     std::thread::spawn(move || {
-        let mut reader = BufReader::new(stream);
-        let mut buf = Vec::new();
+        let mut chunk = vec![0u8; 1 << 14];
+        let mut line: Vec<u8> = Vec::new();
+        // A line past the panel's length: its rest is passed over up to its newline.
+        let mut skipping = false;
         loop {
-            buf.clear();
-            let n = match (&mut reader)
-                .take(MAX_OUTPUT_LINE as u64)
-                .read_until(b'\n', &mut buf)
-            {
-                Ok(0) | Err(_) => break,
+            let n = match stream.read(&mut chunk) {
+                Ok(0) => break,
                 Ok(n) => n,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                Err(_) => break,
             };
+            let bytes = &chunk[..n];
             {
                 let mut log = log.lock().unwrap_or_else(|e| e.into_inner());
-                let _ = log.write_all(&buf[..n]);
-                if buf.last() != Some(&b'\n') {
-                    let _ = log.write_all(b"\n");
-                }
+                let _ = log.write_all(bytes);
                 let _ = log.flush();
             }
             if echo == Echo::Through {
                 let _ = if stderr {
-                    std::io::stderr().write_all(&buf)
+                    std::io::stderr().write_all(bytes)
                 } else {
-                    std::io::stdout().write_all(&buf)
+                    std::io::stdout().write_all(bytes)
                 };
                 continue;
             }
-            let text = String::from_utf8_lossy(&buf);
-            // What a terminal would show of it: the last of its carriage-return rewrites,
-            // without escapes.
-            let text = text.trim_end_matches(['\n', '\r']);
-            let text = text.rsplit('\r').next().unwrap_or("");
-            let text: String = text
-                .chars()
-                .filter(|c| !c.is_control() || *c == '\t')
-                .collect();
-            let _ = lines.send(OutputLine {
-                stderr,
-                text: text.replace('\t', "    "),
-            });
+            for piece in bytes.split_inclusive(|&b| b == b'\n') {
+                let ends = piece.last() == Some(&b'\n');
+                if !skipping {
+                    line.extend_from_slice(piece);
+                    if line.len() > MAX_OUTPUT_LINE && !ends {
+                        line.truncate(MAX_OUTPUT_LINE);
+                        send_line(&mut line, stderr, true, &lines);
+                        skipping = true;
+                    }
+                }
+                if ends {
+                    if skipping {
+                        skipping = false;
+                    } else {
+                        send_line(&mut line, stderr, false, &lines);
+                    }
+                }
+            }
+        }
+        if !line.is_empty() && !skipping {
+            send_line(&mut line, stderr, false, &lines);
         }
     })
+}
+
+/// One line for the panel: what a terminal would show of it (the last of its
+/// carriage-return rewrites, without escapes), marked where it was cut.
+fn send_line(line: &mut Vec<u8>, stderr: bool, cut: bool, lines: &Sender<OutputLine>) {
+    let raw = String::from_utf8_lossy(line);
+    let text = raw.trim_end_matches(['\n', '\r']);
+    let text = text.rsplit('\r').next().unwrap_or("");
+    let mut text: String = text
+        .chars()
+        .filter(|c| !c.is_control() || *c == '\t')
+        .collect();
+    // A multibyte character the cut split shows as one replacement mark, at the end.
+    if cut {
+        text.push('…');
+    }
+    let _ = lines.send(OutputLine {
+        stderr,
+        text: text.replace('\t', "    "),
+    });
+    line.clear();
 }
 
 impl Program {

@@ -13,12 +13,12 @@
 mod bridge;
 pub mod child;
 pub mod info;
+mod reaper;
 mod record;
+pub mod transport;
 pub mod wire;
 
-use std::os::unix::fs::PermissionsExt;
-use std::os::unix::net::UnixListener;
-use std::path::{Path, PathBuf};
+use std::os::fd::AsRawFd;
 use std::time::Duration;
 
 use anyhow::{Context, Result};
@@ -29,12 +29,7 @@ use crate::train::stop::StopFlag;
 use crate::train::{Handle, Pace};
 
 pub use info::{PROGRAM_FILE, ProgramFile};
-
-/// The socket's file name in the run folder.
-pub const SOCKET_FILE: &str = "rltui.sock";
-/// Unix socket paths hold at most 108 bytes (`sun_path`); a run folder deeper than this
-/// gets its socket in a private folder under the temporary directory instead.
-const MAX_SOCKET_PATH: usize = 100;
+pub use transport::{SOCKET_DIR, SOCKET_FILE, Transport};
 
 /// A parameter change planned on the command line (`--change 200:alpha=0.05`): sent when the
 /// program has reported `episode` episodes.
@@ -52,7 +47,13 @@ impl std::str::FromStr for PlannedChange {
         let usage = || format!("`{s}` is not EPISODE:NAME=VALUE (for example 200:alpha=0.05)");
         let (at, rest) = s.split_once(':').ok_or_else(usage)?;
         let (name, value) = rest.split_once('=').ok_or_else(usage)?;
-        let episode = at.trim().parse().map_err(|_| usage())?;
+        let episode: u64 = at.trim().parse().map_err(|_| usage())?;
+        if episode == 0 {
+            return Err(format!(
+                "`{s}`: a change applies at the end of an episode, and episodes count from 1 (for example 1:{})",
+                rest.trim()
+            ));
+        }
         let value: f64 = value.trim().parse().map_err(|_| usage())?;
         if !value.is_finite() || name.trim().is_empty() {
             return Err(usage());
@@ -79,36 +80,26 @@ pub struct Options {
     pub grace: Duration,
 }
 
-/// Where the socket goes: in the run folder, or (a folder too deep for a socket path) in a
-/// private folder of the temporary directory, which the bridge removes at the end.
-fn socket_path(run: &Path) -> Result<(PathBuf, Option<PathBuf>)> {
-    let abs = std::path::absolute(run).unwrap_or_else(|_| run.to_path_buf());
-    let inside = abs.join(SOCKET_FILE);
-    if inside.as_os_str().len() <= MAX_SOCKET_PATH {
-        return Ok((inside, None));
-    }
-    let stamp = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_nanos());
-    let dir = std::env::temp_dir().join(format!("rltui-{}-{stamp:x}", std::process::id()));
-    std::fs::create_dir(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700))
-        .with_context(|| format!("cannot make {} private", dir.display()))?;
-    Ok((dir.join(SOCKET_FILE), Some(dir)))
-}
+/// The program could not be started at all (no such program, a folder, a missing
+/// interpreter): nothing of a run exists, so the folder made for it may go.
+#[derive(Debug, thiserror::Error)]
+#[error("{0:#}")]
+pub struct NotStarted(pub anyhow::Error);
 
 /// Starts the program with its run folder `run`; the handle is a worker's, so the screen and
 /// the headless reader take it as they take a preset's.
 pub fn start(opts: Options, run: RunDir) -> Result<Handle> {
-    let (socket, private_dir) = socket_path(run.path())?;
-    let listener = UnixListener::bind(&socket)
-        .with_context(|| format!("cannot open rltui's socket {}", socket.display()))?;
-    // Only the user's own processes may speak for the run.
-    std::fs::set_permissions(&socket, std::fs::Permissions::from_mode(0o600))
-        .with_context(|| format!("cannot make {} private", socket.display()))?;
-    listener
-        .set_nonblocking(true)
-        .context("cannot set up rltui's socket")?;
+    reaper::become_subreaper();
+    let ways = transport::open(run.path())?;
+    let (listener, socket) = match ways.listener {
+        Some((l, p)) => {
+            l.set_nonblocking(true)
+                .context("cannot set up rltui's socket")?;
+            (Some(l), Some(p))
+        }
+        None => (None, None),
+    };
+    let private_dir = ways.private_dir;
     let (cmd_tx, cmd_rx) = unbounded();
     let (evt_tx, evt_rx) = bounded(1024);
     let (line_tx, line_rx) = bounded(4096);
@@ -117,35 +108,47 @@ pub fn start(opts: Options, run: RunDir) -> Result<Handle> {
     } else {
         child::Echo::Through
     };
-    let program = match child::start(&opts.command, &socket, run.path(), echo, line_tx) {
+    let started = child::start(
+        &opts.command,
+        child::Ways {
+            fd: ways.child_end.as_raw_fd(),
+            socket: socket.as_deref(),
+        },
+        run.path(),
+        echo,
+        line_tx,
+    );
+    // The program's end of the pair is the program's alone now: closed here, it closes when
+    // the program (and whatever inherited it) has gone, and rltui reads the end.
+    drop(ways.child_end);
+    let program = match started {
         Ok(p) => p,
         Err(e) => {
-            let _ = std::fs::remove_file(&socket);
-            if let Some(d) = &private_dir {
-                let _ = std::fs::remove_dir(d);
-            }
-            return Err(e);
+            Transport::cleanup(socket.as_deref(), private_dir.as_deref());
+            return Err(NotStarted(e).into());
         }
     };
+    let guardian = reaper::Guardian::start(program.pid as i32, opts.grace);
     let stop = StopFlag::default();
     let failed = evt_tx.clone();
+    let no_path = ways.no_path;
+    let pair = ways.pair;
     let thread = std::thread::Builder::new()
         .name("rltui-program".into())
         .spawn(move || {
-            let cleanup = (socket.clone(), private_dir);
             let result = bridge::run(bridge::Parts {
                 opts,
                 run,
                 program,
+                pair,
                 listener,
+                no_path,
+                guardian,
                 commands: cmd_rx,
                 events: evt_tx,
                 lines: line_rx,
             });
-            let _ = std::fs::remove_file(&cleanup.0);
-            if let Some(d) = &cleanup.1 {
-                let _ = std::fs::remove_dir(d);
-            }
+            Transport::cleanup(socket.as_deref(), private_dir.as_deref());
             if let Err(e) = &result {
                 let _ = failed.send(crate::train::Event::Failed(format!("{e:#}")));
             }
@@ -170,18 +173,7 @@ mod tests {
         assert_eq!((c.episode, c.name.as_str(), c.value), (200, "alpha", 0.05));
         assert!("alpha=0.05".parse::<PlannedChange>().is_err());
         assert!("1:alpha=nan".parse::<PlannedChange>().is_err());
-    }
-
-    #[test]
-    fn a_deep_run_folder_gets_its_socket_in_a_private_folder() {
-        let deep = PathBuf::from("/tmp").join("d".repeat(120));
-        let (sock, private) = socket_path(&deep).unwrap();
-        let private = private.unwrap();
-        assert!(sock.as_os_str().len() < 108 && sock.starts_with(&private));
-        let mode = std::fs::metadata(&private).unwrap().permissions().mode();
-        assert_eq!(mode & 0o777, 0o700);
-        std::fs::remove_dir(&private).unwrap();
-        let (near, none) = socket_path(Path::new("/tmp/run")).unwrap();
-        assert_eq!((near, none), (PathBuf::from("/tmp/run/rltui.sock"), None));
+        let zero = "0:alpha=0.05".parse::<PlannedChange>().unwrap_err();
+        assert!(zero.contains("episodes count from 1"), "{zero}");
     }
 }

@@ -119,7 +119,8 @@ pub(super) fn episode(
     }
     let success = metric(&["success"]).unwrap_or(0.0);
     tally.episodes += 1;
-    tally.steps += len;
+    // Saturated, never wrapped: a program's absurd length must not make the count small.
+    tally.steps = tally.steps.saturating_add(len);
     tally.chunk.push(ret, len, success >= 0.5);
     if ret.is_finite() {
         tally.last100.push(ret);

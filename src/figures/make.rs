@@ -160,7 +160,7 @@ fn run(
         return Ok(total);
     }
     if let Some(parent) = runs_dir.parent() {
-        std::fs::create_dir_all(parent)
+        crate::io::safe_fs::make_dirs(parent)
             .with_context(|| format!("cannot create {}", parent.display()))?;
     }
     let _lock = sweep::prepare(manifest, runs_dir)?;

@@ -10,7 +10,7 @@
 
 use std::fs::{self, File, OpenOptions};
 use std::io::{Read, Seek, SeekFrom, Write};
-use std::os::unix::fs::{MetadataExt, OpenOptionsExt};
+use std::os::unix::fs::{DirBuilderExt, MetadataExt, OpenOptionsExt};
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
@@ -30,11 +30,11 @@ pub struct FolderLock {
 impl FolderLock {
     /// Makes `dir` if it is missing and takes it, or says which process holds it.
     pub fn take(dir: &Path) -> Result<FolderLock> {
-        let created = match fs::create_dir(dir) {
+        let created = match fs::DirBuilder::new().mode(0o755).create(dir) {
             Ok(()) => true,
             Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => false,
             Err(_) => {
-                fs::create_dir_all(dir)
+                super::safe_fs::make_dirs(dir)
                     .with_context(|| format!("cannot create the folder {}", dir.display()))?;
                 true
             }
@@ -44,6 +44,14 @@ impl FolderLock {
                 "{} is not a folder; choose a folder path for --out",
                 dir.display()
             );
+        }
+        // A folder someone else made (or can write into) is never written into: they could
+        // have planted links in it, or swap its files (issue 41).
+        if let Err(e) = super::safe_fs::check_own_folder(dir, "--out") {
+            if created {
+                let _ = fs::remove_dir(dir);
+            }
+            return Err(e);
         }
         let path = dir.join(LOCK_FILE);
         for _ in 0..100 {

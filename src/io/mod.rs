@@ -7,6 +7,7 @@ mod lock;
 mod metrics_row;
 pub mod npy;
 mod run_dir;
+pub mod safe_fs;
 mod strict_json;
 pub mod table_file;
 mod tb_encoder;

@@ -111,7 +111,8 @@ impl RunDir {
             let p = path.join(name);
             let mut w = BufWriter::with_capacity(
                 STREAM_BUFFER,
-                File::create(&p).with_context(|| format!("cannot create {}", p.display()))?,
+                super::safe_fs::create_new(&p)
+                    .with_context(|| format!("cannot create {}", p.display()))?,
             );
             writeln!(w, "{header}").with_context(|| format!("cannot write {}", p.display()))?;
             w.flush()

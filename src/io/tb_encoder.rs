@@ -125,7 +125,16 @@ impl Encoder {
     /// every file of the folder, and drops a step written twice), with the config as text.
     pub fn create(run_dir: &Path, config_toml: &str) -> Result<Encoder> {
         let dir = run_dir.join(TB_DIR);
-        fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        super::safe_fs::make_dirs(&dir)
+            .with_context(|| format!("cannot create {}", dir.display()))?;
+        // A `tb` that is a link, or a folder another user made, is not written into.
+        if fs::symlink_metadata(&dir).is_ok_and(|m| !m.is_dir()) {
+            anyhow::bail!(
+                "{} is not a folder of rltui's (a link?); remove it and run again",
+                dir.display()
+            );
+        }
+        super::safe_fs::check_own_folder(&dir, "--out")?;
         let started = now();
         // TensorBoard reads a folder's event files in name order: a resumed run's file must
         // sort after the one before it, also within the same second.
@@ -147,8 +156,8 @@ impl Encoder {
             None => started as u64,
         };
         let path = dir.join(format!("events.out.tfevents.{secs}.{}.rltui", host()));
-        let file =
-            File::create(&path).with_context(|| format!("cannot create {}", path.display()))?;
+        let file = super::safe_fs::create_new(&path)
+            .with_context(|| format!("cannot create {}", path.display()))?;
         let mut w = Encoder {
             path,
             file,

@@ -9,7 +9,7 @@ use super::table::{RunRow, read_runs};
 use super::{Manifest, RUNS_CSV, prepare, write_tables};
 
 fn copy_dir(from: &Path, to: &Path) -> Result<()> {
-    std::fs::create_dir_all(to).with_context(|| format!("cannot create {}", to.display()))?;
+    crate::io::safe_fs::make_dirs(to).with_context(|| format!("cannot create {}", to.display()))?;
     for entry in
         std::fs::read_dir(from).with_context(|| format!("cannot read {}", from.display()))?
     {
@@ -21,7 +21,7 @@ fn copy_dir(from: &Path, to: &Path) -> Result<()> {
         if entry.file_type()?.is_dir() {
             copy_dir(&entry.path(), &target)?;
         } else {
-            std::fs::copy(entry.path(), &target).with_context(|| {
+            copy_file(&entry.path(), &target).with_context(|| {
                 format!(
                     "cannot copy {} to {}",
                     entry.path().display(),
@@ -30,6 +30,18 @@ fn copy_dir(from: &Path, to: &Path) -> Result<()> {
             })?;
         }
     }
+    Ok(())
+}
+
+/// Copies a file to `target`, made new and never through a link: a merge into again replaces
+/// the file (or a link planted in its place) instead of writing through it.
+fn copy_file(from: &Path, target: &Path) -> std::io::Result<()> {
+    if std::fs::symlink_metadata(target).is_ok() {
+        std::fs::remove_file(target)?;
+    }
+    let mut src = std::fs::File::open(from)?;
+    let mut dst = crate::io::safe_fs::create_new(target)?;
+    std::io::copy(&mut src, &mut dst)?;
     Ok(())
 }
 

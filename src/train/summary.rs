@@ -105,6 +105,9 @@ pub enum StopReason {
     NonFinite,
     /// A program of the user's (`rltui run`) ended on its own.
     Exited,
+    /// The run folder could not be written (a full disk); `fault` says what and where the
+    /// rows recorded stand.
+    WriteFailed,
 }
 
 impl StopReason {
@@ -117,6 +120,7 @@ impl StopReason {
             StopReason::Planned => "planned",
             StopReason::NonFinite => "non_finite",
             StopReason::Exited => "exited",
+            StopReason::WriteFailed => "write_failed",
         }
     }
 }

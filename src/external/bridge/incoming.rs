@@ -3,29 +3,141 @@
 
 use super::*;
 
+/// An episode length past this is no program's (a counter that wrapped, or a lie).
+const MAX_BELIEVABLE_LEN: u64 = 1 << 40;
+/// Unasked tables go to the screen at most this often.
+const SNAPSHOT_PERIOD: Duration = Duration::from_millis(200);
+
 impl Bridge {
+    /// An episode came while the run was paused: the program does not pause (it ignores the
+    /// message, or calls no `episode()` that would block). Its time counts as running from
+    /// the pause to this episode, and the status line says so once.
+    fn went_on_while_paused(&mut self) {
+        let Some(since) = self.paused_since else {
+            return;
+        };
+        // Episodes already on their way when the pause was sent are no sign.
+        if since.elapsed() < Duration::from_millis(500) {
+            return;
+        }
+        self.paused_since = Some(Instant::now());
+        if !self.ignores_pause {
+            self.ignores_pause = true;
+            self.problem(
+                "the program went on while paused (it does not pause: mon.episode() blocks while paused); its time counts as running"
+                    .into(),
+            );
+        }
+    }
+
     pub(super) fn inbound(&mut self, m: Inbound) -> Result<()> {
         match m {
-            Inbound::Connected(stream) => {
-                let _ = stream.set_write_timeout(Some(WRITE_TIMEOUT));
-                self.writer = Some(stream);
-                self.connected = true;
+            Inbound::Stranger(why) => self.problem(format!(
+                "{why} tried to reach rltui's socket; it was refused unread"
+            )),
+            Inbound::Opened(id, stream) => {
+                if self.conns.chosen.is_none() {
+                    self.choose(id, stream);
+                } else {
+                    self.refuse(
+                        stream,
+                        "rltui takes one connection per run and has one already",
+                    );
+                    self.problem(
+                        "the program opened a second connection to rltui; it was refused (one Monitor per run)".into(),
+                    );
+                }
             }
-            Inbound::Refused => self.problem(
-                "the program opened a second connection to rltui; it was refused (one Monitor per run)".into(),
-            ),
-            Inbound::Read(Read1::End) => {
+            Inbound::Read(id, r) => {
+                if matches!(r, Read1::Message(ref m) if matches!(**m, Incoming::Table { .. })) {
+                    // The reader may read its next table now.
+                    if let Some(slots) = &self.conns.table_slots {
+                        let _ = slots.try_recv();
+                    }
+                }
+                match self.conns.chosen {
+                    Some(c) if c == id => self.read(r)?,
+                    None if r != Read1::End => {
+                        if let Some(at) = self.conns.waiting.iter().position(|(w, _)| *w == id) {
+                            let (_, stream) = self.conns.waiting.remove(at);
+                            self.choose(id, stream);
+                        }
+                        self.read(r)?;
+                    }
+                    // The inherited pair closed unused (the program connected through the
+                    // path, or not at all), or a refused connection's last words.
+                    _ => {
+                        if r != Read1::End
+                            && let Some(at) = self.conns.waiting.iter().position(|(w, _)| *w == id)
+                        {
+                            let (_, stream) = self.conns.waiting.remove(at);
+                            self.refuse(
+                                stream,
+                                "rltui takes one connection per run and has one already",
+                            );
+                            self.problem(
+                                "the program opened a second connection to rltui; it was refused (one Monitor per run)".into(),
+                            );
+                        }
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Connection `id` speaks for the program from now on.
+    fn choose(&mut self, id: u32, stream: UnixStream) {
+        let _ = stream.set_write_timeout(Some(WRITE_TIMEOUT));
+        self.conns.chosen = Some(id);
+        self.writer = Some(stream);
+        self.connected = true;
+    }
+
+    /// An `error` line naming the rule, then both halves shut: the other end reads the
+    /// reason, then the end of the connection.
+    pub(super) fn refuse(&mut self, mut stream: UnixStream, why: &str) {
+        let _ = stream.set_write_timeout(Some(Duration::from_millis(200)));
+        let _ = stream.write_all(Outgoing::Error(why.into()).line().as_bytes());
+        let _ = stream.shutdown(std::net::Shutdown::Both);
+    }
+
+    /// Ends the chosen connection after telling the program why.
+    fn refuse_chosen(&mut self, why: &str) {
+        if let Some(w) = self.writer.take() {
+            self.refuse(w, why);
+        }
+        self.closed = true;
+    }
+
+    fn read(&mut self, r: Read1) -> Result<()> {
+        match r {
+            Read1::End => {
                 self.closed = true;
                 self.writer = None;
             }
-            Inbound::Read(Read1::Fault(f)) => {
+            Read1::Fault(f) => {
+                let refused_hello = self.hello.is_none()
+                    && matches!(f, Fault::BadHello(_) | Fault::Garbage(_) | Fault::TooLong);
+                if refused_hello {
+                    let why = match &f {
+                        Fault::BadHello(w) => format!("the hello was refused: {w}"),
+                        Fault::Garbage(w) => format!(
+                            "the first message must be a hello, one JSON object on one line: {w}"
+                        ),
+                        other => other.to_string(),
+                    };
+                    self.refuse_chosen(&why);
+                    self.problem(format!("{why}; the connection was closed"));
+                    return Ok(());
+                }
                 if matches!(f, Fault::CutShort(_) | Fault::TooBig(_)) {
                     self.closed = true;
                     self.writer = None;
                 }
                 self.problem(f.to_string());
             }
-            Inbound::Read(Read1::Message(m)) => self.message(*m)?,
+            Read1::Message(m) => self.message(*m)?,
         }
         Ok(())
     }
@@ -75,16 +187,15 @@ impl Bridge {
             self.problem("the program said hello twice; the second was skipped".into());
             return Ok(());
         }
-        if h.protocol != PROTOCOL {
-            self.send(&Outgoing::Error(format!(
+        if h.protocol != u64::from(PROTOCOL) {
+            self.refuse_chosen(&format!(
                 "this rltui speaks protocol {PROTOCOL}, the program {}: install the rltui package that came with it (pip install ./python)",
                 h.protocol
-            )));
+            ));
             self.problem(format!(
                 "the program speaks protocol {}, this rltui {PROTOCOL}; install the Python package of this rltui (pip install ./python)",
                 h.protocol
             ));
-            self.writer = None;
             return Ok(());
         }
         let (spec, env) = info::environment(h.env.as_deref());
@@ -133,6 +244,14 @@ impl Bridge {
                 ));
                 continue;
             };
+            let (lo, hi) = self.params[index].range();
+            if !(lo..=hi).contains(&c.value) {
+                self.problem(format!(
+                    "--change {}:{}={} is outside {}'s range [{lo}, {hi}]; it was not sent",
+                    c.episode, c.name, c.value, c.name
+                ));
+                continue;
+            }
             let (id, value) = self.pending_change(index, c.value);
             planned.push(crate::external::wire::Planned {
                 id,
@@ -179,6 +298,14 @@ impl Bridge {
             if let Some(i) = self.params.iter().position(|p| p.name() == k) {
                 self.values[i] = *v;
             }
+        }
+        if self.paused && !self.stepping {
+            self.went_on_while_paused();
+        }
+        if len > MAX_BELIEVABLE_LEN {
+            self.problem(format!(
+                "episode {n} says it took {len} steps; the step count stops at its largest value rather than wrap"
+            ));
         }
         // The first episode fixes the metric columns: program.json says them from then on.
         let first = self.tally.columns.is_none();
@@ -270,9 +397,17 @@ impl Bridge {
         }
         let q = Arc::new(q);
         let saving = why == TableWhy::Save || self.asked == Some(TableWhy::Save);
-        self.asked = None;
+        let asked = self.asked.take().is_some();
         self.table = Some((shape.clone(), q.clone(), why == TableWhy::Final));
-        let _ = self.events.try_send(Event::Snapshot(q.clone()));
+        // Tables the screen asked for are drawn; unasked ones a few times a second at most,
+        // so a flood never queues tables on their way to the screen.
+        let due = self
+            .last_snapshot
+            .is_none_or(|t| t.elapsed() >= SNAPSHOT_PERIOD);
+        if asked || due || why == TableWhy::Final {
+            self.last_snapshot = Some(Instant::now());
+            let _ = self.events.try_send(Event::Snapshot(q.clone()));
+        }
         if saving {
             let path =
                 record::write_table(self.run.path(), "qtable.npy", Format::Npy, &shape, &q, None)?;

@@ -2,6 +2,7 @@
 //! as messages, the child watched until it ends, and the run folder written throughout.
 //! What each message does is in `incoming`, what each command does in `steering`.
 
+mod ending;
 mod incoming;
 mod steering;
 
@@ -15,6 +16,7 @@ use crossbeam_channel::{Receiver, Sender, bounded, select, tick};
 
 use super::child::{OutputLine, Program, describe_exit, signal_name};
 use super::info::{self, ProgramFile};
+use super::reaper::Guardian;
 use super::record::{self, Tally};
 use super::wire::{Fault, Hello, Incoming, Outgoing, PROTOCOL, Read1, Reader, TableWhy};
 use super::{Options, PlannedChange};
@@ -41,17 +43,39 @@ pub(super) struct Parts {
     pub opts: Options,
     pub run: RunDir,
     pub program: Program,
-    pub listener: UnixListener,
+    /// rltui's end of the pair the program inherited.
+    pub pair: UnixStream,
+    /// The socket behind `RLTUI_SOCKET`, where one could be made safely.
+    pub listener: Option<UnixListener>,
+    /// Why there is no socket path, where there is none.
+    pub no_path: Option<String>,
+    pub guardian: Option<Guardian>,
     pub commands: Receiver<Command>,
     pub events: Sender<Event>,
     pub lines: Receiver<OutputLine>,
 }
 
-/// What the socket's threads report.
+/// The inherited pair's connection number; those through the path count from 1.
+const PAIR: u32 = 0;
+
+/// What the socket's threads report, each connection by its number.
 enum Inbound {
-    Connected(UnixStream),
-    Refused,
-    Read(Read1),
+    /// A connection through the path, from the program's own tree.
+    Opened(u32, UnixStream),
+    /// A connection through the path from someone else: closed before it was read.
+    Stranger(String),
+    Read(u32, Read1),
+}
+
+/// The one connection that speaks for the program, and the ones that have not spoken.
+#[derive(Default)]
+pub(super) struct Connections {
+    /// The connection that spoke first (or came through the path first).
+    pub chosen: Option<u32>,
+    /// Writers of the connections not (yet) chosen.
+    pub waiting: Vec<(u32, UnixStream)>,
+    /// A table was read and not yet handled: its reader waits to read the next.
+    pub table_slots: Option<Receiver<()>>,
 }
 
 /// A change sent and not yet applied by the program.
@@ -59,6 +83,7 @@ struct Pending {
     id: u64,
     index: usize,
     old: f64,
+    new: f64,
 }
 
 struct Bridge {
@@ -66,6 +91,9 @@ struct Bridge {
     run: RunDir,
     events: Sender<Event>,
     program: Program,
+    guardian: Option<Guardian>,
+    conns: Connections,
+    no_path: Option<String>,
     writer: Option<UnixStream>,
     connected: bool,
     /// The connection has ended (a bye, a close, a fault that ends it).
@@ -97,6 +125,11 @@ struct Bridge {
     last_progress: Instant,
     last_flush: Instant,
     warned_connect: bool,
+    /// When the last table went to the screen: a program that sends tables unasked, as
+    /// fast as it can, has them drawn a few times a second, not queued.
+    last_snapshot: Option<Instant>,
+    /// The program went on while paused (said once).
+    ignores_pause: bool,
 }
 
 pub(super) fn run(parts: Parts) -> Result<Summary> {
@@ -104,14 +137,28 @@ pub(super) fn run(parts: Parts) -> Result<Summary> {
         opts,
         run,
         program,
+        pair,
         listener,
+        no_path,
+        guardian,
         commands,
         events,
         lines,
     } = parts;
     let (in_tx, in_rx) = bounded(8192);
+    // One table at a time between a reader and the bridge (issue 41: a flood of 64 MiB
+    // tables grew rltui by gigabytes).
+    let (slot_tx, slot_rx) = bounded::<()>(1);
     let done = crate::train::stop::StopFlag::default();
-    let accept = spawn_accept(listener, in_tx, done.clone());
+    let mut conns = Connections {
+        table_slots: Some(slot_rx),
+        ..Connections::default()
+    };
+    if let Ok(reader) = pair.try_clone() {
+        spawn_reader(PAIR, reader, in_tx.clone(), slot_tx.clone());
+        conns.waiting.push((PAIR, pair));
+    }
+    let accept = listener.map(|l| spawn_accept(l, in_tx, slot_tx, done.clone()));
     let name = info::default_name(&opts.command);
     let mut b = Bridge {
         file: ProgramFile {
@@ -133,6 +180,9 @@ pub(super) fn run(parts: Parts) -> Result<Summary> {
         run,
         events,
         program,
+        guardian,
+        conns,
+        no_path,
         writer: None,
         connected: false,
         closed: false,
@@ -156,6 +206,8 @@ pub(super) fn run(parts: Parts) -> Result<Summary> {
         last_progress: Instant::now(),
         last_flush: Instant::now(),
         warned_connect: false,
+        last_snapshot: None,
+        ignores_pause: false,
     };
     b.record(EventKind::Start, "program", "", &b.opts.command.join(" "))?;
     if b.opts.screen {
@@ -165,63 +217,68 @@ pub(super) fn run(parts: Parts) -> Result<Summary> {
     }
     let result = b.serve(&in_rx, &commands, &lines);
     done.raise();
-    let _ = accept.join();
+    if let Some(a) = accept {
+        let _ = a.join();
+    }
     match result {
         Ok(summary) => Ok(summary),
-        Err(e) => {
-            // The folder could not be written (a full disk): the program is stopped, not
-            // left running unrecorded.
-            b.send(&Outgoing::Stop);
-            b.program.signal(libc::SIGTERM);
-            let _ = b.program.child.wait();
-            Err(e)
-        }
+        Err(e) => Err(b.after_error(e)),
     }
 }
 
-/// Takes the program's connection; any later one is told why it is refused and closed.
+/// Reads connection `id` until it ends; each table waits for the one before it to be
+/// handled (`slots`).
+fn spawn_reader(id: u32, stream: UnixStream, tx: Sender<Inbound>, slots: Sender<()>) {
+    std::thread::spawn(move || {
+        let mut r = Reader::with_table_gate(
+            std::io::BufReader::with_capacity(1 << 16, stream),
+            move || {
+                let _ = slots.send(());
+            },
+        );
+        loop {
+            let m = r.read();
+            let end = matches!(
+                m,
+                Read1::End | Read1::Fault(Fault::CutShort(_) | Fault::TooBig(_))
+            );
+            if tx.send(Inbound::Read(id, m)).is_err() || end {
+                return;
+            }
+        }
+    });
+}
+
+/// Takes connections through the path: one from a process of the program's own tree is
+/// handed to the bridge (which takes one connection per run), any other is closed unread.
 fn spawn_accept(
     listener: UnixListener,
     tx: Sender<Inbound>,
+    slots: Sender<()>,
     done: crate::train::stop::StopFlag,
 ) -> std::thread::JoinHandle<()> {
     std::thread::spawn(move || {
-        let mut taken = false;
+        let mut next = PAIR + 1;
         while !done.raised() {
             match listener.accept() {
-                Ok((stream, _)) if !taken => {
-                    taken = true;
+                Ok((stream, _)) => {
                     let _ = stream.set_nonblocking(false);
+                    if let Some(why) = super::transport::stranger(&stream) {
+                        let _ = stream.shutdown(std::net::Shutdown::Both);
+                        if tx.send(Inbound::Stranger(why)).is_err() {
+                            return;
+                        }
+                        continue;
+                    }
                     let Ok(reader) = stream.try_clone() else {
                         continue;
                     };
-                    if tx.send(Inbound::Connected(stream)).is_err() {
+                    let id = next;
+                    next += 1;
+                    if tx.send(Inbound::Opened(id, stream)).is_err() {
                         return;
                     }
-                    let tx = tx.clone();
-                    std::thread::spawn(move || {
-                        let mut r = Reader::new(std::io::BufReader::with_capacity(1 << 16, reader));
-                        loop {
-                            let m = r.read();
-                            let end = matches!(
-                                m,
-                                Read1::End | Read1::Fault(Fault::CutShort(_) | Fault::TooBig(_))
-                            );
-                            if tx.send(Inbound::Read(m)).is_err() || end {
-                                return;
-                            }
-                        }
-                    });
-                }
-                Ok((mut stream, _)) => {
-                    let _ = stream.set_nonblocking(false);
-                    let _ = stream.set_write_timeout(Some(Duration::from_millis(200)));
-                    let line = Outgoing::Error(
-                        "rltui takes one connection per run and has one already".into(),
-                    )
-                    .line();
-                    let _ = stream.write_all(line.as_bytes());
-                    let _ = tx.send(Inbound::Refused);
+                    spawn_reader(id, reader, tx.clone(), slots.clone());
                 }
                 Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
                     std::thread::sleep(Duration::from_millis(20));
@@ -270,99 +327,6 @@ impl Bridge {
                     self.progress(false);
                 }
             }
-        }
-    }
-
-    /// Every message and line still on their way once the program has ended, then the
-    /// summary; the connection is given a moment to deliver its last table.
-    fn finish(
-        &mut self,
-        status: std::process::ExitStatus,
-        inbound: &Receiver<Inbound>,
-        lines: &Receiver<OutputLine>,
-    ) -> Result<Summary> {
-        let until = Instant::now() + Duration::from_secs(2);
-        while !self.closed && self.connected && Instant::now() < until {
-            match inbound.recv_timeout(Duration::from_millis(50)) {
-                Ok(m) => self.inbound(m)?,
-                Err(crossbeam_channel::RecvTimeoutError::Timeout) => {}
-                Err(_) => break,
-            }
-        }
-        for m in inbound.try_iter() {
-            self.inbound(m)?;
-        }
-        self.program.drain(Duration::from_secs(1));
-        for l in lines.try_iter() {
-            self.output(l);
-        }
-        if !self.connected {
-            self.problem(
-                "the program never connected to rltui (it created no rltui Monitor)".into(),
-            );
-        }
-        for p in std::mem::take(&mut self.pending) {
-            let name = self.params[p.index].name();
-            self.problem(format!(
-                "the program never applied change {} (of {name}); events.csv does not record it",
-                p.id
-            ));
-        }
-        let (ended, _) = describe_exit(status);
-        if let Some((shape, q, _)) = &self.table {
-            let (shape, q) = (shape.clone(), q.clone());
-            let path =
-                record::write_table(self.run.path(), "qtable.npy", Format::Npy, &shape, &q, None)?;
-            let _ = self.events.try_send(Event::Saved(path));
-        }
-        self.record(EventKind::Finish, "program", "", &ended)?;
-        self.run.flush()?;
-        let summary = self.summary(status);
-        let mut json = serde_json::to_string_pretty(&summary)?;
-        json.push('\n');
-        self.run.write_summary(&json)?;
-        self.progress(true);
-        let _ = self.events.send(Event::Finished(Box::new(summary.clone())));
-        Ok(summary)
-    }
-
-    fn summary(&self, status: std::process::ExitStatus) -> Summary {
-        use std::os::unix::process::ExitStatusExt;
-        let (ended, _) = describe_exit(status);
-        let running = self.running_s();
-        Summary {
-            preset: None,
-            env: self.spec.id.clone(),
-            agent: info::program_title(&self.opts.command),
-            seed: self.hello.as_ref().and_then(|h| h.seed).unwrap_or(0),
-            episodes: self.tally.episodes,
-            steps: self.tally.steps,
-            wall_s: running,
-            steps_per_s: if running > 0.0 {
-                self.tally.steps as f64 / running
-            } else {
-                0.0
-            },
-            train_mean_return_last100: self.tally.last100.mean(),
-            stopped: if self.stop_asked.is_some() {
-                StopReason::Quit
-            } else {
-                StopReason::Exited
-            },
-            fault: None,
-            eval: None,
-            eval_wall_s: None,
-            planning: None,
-            run_dir: self.run.path().display().to_string(),
-            program: Some(ProgramSummary {
-                command: self.opts.command.clone(),
-                exit_code: status.code(),
-                signal: status.signal(),
-                ended,
-                connected: self.connected,
-                params: self.named_values().into_iter().collect(),
-                problems: self.problems.clone(),
-            }),
         }
     }
 

@@ -25,10 +25,19 @@ impl Bridge {
         let value = value.clamp(lo, hi);
         let id = self.next_id;
         self.next_id += 1;
+        // The value it changes from is the last one asked for, where a change of the same
+        // parameter is still on its way (two changes at one episode: 4 -> 3, then 3 -> 9).
+        let old = self
+            .pending
+            .iter()
+            .rev()
+            .find(|p| p.index == index)
+            .map_or(self.values[index], |p| p.new);
         self.pending.push(Pending {
             id,
             index,
-            old: self.values[index],
+            old,
+            new: value,
         });
         (id, value)
     }

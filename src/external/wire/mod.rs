@@ -39,7 +39,7 @@ pub struct ParamDecl {
 /// The first message: who the program is and what it declares.
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct Hello {
-    pub protocol: u32,
+    pub protocol: u64,
     pub client: String,
     pub env: Option<String>,
     pub name: Option<String>,
@@ -106,6 +106,9 @@ pub enum TableWhy {
 pub enum Fault {
     /// A line that is no JSON object of a known type (skipped; the stream goes on).
     Garbage(String),
+    /// A hello rltui refuses, and the rule it breaks: answered with `error`, and the
+    /// connection closed.
+    BadHello(String),
     /// A line past [`MAX_LINE`] (skipped up to its end).
     TooLong,
     /// A table whose header is wrong, or larger than [`MAX_TABLE_BYTES`].
@@ -122,6 +125,10 @@ impl std::fmt::Display for Fault {
             Fault::Garbage(why) => write!(
                 f,
                 "the program sent a message rltui cannot read ({why}); it was skipped"
+            ),
+            Fault::BadHello(why) => write!(
+                f,
+                "the program's hello was refused: {why}; its connection was closed"
             ),
             Fault::TooLong => write!(
                 f,
@@ -154,6 +161,9 @@ pub enum Read1 {
 pub struct Reader<R: BufRead> {
     inner: R,
     line: Vec<u8>,
+    /// Called before a table's bytes are read: it waits while the tables read before are
+    /// still on their way, so a flood of tables costs one table's memory, not a queue's.
+    table_gate: Option<Box<dyn FnMut() + Send>>,
 }
 
 impl<R: BufRead> Reader<R> {
@@ -161,6 +171,15 @@ impl<R: BufRead> Reader<R> {
         Reader {
             inner,
             line: Vec::with_capacity(256),
+            table_gate: None,
+        }
+    }
+
+    /// A reader whose tables wait for `gate` first.
+    pub fn with_table_gate(inner: R, gate: impl FnMut() + Send + 'static) -> Reader<R> {
+        Reader {
+            table_gate: Some(Box::new(gate)),
+            ..Reader::new(inner)
         }
     }
 
@@ -234,26 +253,33 @@ impl<R: BufRead> Reader<R> {
     }
 
     fn read_table(&mut self, shape: Vec<usize>, why: TableWhy, dtype: Dtype, nbytes: u64) -> Read1 {
-        let mut bytes = vec![0u8; nbytes as usize];
-        let mut got = 0;
-        while got < bytes.len() {
-            match self.inner.read(&mut bytes[got..]) {
-                Ok(0) => return Read1::Fault(Fault::CutShort(got)),
-                Ok(n) => got += n,
-                Err(e) if e.kind() == ErrorKind::Interrupted => {}
-                Err(_) => return Read1::Fault(Fault::CutShort(got)),
+        if let Some(gate) = self.table_gate.as_mut() {
+            gate();
+        }
+        let item = if dtype == Dtype::F8 { 8 } else { 4 };
+        let mut values: Vec<f64> = Vec::with_capacity((nbytes / item) as usize);
+        // Read and converted a piece at a time: a float32 table never sits in memory twice.
+        let mut piece = vec![0u8; (1 << 16) * item as usize];
+        let mut got = 0usize;
+        while (got as u64) < nbytes {
+            let want = piece.len().min((nbytes - got as u64) as usize);
+            if self.inner.read_exact(&mut piece[..want]).is_err() {
+                return Read1::Fault(Fault::CutShort(got));
+            }
+            got += want;
+            match dtype {
+                Dtype::F8 => values.extend(
+                    piece[..want]
+                        .chunks_exact(8)
+                        .map(|c| f64::from_le_bytes(c.try_into().unwrap_or([0; 8]))),
+                ),
+                Dtype::F4 => values.extend(
+                    piece[..want]
+                        .chunks_exact(4)
+                        .map(|c| f32::from_le_bytes(c.try_into().unwrap_or([0; 4])) as f64),
+                ),
             }
         }
-        let values: Vec<f64> = match dtype {
-            Dtype::F8 => bytes
-                .chunks_exact(8)
-                .map(|c| f64::from_le_bytes(c.try_into().unwrap_or([0; 8])))
-                .collect(),
-            Dtype::F4 => bytes
-                .chunks_exact(4)
-                .map(|c| f32::from_le_bytes(c.try_into().unwrap_or([0; 4])) as f64)
-                .collect(),
-        };
         Read1::Message(Box::new(Incoming::Table { shape, why, values }))
     }
 }
@@ -295,6 +321,10 @@ fn garbage(why: impl Into<String>) -> Fault {
     Fault::Garbage(why.into())
 }
 
+fn bad_hello(why: impl Into<String>) -> Fault {
+    Fault::BadHello(why.into())
+}
+
 /// A name as rltui keeps it: short, printable, one CSV cell without quoting.
 fn name_ok(name: &str) -> bool {
     !name.is_empty()
@@ -306,6 +336,11 @@ fn name_ok(name: &str) -> bool {
 
 fn parse(line: &[u8]) -> Result<Parsed, Fault> {
     let text = std::str::from_utf8(line).map_err(|_| garbage("not UTF-8"))?;
+    if text.starts_with('\u{feff}') {
+        return Err(garbage(
+            "it starts with a byte-order mark; send UTF-8 without one",
+        ));
+    }
     let v: Value =
         serde_json::from_str(text.trim()).map_err(|e| garbage(format!("not JSON: {e}")))?;
     let Value::Object(o) = v else {
@@ -319,18 +354,18 @@ fn parse(line: &[u8]) -> Result<Parsed, Fault> {
     let text_of = |k: &str| o.get(k).and_then(Value::as_str).map(str::to_string);
     Ok(Parsed::Message(match kind {
         "hello" => {
+            // As sent, never cut to 32 bits: 4294967297 is not protocol 1.
             let protocol = o
                 .get("protocol")
                 .and_then(Value::as_u64)
-                .ok_or_else(|| garbage("a hello without its protocol number"))?
-                as u32;
+                .ok_or_else(|| bad_hello("a hello without its protocol number"))?;
             let raw: Vec<RawParam> = match o.get("params") {
                 None | Some(Value::Null) => Vec::new(),
                 Some(p) => serde_json::from_value(p.clone())
-                    .map_err(|e| garbage(format!("the hello's params: {e}")))?,
+                    .map_err(|e| bad_hello(format!("the hello's params: {e}")))?,
             };
             if raw.len() > MAX_PARAMS {
-                return Err(garbage(format!(
+                return Err(bad_hello(format!(
                     "{} params declared, at most {MAX_PARAMS}",
                     raw.len()
                 )));
@@ -338,13 +373,13 @@ fn parse(line: &[u8]) -> Result<Parsed, Fault> {
             let mut params: Vec<ParamDecl> = Vec::new();
             for p in raw {
                 if !name_ok(&p.name) {
-                    return Err(garbage(format!(
+                    return Err(bad_hello(format!(
                         "the parameter name {:?} (letters, digits and _-./, at most {MAX_NAME})",
                         p.name
                     )));
                 }
                 if params.iter().any(|q| q.name == p.name) {
-                    return Err(garbage(format!(
+                    return Err(bad_hello(format!(
                         "the parameter {} is declared twice",
                         p.name
                     )));
@@ -353,7 +388,7 @@ fn parse(line: &[u8]) -> Result<Parsed, Fault> {
                     || p.min.is_some_and(|m| !m.is_finite())
                     || p.max.is_some_and(|m| !m.is_finite())
                 {
-                    return Err(garbage(format!(
+                    return Err(bad_hello(format!(
                         "the parameter {} is not a finite number",
                         p.name
                     )));
