@@ -7,7 +7,7 @@
 //! headless reader already wait for that ending. A second signal means "now": the terminal is
 //! restored and the process leaves without waiting.
 
-use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicI32, AtomicU64, Ordering};
 
 use anyhow::{Context, Result};
 use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
@@ -15,6 +15,55 @@ use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
 use crate::train::Quitter;
 
 static RECEIVED: AtomicI32 = AtomicI32::new(0);
+/// When the screen's loop last went round (milliseconds since the process started), and
+/// the start itself: a screen whose loop stops going round after a signal is stuck.
+static HEARTBEAT_MS: AtomicU64 = AtomicU64::new(0);
+static EPOCH: std::sync::OnceLock<std::time::Instant> = std::sync::OnceLock::new();
+/// How long a stuck screen may keep a signalled process alive.
+const STUCK: std::time::Duration = std::time::Duration::from_secs(1);
+
+fn now_ms() -> u64 {
+    EPOCH
+        .get_or_init(std::time::Instant::now)
+        .elapsed()
+        .as_millis() as u64
+}
+
+/// The screen's loop went round once more (called every time it does).
+pub fn heartbeat() {
+    HEARTBEAT_MS.store(now_ms(), Ordering::Relaxed);
+}
+
+/// After a signal: the run closes as `q` closes it, and the screen's loop keeps going round
+/// meanwhile. Where it does not (stuck in a draw: issue 41's charts of ±1e308), rltui leaves
+/// within [`STUCK`] anyway; a closed terminal never leaves it running.
+fn watch_the_screen(sig: i32) {
+    std::thread::spawn(move || {
+        heartbeat();
+        loop {
+            std::thread::sleep(std::time::Duration::from_millis(100));
+            let up = RESTORE.lock().unwrap_or_else(|e| e.into_inner()).is_some();
+            if !up {
+                return;
+            }
+            if now_ms().saturating_sub(HEARTBEAT_MS.load(Ordering::Relaxed))
+                > STUCK.as_millis() as u64
+            {
+                let restore = *RESTORE.lock().unwrap_or_else(|e| e.into_inner());
+                if let Some(restore) = restore {
+                    restore();
+                }
+                use std::io::Write as _;
+                let _ = writeln!(
+                    std::io::stderr(),
+                    "rltui: {}, and the screen did not answer for a second: leaving without waiting",
+                    name(sig)
+                );
+                std::process::exit(128 + sig);
+            }
+        }
+    });
+}
 /// What gives the terminal back before a second signal leaves: the screen registers it while
 /// it is up (so this module needs nothing of the screen's).
 static RESTORE: std::sync::Mutex<Option<fn()>> = std::sync::Mutex::new(None);
@@ -48,6 +97,9 @@ pub fn arm_with(stop: impl Fn() + Send + 'static) -> Result<()> {
                 }
                 // The flag too: an evaluation in progress notices it within a fraction of
                 // a second, where the Quit waits for the next look at the commands.
+                if RESTORE.lock().unwrap_or_else(|e| e.into_inner()).is_some() {
+                    watch_the_screen(sig);
+                }
                 stop();
             }
         })

@@ -72,10 +72,10 @@ pub fn start(
         .split_first()
         .context("give the program to run after --: rltui run -- python train.py")?;
     let what = what_is(program);
-    if let Some(problem) = &what {
-        if !problem.runnable {
-            return Err(anyhow::anyhow!("{}", problem.text));
-        }
+    if let Some(problem) = &what
+        && !problem.runnable
+    {
+        return Err(anyhow::anyhow!("{}", problem.text));
     }
     let log = crate::io::safe_fs::create_new(&run_dir.join(LOG_FILE))
         .with_context(|| format!("cannot create {}", run_dir.join(LOG_FILE).display()))?;

@@ -130,6 +130,7 @@ where
     let mut events = handle.events.clone();
     terminal.draw(|f| ui::draw(f, &app))?;
     loop {
+        crate::signals::heartbeat();
         select! {
             recv(keys) -> k => match k {
                 Ok(TermEvent::Key(k)) if k.kind == KeyEventKind::Press => send(update(&mut app, Msg::Key(k))),

@@ -416,8 +416,19 @@ fn draw_table(f: &mut Frame, w: &LogWatch, area: Rect, now: SystemTime) {
     }
 }
 
-/// A chart of `lines` (points and colour), bounds from all of them.
+/// A chart of `lines` (points and colour), bounds from all of them; every point within what
+/// a chart can draw first (`DRAW_LIMIT`: a log's ±1e308 froze the screen).
 fn chart(f: &mut Frame, area: Rect, title: String, lines: &[(&[(f64, f64)], Color)]) {
+    let kept: Vec<Vec<(f64, f64)>> = lines
+        .iter()
+        .map(|(pts, _)| crate::tui::widgets::drawable_points(pts.iter().copied()))
+        .collect();
+    let lines: Vec<(&[(f64, f64)], Color)> = kept
+        .iter()
+        .zip(lines)
+        .map(|(k, (_, c))| (k.as_slice(), *c))
+        .collect();
+    let lines = lines.as_slice();
     let (mut x0, mut x1) = (f64::INFINITY, f64::NEG_INFINITY);
     let (mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY);
     for (pts, _) in lines {
@@ -434,6 +445,7 @@ fn chart(f: &mut Frame, area: Rect, title: String, lines: &[(&[(f64, f64)], Colo
     if y1 - y0 < 1e-9 {
         (y0, y1) = (y0 - 1.0, y1 + 1.0);
     }
+    [y0, y1] = crate::tui::widgets::drawable_bounds(y0, y1);
     let datasets: Vec<Dataset> = lines
         .iter()
         .map(|(pts, color)| {

@@ -248,15 +248,18 @@ fn curve(rows: &[crate::io::MetricsRow]) -> Vec<(f64, f64)> {
     if rows.is_empty() {
         return Vec::new();
     }
-    let ys: Vec<f64> = rows.iter().map(|r| r.ret).collect();
+    // Within what a chart can draw before smoothing: ±1e308 returns would sum to infinity.
+    let d = |v: f64| crate::tui::widgets::drawable(v).unwrap_or(0.0);
+    let ys: Vec<f64> = rows.iter().map(|r| d(r.ret)).collect();
     let sm = smooth(&ys, rows.len().div_ceil(40).max(1));
     let step = rows.len().div_ceil(CURVE_POINTS).max(1);
-    rows.iter()
-        .zip(sm)
-        .enumerate()
-        .filter(|(i, _)| i % step == 0 || *i + 1 == rows.len())
-        .map(|(_, (r, y))| (r.episode as f64, y))
-        .collect()
+    crate::tui::widgets::drawable_points(
+        rows.iter()
+            .zip(sm)
+            .enumerate()
+            .filter(|(i, _)| i % step == 0 || *i + 1 == rows.len())
+            .map(|(_, (r, y))| (r.episode as f64, y)),
+    )
 }
 
 /// The header line in `width` columns: the counts and the state are what a person reads it
@@ -375,6 +378,7 @@ pub fn draw(f: &mut Frame, w: &SweepWatch) {
     } else if y1 - y0 < 1e-9 {
         (y0, y1) = (y0 - 1.0, y1 + 1.0);
     }
+    let [y0, y1] = crate::tui::widgets::drawable_bounds(y0, y1);
     let mut named = std::collections::HashSet::new();
     let datasets: Vec<Dataset> = w
         .entries

@@ -20,7 +20,11 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
         .history
         .points()
         .iter()
-        .filter_map(|p| p.loss().map(|l| (p.episode as f64, l)))
+        .filter_map(|p| {
+            p.loss()
+                .and_then(super::drawable)
+                .map(|l| (p.episode as f64, l))
+        })
         .collect();
     // The latest loss, in fewer digits where the narrow panel (80 columns give it 16) has no
     // room for them: `-7.9e-5`, else `-8e-5`; never cut by the frame.
@@ -58,6 +62,7 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
     } else {
         (y0, y1)
     };
+    let [y0, y1] = super::drawable_bounds(y0, y1);
     let x0 = data.first().map_or(0.0, |p| p.0);
     let x1 = data.last().map_or(1.0, |p| p.0).max(x0 + 1.0);
     // ratatui gives the y labels a third of the panel: a narrow panel (80 columns) gets
@@ -92,6 +97,33 @@ fn tiny(v: f64) -> String {
 
 #[cfg(test)]
 mod tests {
+    /// Issue 41: returns alternating ±1e308 and a loss between 1 and -5e306 left the screen
+    /// in ratatui's line drawing for good. Drawn now, at both sizes, with numbers on the axes.
+    #[test]
+    fn extreme_finite_values_are_drawn_not_walked_without_end() {
+        use crate::train::stats::LossSum;
+        let mut app = crate::tui::app::App::default();
+        for ep in 1..=400u64 {
+            let ret = if ep % 2 == 0 { 1e308 } else { -1e308 };
+            let loss = if ep % 3 == 0 { -5e306 } else { 1.0 };
+            app.history.push_episode(
+                ep,
+                ret,
+                f64::MAX,
+                -f64::MAX,
+                LossSum {
+                    sum: loss,
+                    count: 1,
+                },
+            );
+        }
+        for (w, h) in [(80, 24), (120, 40)] {
+            let text = crate::tui::ui::screen_text(&app, w, h);
+            assert!(text.contains("return"), "{text}");
+            assert!(text.contains("loss"), "{text}");
+        }
+    }
+
     #[test]
     fn tiny_labels_fit_four_columns() {
         for (v, want) in [

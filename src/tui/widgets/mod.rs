@@ -71,6 +71,38 @@ pub fn title(pieces: &[(u8, String)], width: u16) -> String {
     )
 }
 
+/// The largest magnitude a chart is given. Why: a program may report returns of ±1e308;
+/// their spans and window sums overflow to infinity, and ratatui's line drawing then walks
+/// coordinates without end (issue 41: the screen froze at 100 % CPU). Values are brought
+/// into a span whose every difference and sum is finite before any chart is built.
+pub const DRAW_LIMIT: f64 = 1e100;
+
+/// A value as a chart may draw it (`None`: not a number, left out).
+pub fn drawable(v: f64) -> Option<f64> {
+    (!v.is_nan()).then(|| v.clamp(-DRAW_LIMIT, DRAW_LIMIT))
+}
+
+/// Points as a chart may draw them: those that are no number left out, the others held
+/// within [`DRAW_LIMIT`].
+pub fn drawable_points(pts: impl IntoIterator<Item = (f64, f64)>) -> Vec<(f64, f64)> {
+    pts.into_iter()
+        .filter_map(|(x, y)| Some((drawable(x)?, drawable(y)?)))
+        .collect()
+}
+
+/// Bounds a chart may take: finite, within [`DRAW_LIMIT`], and apart.
+pub fn drawable_bounds(lo: f64, hi: f64) -> [f64; 2] {
+    let (lo, hi) = (drawable(lo).unwrap_or(0.0), drawable(hi).unwrap_or(1.0));
+    let (lo, hi) = if lo <= hi { (lo, hi) } else { (hi, lo) };
+    let span = hi - lo;
+    if span < 1e-12 * lo.abs().max(1.0) {
+        let air = lo.abs().max(1.0) * 1e-3;
+        [lo - air, hi + air]
+    } else {
+        [lo, hi]
+    }
+}
+
 /// A braille line through `data` in `color`: every curve on the screen.
 pub fn braille_line(data: &[(f64, f64)], color: Color) -> Dataset<'_> {
     Dataset::default()

@@ -95,11 +95,18 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
         return;
     }
     let xs: Vec<f64> = pts.iter().map(|p| p.episode as f64).collect();
-    let series = |ys: Vec<f64>| -> Vec<(f64, f64)> { xs.iter().copied().zip(ys).collect() };
+    // Every value within what a chart can draw (super::DRAW_LIMIT), before any bound is
+    // taken of them.
+    let series =
+        |ys: Vec<f64>| -> Vec<(f64, f64)> { super::drawable_points(xs.iter().copied().zip(ys)) };
     let mean = series(pts.iter().map(|p| p.mean()).collect());
     let ema = series(app.history.smoothed(app.smoothing));
-    let band_lo = pts.iter().map(|p| p.min).fold(f64::INFINITY, f64::min);
-    let band_hi = pts.iter().map(|p| p.max).fold(f64::NEG_INFINITY, f64::max);
+    let d = |v: f64| super::drawable(v).unwrap_or(0.0);
+    let band_lo = pts.iter().map(|p| d(p.min)).fold(f64::INFINITY, f64::min);
+    let band_hi = pts
+        .iter()
+        .map(|p| d(p.max))
+        .fold(f64::NEG_INFINITY, f64::max);
     let (lo, hi) = if app.full_range {
         (band_lo, band_hi)
     } else {
@@ -110,6 +117,7 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
     } else {
         (lo, hi)
     };
+    let [lo, hi] = super::drawable_bounds(lo, hi);
     // The band and the lines inside the range, and where they leave it, a mark on the edge
     // they cross.
     let clip = |v: f64| v.clamp(lo, hi);
@@ -117,8 +125,8 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
         s.into_iter().map(|(x, y)| (x, clip(y))).collect()
     };
     let (mean, ema) = (clip_all(mean), clip_all(ema));
-    let min = series(pts.iter().map(|p| clip(p.min)).collect());
-    let max = series(pts.iter().map(|p| clip(p.max)).collect());
+    let min = series(pts.iter().map(|p| clip(d(p.min))).collect());
+    let max = series(pts.iter().map(|p| clip(d(p.max))).collect());
     let clipped: Vec<(f64, f64)> = pts
         .iter()
         .flat_map(|p| {
@@ -184,7 +192,7 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
         .rev()
         .take(width)
         .rev()
-        .map(|p| p.mean())
+        .filter_map(|p| super::drawable(p.mean()))
         .collect();
     let rlo = recent.iter().copied().fold(f64::INFINITY, f64::min);
     let rhi = recent.iter().copied().fold(f64::NEG_INFINITY, f64::max);

@@ -67,8 +67,8 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
         Constraint::Length(1),
     ])
     .areas(inner);
-    let e: Vec<(f64, f64)> = pts.iter().map(|p| (p.episode as f64, p.epsilon)).collect();
-    let a: Vec<(f64, f64)> = pts.iter().map(|p| (p.episode as f64, p.alpha)).collect();
+    let e = super::drawable_points(pts.iter().map(|p| (p.episode as f64, p.epsilon)));
+    let a = super::drawable_points(pts.iter().map(|p| (p.episode as f64, p.alpha)));
     let x1 = e.last().map_or(1.0, |p| p.0).max(1.0);
     let mut datasets = Vec::new();
     if has_eps {
