@@ -6,64 +6,12 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::{Command, Output};
 
+use common::program::{RAW, npy, problems, returns_in, run_program, script, summary};
 use common::python::{gym_python, plain_python, root};
 use common::{assert_whole, stderr, temp_dir};
-
-/// `rltui run --headless --out DIR [flags] -- PYTHON ARGS`, from the repository's root with
-/// the package's source on PYTHONPATH.
-fn run_program(dir: &Path, flags: &[&str], python: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rltui"))
-        .current_dir(root())
-        .env("PYTHONPATH", root().join("python"))
-        .args(["run", "--headless", "--out"])
-        .arg(dir)
-        .args(flags)
-        .arg("--")
-        .arg(python)
-        .args(args)
-        .output()
-        .expect("run rltui")
-}
-
-fn summary(dir: &Path) -> serde_json::Value {
-    let text = std::fs::read_to_string(dir.join("summary.json")).expect("summary.json");
-    serde_json::from_str(&text).expect("a whole summary")
-}
-
-fn problems(dir: &Path) -> String {
-    summary(dir)["program"]["problems"].to_string()
-}
-
-fn returns_in(dir: &Path) -> Vec<f64> {
-    let text = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
-    text.lines()
-        .skip(1)
-        .map(|l| l.split(',').nth(2).unwrap().parse().unwrap())
-        .collect()
-}
-
-fn npy(path: &Path) -> (Vec<usize>, Vec<f64>) {
-    rltui::io::npy::from_bytes(&std::fs::read(path).unwrap()).unwrap()
-}
-
-/// A program of a few lines of standard-library Python, written into the test's folder.
-fn script(dir: &Path, name: &str, body: &str) -> PathBuf {
-    let path = dir.join(name);
-    std::fs::write(&path, body).unwrap();
-    path
-}
-
-/// The raw protocol in a few lines: connect, hello, read the welcome.
-const RAW: &str = r#"
-import json, os, socket, sys, time
-s = socket.socket(socket.AF_UNIX); s.connect(os.environ["RLTUI_SOCKET"])
-def send(obj): s.sendall((json.dumps(obj) + "\n").encode())
-send({"t": "hello", "protocol": 1, "env": "Taxi-v4", "params": [{"name": "alpha", "value": 0.1}]})
-f = s.makefile("rb"); welcome = json.loads(f.readline())
-"#;
 
 #[test]
 fn a_taxi_loop_headless_gives_the_scripts_own_returns_and_table() {

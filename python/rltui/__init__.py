@@ -193,6 +193,12 @@ def _table_bytes(q):
     flat = q
     for _ in range(len(shape) - 1):
         flat = [v for row in flat for v in row]
+    count = 1
+    for n in shape:
+        count *= n
+    if not shape or len(flat) != count:
+        raise ValueError("its rows are not all of one length (shape %s from the first, %d "
+                         "numbers in all)" % (shape, len(flat)))
     data = array.array("d", (float(v) for v in flat))
     if sys.byteorder == "big":
         data.byteswap()
@@ -443,7 +449,7 @@ class Monitor:
         self._queue(json.dumps(head).encode() + b"\n" + data, flush=True)
 
     def _lost(self, why):
-        if self.active and not self._closed:
+        if self.active:
             self.active = False
             self._gate = False
             self._paused = False
@@ -535,7 +541,9 @@ class Monitor:
             except (OSError, ValueError):
                 line = b""
             if not line:
-                if self.active and not self._closed and not self._stop:
+                if self._closed:
+                    return  # the end of a connection this monitor closed itself
+                if self.active and not self._stop:
                     self._rltui_gone()
                 self._lost("rltui closed the connection; the loop goes on without it")
                 return

@@ -1,6 +1,8 @@
 //! Helpers for tests that run the real binary.
 #![allow(dead_code)]
 
+pub mod disk;
+pub mod program;
 pub mod python;
 pub mod tmux;
 
