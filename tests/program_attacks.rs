@@ -15,18 +15,41 @@ use std::time::Duration;
 use common::program::{attackers_dir, nobody, nobodys_python, shared_dir, summary, wait_limited};
 use common::python::{plain_python, root};
 
+/// The attacker's process, ended when the test ends, whether it passed or not.
+struct Attacker(Option<Child>);
+
+impl Attacker {
+    /// Lets it finish by itself (told to stop through its file), within `limit`.
+    fn finish(mut self, limit: Duration) {
+        if let Some(c) = self.0.take() {
+            let _ = wait_limited(c, limit);
+        }
+    }
+}
+
+impl Drop for Attacker {
+    fn drop(&mut self) {
+        if let Some(c) = self.0.as_mut() {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+}
+
 /// A script of nobody's python, in the background.
-fn spawn_as(who: &[String], script: &Path) -> Child {
+fn spawn_as(who: &[String], script: &Path) -> Attacker {
     let py = nobodys_python(who).expect("checked by the test");
-    Command::new(&who[0])
-        .args(&who[1..])
-        .arg(py)
-        .arg(script)
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("run as nobody")
+    Attacker(Some(
+        Command::new(&who[0])
+            .args(&who[1..])
+            .arg(py)
+            .arg(script)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("run as nobody"),
+    ))
 }
 
 /// The user's program: a Monitor with alpha, five episodes, and the alpha it used in each
@@ -142,7 +165,7 @@ while True:
         );
     }
     std::fs::write(&current, "END").unwrap();
-    let _ = wait_limited(thief, Duration::from_secs(10));
+    thief.finish(Duration::from_secs(10));
     let won = std::fs::read_to_string(&wins).unwrap_or_default();
     assert!(won.is_empty(), "the other user connected to: {won}");
     let _ = std::fs::remove_dir_all(&base);
@@ -222,7 +245,7 @@ while not os.path.exists(stop):
         assert_eq!(s["episodes"], 5);
     }
     std::fs::write(&stop, "").unwrap();
-    let _ = wait_limited(thief, Duration::from_secs(10));
+    thief.finish(Duration::from_secs(10));
     let left: Vec<String> = std::fs::read_dir(&tmp)
         .unwrap()
         .flatten()
@@ -351,6 +374,6 @@ time.sleep(3)
         std::fs::read_to_string(&used).unwrap(),
         "0.1 0.1 0.1 0.1 0.1"
     );
-    let _ = wait_limited(server, Duration::from_secs(10));
+    server.finish(Duration::from_secs(10));
     let _ = std::fs::remove_dir_all(&base);
 }

@@ -67,6 +67,21 @@ fn pids_in(path: &Path) -> Vec<i32> {
         .collect()
 }
 
+/// Kills the processes whose pids `file` holds when the test ends, passed or failed: a
+/// program the code under test failed to stop must not outlive its test.
+struct KillAtEnd(std::path::PathBuf);
+
+impl Drop for KillAtEnd {
+    fn drop(&mut self) {
+        for pid in pids_in(&self.0) {
+            // SAFETY: kill(2) on a pid this test's program wrote; no memory is touched.
+            unsafe {
+                libc::kill(pid, libc::SIGKILL);
+            }
+        }
+    }
+}
+
 fn wait_file(path: &Path, limit: Duration) {
     let until = Instant::now() + limit;
     while !path.exists() || std::fs::metadata(path).is_ok_and(|m| m.len() == 0) {
@@ -89,7 +104,8 @@ fn a_disk_that_fills_during_a_programs_run_keeps_its_rows_and_ends_the_program()
         &dir,
         "fill.py",
         r#"
-import os, signal, time, rltui
+import os, signal, sys, time, rltui
+open(sys.argv[1], "w").write(str(os.getpid()))
 signal.signal(signal.SIGTERM, signal.SIG_IGN)
 signal.signal(signal.SIGINT, signal.SIG_IGN)
 mon = rltui.Monitor(params={"alpha": 0.1})
@@ -111,11 +127,17 @@ while True:
 "#,
     );
     let run = disk.0.join("run");
+    let pidfile = dir.join("pid");
+    let _reap = KillAtEnd(pidfile.clone());
     let started = Instant::now();
     let child = rltui_program(
         &run,
         &["--grace", "0.5"],
-        &[py.to_str().unwrap(), prog.to_str().unwrap()],
+        &[
+            py.to_str().unwrap(),
+            prog.to_str().unwrap(),
+            pidfile.to_str().unwrap(),
+        ],
     )
     .spawn()
     .unwrap();
@@ -228,6 +250,7 @@ while True:
         &format!("{} {}\necho the loop ended\n", py.display(), prog.display()),
     );
     let run = dir.join("run");
+    let _reap = KillAtEnd(pidfile.clone());
     let mut child = rltui_program(&run, &[], &["bash", wrapper.to_str().unwrap()])
         .spawn()
         .unwrap();
@@ -262,6 +285,7 @@ open({pidfile:?}, "w").write("%d %d" % (a.pid, b.pid))
         ),
     );
     let run = dir.join("run");
+    let _reap = KillAtEnd(pidfile.clone());
     let out = run_program(&run, &["--grace", "1"], &py, &[prog.to_str().unwrap()]);
     assert!(out.status.success(), "{}", stderr(&out));
     let pids = pids_in(&pidfile);
@@ -310,6 +334,7 @@ s.sendall(b'{"t":"bye"}\n')
             tensorboard: false,
             changes: Vec::new(),
             grace: Duration::from_secs(2),
+            own_process: false,
         },
         rltui::io::RunDir::create(&run).unwrap(),
     )
@@ -398,4 +423,72 @@ except OSError as e:
     assert!(log.contains("NO TTY"), "{log}");
     let title = common::tmux::tmux(&["display-message", "-p", "-t", &s.0, "#{pane_title}"]);
     assert!(!title.contains("HACKED"), "{title}");
+}
+
+/// Item 6 on the real screen: returns alternating ±1e308 and a loss down to -5e306 once left
+/// the screen drawing for good. `q` ends the run within 2 s, and a closed terminal (tmux
+/// killing the pane: SIGHUP) ends rltui within a second or so.
+#[test]
+fn extreme_values_on_the_screen_leave_q_and_a_closed_terminal_working() {
+    if common::tmux::missing() {
+        return;
+    }
+    let Some(py) = plain_python() else { return };
+    let dir = temp_dir("program-extreme");
+    let pidfile = dir.join("rltui-pid");
+    let prog = script(
+        &dir,
+        "extreme.py",
+        &format!(
+            r#"
+import os, time, rltui
+open({pidfile:?}, "w").write(str(os.getppid()))
+mon = rltui.Monitor(params={{"alpha": 0.1}})
+ep = 0
+while not mon.should_stop:
+    ep += 1
+    mon.episode(1e308 if ep % 2 else -1e308, 10, loss=(1.0 if ep % 3 else -5e306))
+    time.sleep(0.001)
+mon.close()
+"#
+        ),
+    );
+    for (size, how) in [((80, 24), "q"), ((120, 40), "hangup")] {
+        let _ = std::fs::remove_file(&pidfile);
+        let run = dir.join(format!("run-{how}"));
+        let s = common::tmux::start_sized(
+            format!("extreme-{how}-{}", std::process::id()),
+            &format!("PYTHONPATH={}", root().join("python").display()),
+            &format!(
+                "run --out {} -- {} {}",
+                run.display(),
+                py.display(),
+                prog.display()
+            ),
+            size,
+        );
+        common::tmux::wait_for(&s, "RUNNING", 60);
+        std::thread::sleep(Duration::from_millis(500));
+        wait_file(&pidfile, Duration::from_secs(30));
+        let pid = pids_in(&pidfile)[0];
+        let asked = Instant::now();
+        if how == "q" {
+            common::tmux::tmux(&["send-keys", "-t", &s.0, "q"]);
+            common::tmux::wait_for(&s, "EXIT=", 30);
+            let took = asked.elapsed();
+            println!("q at {size:?}: rltui ended after {took:?}");
+            assert!(took < Duration::from_secs(2), "{took:?}");
+        } else {
+            common::tmux::tmux(&["kill-session", "-t", &s.0]);
+            assert!(
+                wait_gone(pid, Duration::from_millis(1500)),
+                "rltui (pid {pid}) still runs after its terminal closed"
+            );
+            println!(
+                "hang-up at {size:?}: rltui ended after {:?}",
+                asked.elapsed()
+            );
+        }
+        assert!(run.join("metrics.csv").exists());
+    }
 }

@@ -24,6 +24,7 @@ pub(crate) fn run_program(args: RunArgs) -> Result<()> {
         tensorboard: args.tensorboard,
         changes: args.change.clone(),
         grace: std::time::Duration::from_secs_f64(args.grace),
+        own_process: true,
     };
     let started = if args.headless {
         external::start(opts, run).and_then(|h| headless::follow(super::train::armed(h)?))

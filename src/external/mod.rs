@@ -78,6 +78,11 @@ pub struct Options {
     pub changes: Vec<PlannedChange>,
     /// How long a program asked to stop has before SIGINT, then SIGTERM, then SIGKILL.
     pub grace: Duration,
+    /// This process is the run's alone (the `rltui run` command): it becomes the subreaper of
+    /// the program's tree and, at the end, stops every process left below it. A host that
+    /// runs other children (a test calling [`start`]) sets it false: then only the program's
+    /// own session, group and descendants are stopped, and no child of the host is touched.
+    pub own_process: bool,
 }
 
 /// The program could not be started at all (no such program, a folder, a missing
@@ -89,7 +94,9 @@ pub struct NotStarted(pub anyhow::Error);
 /// Starts the program with its run folder `run`; the handle is a worker's, so the screen and
 /// the headless reader take it as they take a preset's.
 pub fn start(opts: Options, run: RunDir) -> Result<Handle> {
-    reaper::become_subreaper();
+    if opts.own_process {
+        reaper::become_subreaper();
+    }
     let ways = transport::open(run.path())?;
     let (listener, socket) = match ways.listener {
         Some((l, p)) => {

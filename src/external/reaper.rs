@@ -23,18 +23,31 @@ pub fn become_subreaper() {
     }
 }
 
-/// A process's parent and state letter, from `/proc/PID/stat`.
-fn stat(pid: i32) -> Option<(i32, char)> {
+/// Which processes count as the program's.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Scope {
+    /// Every process below rltui (this process is the run's alone, and the subreaper).
+    BelowRltui,
+    /// The program's session, its process group and its descendants (a host with children
+    /// of its own).
+    Program(i32),
+}
+
+/// A process's parent, state letter, process group and session, from `/proc/PID/stat`.
+fn stat(pid: i32) -> Option<(i32, char, i32, i32)> {
     let text = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
     let after = &text[text.rfind(')')? + 1..];
     let mut fields = after.split_whitespace();
     let state = fields.next()?.chars().next()?;
     let parent = fields.next()?.parse().ok()?;
-    Some((parent, state))
+    let group = fields.next()?.parse().ok()?;
+    let session = fields.next()?.parse().ok()?;
+    Some((parent, state, group, session))
 }
 
-/// Every living process below rltui, but those in `skip` (the program, the guardian).
-fn the_rest(skip: &[i32]) -> Vec<i32> {
+/// Every living process of the program's (by `scope`), but those in `skip` (the program,
+/// the guardian).
+fn the_rest(scope: Scope, skip: &[i32]) -> Vec<i32> {
     let me = std::process::id() as i32;
     let Ok(entries) = std::fs::read_dir("/proc") else {
         return Vec::new();
@@ -43,8 +56,18 @@ fn the_rest(skip: &[i32]) -> Vec<i32> {
         .flatten()
         .filter_map(|e| e.file_name().to_str()?.parse::<i32>().ok())
         .filter(|pid| !skip.contains(pid) && *pid != me)
-        .filter(|&pid| super::transport::descends_from(pid, me))
-        .filter(|&pid| stat(pid).is_some_and(|(_, s)| s != 'Z'))
+        .filter(|&pid| {
+            let Some((_, state, group, session)) = stat(pid) else {
+                return false;
+            };
+            state != 'Z'
+                && match scope {
+                    Scope::BelowRltui => super::transport::descends_from(pid, me),
+                    Scope::Program(p) => {
+                        group == p || session == p || super::transport::descends_from(pid, p)
+                    }
+                }
+        })
         .collect()
 }
 
@@ -59,7 +82,9 @@ fn reap(skip: &[i32]) {
         .flatten()
         .filter_map(|e| e.file_name().to_str()?.parse::<i32>().ok())
     {
-        if !skip.contains(&pid) && stat(pid).is_some_and(|(parent, s)| parent == me && s == 'Z') {
+        if !skip.contains(&pid)
+            && stat(pid).is_some_and(|(parent, s, _, _)| parent == me && s == 'Z')
+        {
             // SAFETY: waitpid on a zombie child of ours; the status is not read.
             unsafe {
                 libc::waitpid(pid, std::ptr::null_mut(), libc::WNOHANG);
@@ -71,9 +96,17 @@ fn reap(skip: &[i32]) {
 /// After the program has ended: every process left of its tree (in its group or not, all
 /// below rltui as their subreaper) gets SIGTERM,
 /// then SIGKILL after `grace`. Returns how many were still running.
-pub fn end_the_rest(program: i32, guardian: Option<&Guardian>, grace: Duration) -> usize {
+pub fn end_the_rest(
+    scope: Scope,
+    program: i32,
+    guardian: Option<&Guardian>,
+    grace: Duration,
+) -> usize {
     let skip = [program, guardian.map_or(0, |g| g.pid)];
-    let left = the_rest(&skip);
+    // Orphans are rltui's own children only where it is their subreaper; a host's children
+    // are the host's to collect.
+    let collect = scope == Scope::BelowRltui;
+    let left = the_rest(scope, &skip);
     for &pid in &left {
         // SAFETY: kill(2) on one process; no memory is touched. (Its group is not signalled:
         // the program's pid, reaped already, may name another group by now.)
@@ -83,8 +116,10 @@ pub fn end_the_rest(program: i32, guardian: Option<&Guardian>, grace: Duration) 
     }
     let until = Instant::now() + grace;
     loop {
-        reap(&skip);
-        let now = the_rest(&skip);
+        if collect {
+            reap(&skip);
+        }
+        let now = the_rest(scope, &skip);
         if now.is_empty() {
             break;
         }
@@ -96,7 +131,9 @@ pub fn end_the_rest(program: i32, guardian: Option<&Guardian>, grace: Duration) 
                 }
             }
             std::thread::sleep(Duration::from_millis(50));
-            reap(&skip);
+            if collect {
+                reap(&skip);
+            }
             break;
         }
         std::thread::sleep(Duration::from_millis(20));

@@ -26,6 +26,7 @@ impl Bridge {
         }
         // What the program left running (children in its group, or that left it) goes too.
         let left = crate::external::reaper::end_the_rest(
+            self.reap_scope(),
             self.program.pid as i32,
             self.guardian.as_ref(),
             self.opts.grace,
@@ -121,6 +122,16 @@ impl Bridge {
         }
     }
 
+    /// Which processes are the program's to stop at the end.
+    fn reap_scope(&self) -> crate::external::reaper::Scope {
+        use crate::external::reaper::Scope;
+        if self.opts.own_process {
+            Scope::BelowRltui
+        } else {
+            Scope::Program(self.program.pid as i32)
+        }
+    }
+
     /// After an error that ended the bridge (most often a write the disk refused): said at
     /// once (headless too: the wait that follows can take the grace escalation's length),
     /// the program stopped by that escalation, the streamed files cut back to whole lines,
@@ -182,6 +193,7 @@ impl Bridge {
             std::thread::sleep(Duration::from_millis(20));
         };
         let _ = crate::external::reaper::end_the_rest(
+            self.reap_scope(),
             self.program.pid as i32,
             self.guardian.as_ref(),
             self.opts.grace,
