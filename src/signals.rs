@@ -39,7 +39,6 @@ pub fn heartbeat() {
 /// within [`STUCK`] anyway; a closed terminal never leaves it running.
 fn watch_the_screen(sig: i32) {
     std::thread::spawn(move || {
-        heartbeat();
         loop {
             std::thread::sleep(std::time::Duration::from_millis(100));
             let up = RESTORE.lock().unwrap_or_else(|e| e.into_inner()).is_some();
@@ -49,21 +48,27 @@ fn watch_the_screen(sig: i32) {
             if now_ms().saturating_sub(HEARTBEAT_MS.load(Ordering::Relaxed))
                 > STUCK.as_millis() as u64
             {
-                let restore = *RESTORE.lock().unwrap_or_else(|e| e.into_inner());
-                if let Some(restore) = restore {
-                    restore();
-                }
-                use std::io::Write as _;
-                let _ = writeln!(
-                    std::io::stderr(),
-                    "rltui: {}, and the screen did not answer for a second: leaving without waiting",
-                    name(sig)
+                leave_now(
+                    sig,
+                    "and the screen did not answer for a second: leaving without waiting",
                 );
-                std::process::exit(128 + sig);
             }
         }
     });
 }
+
+/// Gives the terminal back (where the screen is up) and leaves at once with the signal's
+/// code, saying why on stderr.
+fn leave_now(sig: i32, why: &str) -> ! {
+    let restore = *RESTORE.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(restore) = restore {
+        restore();
+    }
+    use std::io::Write as _;
+    let _ = writeln!(std::io::stderr(), "rltui: {} {why}", name(sig));
+    std::process::exit(128 + sig);
+}
+
 /// What gives the terminal back before a second signal leaves: the screen registers it while
 /// it is up (so this module needs nothing of the screen's).
 static RESTORE: std::sync::Mutex<Option<fn()>> = std::sync::Mutex::new(None);
@@ -83,17 +88,7 @@ pub fn arm_with(stop: impl Fn() + Send + 'static) -> Result<()> {
         .spawn(move || {
             for sig in signals.forever() {
                 if RECEIVED.swap(sig, Ordering::SeqCst) != 0 {
-                    let restore = *RESTORE.lock().unwrap_or_else(|e| e.into_inner());
-                    if let Some(restore) = restore {
-                        restore();
-                    }
-                    use std::io::Write as _;
-                    let _ = writeln!(
-                        std::io::stderr(),
-                        "rltui: {} again: leaving without waiting for the run to close",
-                        name(sig)
-                    );
-                    std::process::exit(128 + sig);
+                    leave_now(sig, "again: leaving without waiting for the run to close");
                 }
                 // The flag too: an evaluation in progress notices it within a fraction of
                 // a second, where the Quit waits for the next look at the commands.

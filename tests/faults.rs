@@ -748,3 +748,48 @@ fn a_plot_of_returns_near_the_largest_float_finishes() {
         "labels as powers of ten"
     );
 }
+
+/// Issue 41, item 6: a screen stuck in a draw (the tests' stand-in,
+/// `RLTUI_TEST_STUCK_SCREEN_AFTER_S`) kept rltui alive after its terminal closed, two threads
+/// spinning for minutes. A closed terminal ends it within a second, whatever the screen does.
+#[test]
+fn a_closed_terminal_ends_a_stuck_screen_within_a_second() {
+    use common::tmux::{start_env, tmux, wait_for};
+    if common::tmux::missing() {
+        return;
+    }
+    let run = temp_dir("fault-stuck").join("run");
+    let s = start_env(
+        format!("rltui-stuck-{}", std::process::id()),
+        &format!("{}=1", rltui::tui::STUCK_AFTER_VAR),
+        &format!(
+            "--preset mountaincar_q --episodes 200000000 --out {}",
+            run.display()
+        ),
+    );
+    wait_for(&s, "RUNNING", 20);
+    std::thread::sleep(Duration::from_millis(1500));
+    let pattern = format!("^{} .*--out {}", env!("CARGO_BIN_EXE_rltui"), run.display());
+    let out = std::process::Command::new("pgrep")
+        .args(["-f", &pattern])
+        .output()
+        .unwrap();
+    let pid: i32 = String::from_utf8_lossy(&out.stdout)
+        .split_whitespace()
+        .next()
+        .and_then(|p| p.parse().ok())
+        .expect("rltui's pid");
+    tmux(&["kill-session", "-t", &s.0]);
+    let closed = std::time::Instant::now();
+    let gone = || {
+        std::fs::read_to_string(format!("/proc/{pid}/stat")).map_or(true, |t| {
+            t[t.rfind(')').unwrap() + 1..].trim_start().starts_with('Z')
+        })
+    };
+    while !gone() && closed.elapsed() < Duration::from_secs(5) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let took = closed.elapsed();
+    println!("a stuck screen's rltui ended {took:?} after its terminal closed");
+    assert!(gone() && took < Duration::from_secs(1), "{took:?}");
+}

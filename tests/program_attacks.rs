@@ -15,6 +15,16 @@ use std::time::Duration;
 use common::program::{attackers_dir, nobody, nobodys_python, shared_dir, summary, wait_limited};
 use common::python::{plain_python, root};
 
+/// Where another user can be played: a python3 for the user's program, and `nobody`
+/// (through setpriv) with a python3 of their own. `None`, saying why, elsewhere.
+fn another_user() -> Option<(std::path::PathBuf, Vec<String>)> {
+    let (Some(py), Some(who)) = (plain_python(), nobody()) else {
+        return None;
+    };
+    nobodys_python(&who)?;
+    Some((py, who))
+}
+
 /// The attacker's process, ended when the test ends, whether it passed or not.
 struct Attacker(Option<Child>);
 
@@ -89,12 +99,9 @@ fn rltui_run(out: &Path, env: &[(&str, &str)], umask: &str, program: &[&str]) ->
 /// 6 runs of 40 (its episode became row 1). Here: 200 runs, no win.
 #[test]
 fn under_umask_000_another_user_never_takes_the_socket() {
-    let (Some(py), Some(who)) = (plain_python(), nobody()) else {
+    let Some((py, who)) = another_user() else {
         return;
     };
-    if nobodys_python(&who).is_none() {
-        return;
-    }
     let base = shared_dir("umask-race");
     let lair = attackers_dir(&base);
     let runs = base.join("runs");
@@ -176,12 +183,9 @@ while True:
 /// bound a socket of their own under its name, and set the program's alpha to 0.999.
 #[test]
 fn a_tmpdir_others_can_write_never_carries_the_programs_connection() {
-    let (Some(py), Some(who)) = (plain_python(), nobody()) else {
+    let Some((py, who)) = another_user() else {
         return;
     };
-    if nobodys_python(&who).is_none() {
-        return;
-    }
     let base = shared_dir("tmpdir-swap");
     let lair = attackers_dir(&base);
     let tmp = base.join("tmp");
@@ -328,12 +332,9 @@ fn a_run_folder_another_user_made_is_refused_and_nothing_outside_changes() {
 /// other end is another user's never talks to it: one line, and the loop runs on.
 #[test]
 fn the_client_refuses_a_socket_another_user_holds() {
-    let (Some(_py), Some(who)) = (plain_python(), nobody()) else {
+    let Some((_py, who)) = another_user() else {
         return;
     };
-    if nobodys_python(&who).is_none() {
-        return;
-    }
     let base = shared_dir("client-peer");
     let lair = attackers_dir(&base);
     let sock = lair.join("fake.sock");

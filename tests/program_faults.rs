@@ -9,7 +9,7 @@
 mod common;
 
 use std::path::Path;
-use std::process::{Command, Stdio};
+use std::process::Command;
 use std::time::{Duration, Instant};
 
 use common::disk::SmallDisk;
@@ -18,18 +18,7 @@ use common::python::{plain_python, root};
 use common::{stderr, temp_dir};
 
 fn rltui_program(out: &Path, flags: &[&str], program: &[&str]) -> Command {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_rltui"));
-    cmd.current_dir(root())
-        .env("PYTHONPATH", root().join("python"))
-        .args(["run", "--headless", "--out"])
-        .arg(out)
-        .args(flags)
-        .arg("--")
-        .args(program)
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped());
-    cmd
+    common::program::program_command(out, flags, program)
 }
 
 fn rows(run: &Path) -> Vec<u64> {
@@ -427,7 +416,7 @@ except OSError as e:
 
 /// Item 6 on the real screen: returns alternating ±1e308 and a loss down to -5e306 once left
 /// the screen drawing for good. `q` ends the run within 2 s, and a closed terminal (tmux
-/// killing the pane: SIGHUP) ends rltui within a second or so.
+/// killing the pane: SIGHUP) ends rltui within a second.
 #[test]
 fn extreme_values_on_the_screen_leave_q_and_a_closed_terminal_working() {
     if common::tmux::missing() {
@@ -481,7 +470,7 @@ mon.close()
         } else {
             common::tmux::tmux(&["kill-session", "-t", &s.0]);
             assert!(
-                wait_gone(pid, Duration::from_millis(1500)),
+                wait_gone(pid, Duration::from_secs(1)),
                 "rltui (pid {pid}) still runs after its terminal closed"
             );
             println!(

@@ -22,7 +22,7 @@ pub use metrics_row::{
     EVAL_HEADER, EVENTS_HEADER, METRICS_HEADER, MetricsRow, parse_metrics_line, read_evaluations,
     read_metrics,
 };
-pub use run_dir::{FileLengths, RunDir, claim_empty};
+pub use run_dir::{FileLengths, RunDir, claim_empty, is_disk_full};
 pub use strict_json::check_no_duplicate_keys;
 pub use tb_encoder::{TB_DIR, row_scalars};
 pub use tb_writer::TbWriter;

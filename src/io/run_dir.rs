@@ -431,6 +431,21 @@ impl RunDir {
     }
 }
 
+/// Whether an error came of a disk (or a quota, or `ulimit -f`) that takes no more: said as
+/// such, with the way back, by whoever stops a run for it.
+pub fn is_disk_full(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>().is_some_and(|io| {
+            matches!(
+                io.kind(),
+                std::io::ErrorKind::StorageFull
+                    | std::io::ErrorKind::FileTooLarge
+                    | std::io::ErrorKind::QuotaExceeded
+            )
+        })
+    })
+}
+
 /// Refuses a folder that exists and holds anything: rltui writes only into a new or empty
 /// folder, so no file of the user's is overwritten and no link inside is written through.
 pub fn claim_empty(path: &Path, flag: &str) -> Result<()> {

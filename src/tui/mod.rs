@@ -81,6 +81,19 @@ pub fn watch(start: impl FnOnce() -> Result<train::Handle>) -> Result<Summary> {
     handle.conclude(summary, failure)
 }
 
+/// `RLTUI_TEST_STUCK_SCREEN_AFTER_S`: seconds after which the screen's loop stops going
+/// round for good, for the tests of what ends a stuck screen (never set otherwise).
+pub const STUCK_AFTER_VAR: &str = "RLTUI_TEST_STUCK_SCREEN_AFTER_S";
+
+fn stuck_after() -> Option<Duration> {
+    std::env::var(STUCK_AFTER_VAR)
+        .ok()?
+        .parse::<f64>()
+        .ok()
+        .filter(|s| s.is_finite() && *s >= 0.0)
+        .map(Duration::from_secs_f64)
+}
+
 /// Reads terminal events on their own thread, so the loop can `select!` over them.
 pub(crate) fn spawn_input(stop: Arc<AtomicBool>) -> Receiver<TermEvent> {
     let (tx, rx) = unbounded();
@@ -129,8 +142,17 @@ where
     };
     let mut events = handle.events.clone();
     terminal.draw(|f| ui::draw(f, &app))?;
+    let stuck_after = stuck_after();
+    let began = std::time::Instant::now();
     loop {
         crate::signals::heartbeat();
+        if stuck_after.is_some_and(|s| began.elapsed() >= s) {
+            // The tests' stand-in for a draw that never returns (issue 41's ±1e308 charts):
+            // nothing but the signal watchdog can end the process now.
+            loop {
+                std::thread::park();
+            }
+        }
         select! {
             recv(keys) -> k => match k {
                 Ok(TermEvent::Key(k)) if k.kind == KeyEventKind::Press => send(update(&mut app, Msg::Key(k))),

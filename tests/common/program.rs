@@ -6,18 +6,30 @@ use std::process::{Command, Output};
 
 use super::python::root;
 
-/// `rltui run --headless --out DIR [flags] -- PYTHON ARGS`, from the repository's root with
-/// the package's source on PYTHONPATH.
-pub fn run_program(dir: &Path, flags: &[&str], python: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rltui"))
-        .current_dir(root())
+/// `rltui run --headless --out DIR [flags] -- PROGRAM...` as a command to start, from the
+/// repository's root with the package's source on PYTHONPATH; its output piped.
+pub fn program_command(dir: &Path, flags: &[&str], program: &[&str]) -> Command {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_rltui"));
+    cmd.current_dir(root())
         .env("PYTHONPATH", root().join("python"))
         .args(["run", "--headless", "--out"])
         .arg(dir)
         .args(flags)
         .arg("--")
-        .arg(python)
-        .args(args)
+        .args(program)
+        .stdin(std::process::Stdio::null())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped());
+    cmd
+}
+
+/// [`program_command`] with PYTHON ARGS, run to its end.
+pub fn run_program(dir: &Path, flags: &[&str], python: &Path, args: &[&str]) -> Output {
+    let python = python.to_string_lossy();
+    let program: Vec<&str> = std::iter::once(python.as_ref())
+        .chain(args.iter().copied())
+        .collect();
+    program_command(dir, flags, &program)
         .output()
         .expect("run rltui")
 }

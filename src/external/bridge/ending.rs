@@ -138,16 +138,7 @@ impl Bridge {
     /// and the summary written where it can be. Every row recorded before stays.
     pub(super) fn after_error(&mut self, e: anyhow::Error) -> anyhow::Error {
         let cut = self.run.cut_torn_tails();
-        let full = e.chain().any(|c| {
-            c.downcast_ref::<std::io::Error>().is_some_and(|io| {
-                matches!(
-                    io.kind(),
-                    std::io::ErrorKind::StorageFull
-                        | std::io::ErrorKind::FileTooLarge
-                        | std::io::ErrorKind::QuotaExceeded
-                )
-            })
-        });
+        let full = crate::io::is_disk_full(&e);
         let dir = self.run.path().display().to_string();
         let state = match &cut {
             Ok(()) => format!(

@@ -18,16 +18,7 @@ impl Trainer {
     /// way back.
     pub(super) fn after_error(&mut self, e: anyhow::Error) -> anyhow::Error {
         let cut = self.run.cut_torn_tails();
-        let full = e.chain().any(|c| {
-            c.downcast_ref::<std::io::Error>().is_some_and(|io| {
-                matches!(
-                    io.kind(),
-                    std::io::ErrorKind::StorageFull
-                        | std::io::ErrorKind::FileTooLarge
-                        | std::io::ErrorKind::QuotaExceeded
-                )
-            })
-        });
+        let full = crate::io::is_disk_full(&e);
         if !full {
             return e;
         }
