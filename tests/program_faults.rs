@@ -141,6 +141,12 @@ while True:
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.contains("is full"), "{err}");
     let got = rows(&run);
+    println!(
+        "rltui ended {:?} after it started, exit {:?}, {} rows kept",
+        started.elapsed(),
+        out.status.code(),
+        got.len()
+    );
     assert!(got.len() >= 300, "rows kept: {}", got.len());
     assert!(
         got.iter().enumerate().all(|(i, &e)| e == i as u64 + 1),

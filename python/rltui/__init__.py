@@ -63,19 +63,34 @@ def _check_peer(sock):
 
 def _connect():
     """The connection to rltui: the inherited descriptor (RLTUI_FD), else the socket path
-    (RLTUI_SOCKET). None where neither is set."""
+    (RLTUI_SOCKET). None where neither is set.
+
+    The descriptor is taken through a copy and checked first: a process that found
+    RLTUI_FD in an environment it inherited without the descriptor (a subprocess) may hold
+    another socket under that number, which is neither written to nor closed."""
     fd = os.environ.pop("RLTUI_FD", None)
     if fd is not None:
         try:
             n = int(fd)
             if not stat.S_ISSOCK(os.fstat(n).st_mode):
                 raise _Unusable("RLTUI_FD=%s is not a socket" % fd)
-            sock = socket.socket(fileno=n)
+            sock = socket.socket(fileno=os.dup(n))
         except (ValueError, OSError) as e:
-            raise _Unusable("RLTUI_FD=%s cannot be used (%s)" % (fd, e))
-        # The loop's own children do not inherit it (nor find it in their environment).
-        os.set_inheritable(sock.fileno(), False)
-        return sock
+            sock, why = None, "RLTUI_FD=%s cannot be used (%s)" % (fd, e)
+        except _Unusable as e:
+            sock, why = None, str(e)
+        if sock is not None:
+            try:
+                _check_peer(sock)
+                # The copy is the connection now; the inherited number closes, so the loop's
+                # own children neither hold the connection nor find it.
+                os.close(n)
+                return sock
+            except (OSError, _Unusable) as e:
+                sock.close()
+                why = "RLTUI_FD=%s is not rltui's connection (%s)" % (fd, e)
+        if not os.environ.get("RLTUI_SOCKET"):
+            raise _Unusable(why)
     path = os.environ.get("RLTUI_SOCKET")
     if not path:
         return None

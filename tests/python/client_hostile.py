@@ -38,6 +38,9 @@ CASES = {
     "a_line_that_is_a_list": [line(WELCOME), "[1]\n"],
     "frames_not_a_number": [line(WELCOME), line({"t": "frames", "per_s": "many"})],
     "a_table_mon_table_refused": [line(WELCOME)],
+    # RLTUI_FD names a socket that is not rltui's (a subprocess that inherited the variable
+    # without the descriptor): left alone, neither written to nor closed.
+    "an_inherited_number_that_is_not_rltuis": [],
 }
 
 
@@ -55,7 +58,30 @@ def peer(listener, sends, case, seen):
         seen.append(raw)
 
 
+def not_rltuis():
+    mine, other = socket.socketpair()
+    os.environ["RLTUI_FD"] = str(other.fileno())
+    os.environ["RLTUI_PID"] = "1"
+    os.environ.pop("RLTUI_SOCKET", None)
+    import rltui
+    mon = rltui.Monitor(params={"alpha": 0.1})
+    for _ in range(100):
+        mon.episode(1.0, 1)
+    mon.close()
+    assert not mon.active
+    os.fstat(other.fileno())  # still open
+    mine.setblocking(False)
+    try:
+        got = mine.recv(100)
+    except BlockingIOError:
+        got = b""
+    assert got == b"", "the client wrote to a socket not rltui's: %r" % got
+    print("LOOP DONE, the socket untouched")
+
+
 def run_case(case):
+    if case == "an_inherited_number_that_is_not_rltuis":
+        return not_rltuis()
     # A socket path, as a program that cannot inherit RLTUI_FD is given (and as every
     # version of the client reads).
     folder = tempfile.mkdtemp()
