@@ -256,6 +256,17 @@ fn signal_to_a_headless_run(signal: &str, code: i32, name: &str) {
     assert_eq!(out.status.code(), Some(code), "{err}");
     assert!(err.contains(&format!("stopped by {name}")), "{err}");
     assert!(run.join("checkpoint.json").exists() && run.join("qtable.npy").exists());
+    // Issue 42, item 2: a stop during training ends training, not the test of what it
+    // learned; the final test runs whole on the policy it stopped with.
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
+    let config: toml::Value =
+        toml::from_str(&std::fs::read_to_string(run.join("config.toml")).unwrap()).unwrap();
+    let planned = config["eval"]["episodes"].as_integer().unwrap() as u64;
+    assert!(planned > 1);
+    assert_eq!(summary["eval"]["episodes"], planned, "{summary}");
+    assert_ne!(summary["eval"]["stopped"], true, "{summary}");
+    assert!(!err.contains("not a result"), "{err}");
 }
 
 #[test]

@@ -266,3 +266,50 @@ fn watch_shows_a_run_with_overflowed_means_as_done() {
     tmux(&["send-keys", "-t", &s.0, "q"]);
     wait_for(&s, "EXIT=0", 10);
 }
+
+/// Issue 42, items 1 and 2, at 80x24: `?` then `q` (or esc) ended the run, and a quit while
+/// training left "test stopped after 1 of 200 episodes". The help closes on any key, esc never
+/// quits, and q ends training with a whole final test.
+#[test]
+fn keys_in_the_help_never_end_the_run_and_a_quit_keeps_its_final_test() {
+    if common::tmux::missing() {
+        return;
+    }
+    let run = common::temp_dir("tmux_help_keys").join("run");
+    let s = common::tmux::start_sized(
+        format!("rltui-help-{}", std::process::id()),
+        "",
+        &format!(
+            "--preset mountaincar_q --episodes 200000000 --out {}",
+            run.display()
+        ),
+        (80, 24),
+    );
+    wait_for(&s, "RUNNING", 20);
+    for closer in ["q", "Escape"] {
+        tmux(&["send-keys", "-t", &s.0, "?"]);
+        wait_for(&s, "this help", 10);
+        tmux(&["send-keys", "-t", &s.0, closer]);
+        std::thread::sleep(Duration::from_millis(600));
+        let text = screen(&s);
+        assert!(
+            !text.contains("this help"),
+            "{closer} closes the help:\n{text}"
+        );
+        assert!(
+            text.contains("RUNNING"),
+            "{closer} in the help ended the run:\n{text}"
+        );
+    }
+    tmux(&["send-keys", "-t", &s.0, "Escape"]);
+    let text = wait_for(&s, "q quits", 10);
+    assert!(text.contains("RUNNING"), "esc ended the run:\n{text}");
+    tmux(&["send-keys", "-t", &s.0, "q"]);
+    let end = wait_for(&s, "EXIT=", 60);
+    assert!(end.contains("EXIT=0"), "{end}");
+    assert!(!end.contains("not a result"), "{end}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["eval"]["episodes"], 200, "{summary}");
+    assert_ne!(summary["eval"]["stopped"], true, "{summary}");
+}

@@ -26,6 +26,12 @@ impl StopFlag {
     pub fn raised(&self) -> bool {
         self.0.load(Ordering::Relaxed)
     }
+
+    /// Lowers the flag: the stop it stood for has been carried out (training has ended), and
+    /// the work after it (the final test) listens for another.
+    pub fn lower(&self) {
+        self.0.store(false, Ordering::Relaxed);
+    }
 }
 
 /// What asks a run to stop: the `Quit` for the worker's next look, and the flag for the work

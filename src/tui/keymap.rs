@@ -28,6 +28,8 @@ pub enum Action {
     /// A program's output (`rltui run`), in place of the table and the environment.
     ToggleLog,
     Help,
+    /// Closes what is open (the help, an edit box); never quits.
+    Close,
     Quit,
 }
 
@@ -77,10 +79,11 @@ pub const KEYS: &[(&str, &str, Action)] = &[
         "your program's output (rltui run): show / hide",
         Action::ToggleLog,
     ),
-    ("?", "this help", Action::Help),
+    ("?", "this help (any key closes it)", Action::Help),
+    ("esc", "close the help or an edit box", Action::Close),
     (
-        "q esc ^c",
-        "quit (the run folder is completed)",
+        "q ^c",
+        "quit (the final test runs; q again skips it)",
         Action::Quit,
     ),
 ];
@@ -142,7 +145,8 @@ pub fn action(key: KeyEvent) -> Option<Action> {
         KeyCode::Char('f') => Action::ToggleRange,
         KeyCode::Char('l') => Action::ToggleLog,
         KeyCode::Char('?') | KeyCode::Char('h') => Action::Help,
-        KeyCode::Char('q') | KeyCode::Esc => Action::Quit,
+        KeyCode::Char('q') => Action::Quit,
+        KeyCode::Esc => Action::Close,
         _ => return None,
     })
 }

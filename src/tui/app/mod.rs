@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 
-use ratatui::crossterm::event::{KeyCode, KeyEvent};
+use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 
 mod events;
 mod params;
@@ -308,8 +308,11 @@ impl App {
             return self.on_edit_key(key);
         }
         let act = action(key);
-        if self.help && act != Some(Action::Quit) {
-            // Any key closes the help (and does only that).
+        let ctrl_c =
+            key.modifiers.contains(KeyModifiers::CONTROL) && key.code == KeyCode::Char('c');
+        if self.help && !ctrl_c {
+            // Any key closes the help and does only that: q and esc too (issue 42: `?` then
+            // `q` ended the run). Ctrl-C still quits, from anywhere.
             self.help = false;
             return vec![];
         }
@@ -471,11 +474,23 @@ impl App {
             }
             Action::Quit => {
                 if self.quitting && self.state() != RunState::Done {
-                    return vec![];
+                    // A second q: the final test, if one is running, is cut short.
+                    self.status =
+                        "skipping the final test: the summary will say how far it got".into();
+                    return vec![Command::Quit];
                 }
                 self.quitting = true;
-                self.status = "finishing the run folder...".into();
+                self.status = if self.is_program() || self.state() == RunState::Done {
+                    "finishing the run folder...".into()
+                } else {
+                    "finishing the run: the final test of the policy it stopped with · q again skips the test"
+                        .into()
+                };
                 vec![Command::Quit]
+            }
+            Action::Close => {
+                self.refuse("esc closes the help or an edit box; q quits");
+                vec![]
             }
         }
     }

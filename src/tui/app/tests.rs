@@ -170,6 +170,39 @@ fn enter_types_a_value_and_bad_values_are_refused() {
     );
 }
 
+/// Issue 42, item 1: `?` then `q` (or esc) ended the run; the help closes on any key and
+/// does only that, esc never quits, and q quits outside the help.
+#[test]
+fn the_help_closes_on_any_key_and_esc_never_quits() {
+    let mut app = App::default();
+    for closer in [KeyCode::Char('q'), KeyCode::Esc, KeyCode::Char(' ')] {
+        update(&mut app, key(KeyCode::Char('?')));
+        assert!(app.help);
+        assert!(update(&mut app, key(closer)).is_empty(), "{closer:?}");
+        assert!(
+            !app.help && !app.quitting,
+            "{closer:?} only closed the help"
+        );
+    }
+    assert!(update(&mut app, key(KeyCode::Esc)).is_empty());
+    assert!(!app.quitting, "esc never quits");
+    assert!(app.status.contains("q quits"), "{}", app.status);
+    assert_eq!(
+        update(&mut app, key(KeyCode::Char('q'))),
+        vec![Command::Quit]
+    );
+    assert!(
+        app.status.contains("q again skips the test"),
+        "{}",
+        app.status
+    );
+    // A second q asks again: a final test in progress is cut short.
+    assert_eq!(
+        update(&mut app, key(KeyCode::Char('q'))),
+        vec![Command::Quit]
+    );
+}
+
 #[test]
 fn quit_waits_for_the_worker_to_finish_the_folder() {
     let mut app = App::default();
