@@ -277,15 +277,35 @@ impl App {
                 if !self.worker_listens() {
                     return vec![];
                 }
-                return match text.trim().parse::<f64>() {
-                    Ok(v) => self.set(self.selected, v),
-                    Err(_) => {
+                // The budget takes an episode count; the others a value of their range.
+                let example = if self.slot(self.selected).is_none() {
+                    "8000"
+                } else {
+                    "0.05"
+                };
+                let cmds = match text.trim() {
+                    "" => {
                         self.refuse(format!(
-                            "`{text}` is not a number; type one such as 0.05, then Enter"
+                            "type a value (such as {example}), then Enter; esc cancels"
                         ));
                         vec![]
                     }
+                    t => match t.parse::<f64>() {
+                        Ok(v) => self.set(self.selected, v),
+                        Err(_) => {
+                            self.refuse(format!(
+                                "`{text}` is not a number: type one such as {example}, then Enter; esc cancels"
+                            ));
+                            vec![]
+                        }
+                    },
                 };
+                // A value refused keeps the box open, as typed, with the reason below it
+                // (issue 42: the box closed, and the next keys ran as commands).
+                if cmds.is_empty() && self.status_refusal {
+                    self.editing = Some(text);
+                }
+                return cmds;
             }
             KeyCode::Backspace => {
                 buf.pop();

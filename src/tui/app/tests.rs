@@ -162,12 +162,66 @@ fn enter_types_a_value_and_bad_values_are_refused() {
     }
     assert!(update(&mut app, key(KeyCode::Enter)).is_empty());
     assert!(app.status.contains("alpha must be in"), "{}", app.status);
-    update(&mut app, key(KeyCode::Enter));
+    assert_eq!(
+        app.editing.as_deref(),
+        Some("7"),
+        "a refused value keeps its box"
+    );
     update(&mut app, key(KeyCode::Esc));
     assert!(
         app.editing.is_none() && !app.quitting,
         "esc leaves editing, not the program"
     );
+}
+
+/// Issue 42, item 3: `abc` then enter closed the box with "type one such as 0.05, then
+/// Enter", and typing `0.05` then ran `.` (smoothing). The box stays open with the reason; an
+/// empty value says so; the budget's example is an episode count.
+#[test]
+fn a_refused_value_keeps_its_edit_box_open() {
+    let mut app = App::default();
+    update(&mut app, key(KeyCode::Enter));
+    for c in "abc".chars() {
+        update(&mut app, key(KeyCode::Char(c)));
+    }
+    assert!(update(&mut app, key(KeyCode::Enter)).is_empty());
+    assert_eq!(app.editing.as_deref(), Some("abc"));
+    assert!(
+        app.status.contains("`abc` is not a number"),
+        "{}",
+        app.status
+    );
+    for _ in 0..3 {
+        update(&mut app, key(KeyCode::Backspace));
+    }
+    for c in "0.05".chars() {
+        update(&mut app, key(KeyCode::Char(c)));
+    }
+    assert_eq!(
+        app.smoothing, 0.6,
+        "the typed `.` went into the box, not to smoothing"
+    );
+    assert_eq!(
+        update(&mut app, key(KeyCode::Enter)),
+        vec![Command::Set(Param::Alpha, 0.05)]
+    );
+    assert!(app.editing.is_none());
+    update(&mut app, key(KeyCode::Enter));
+    assert!(update(&mut app, key(KeyCode::Enter)).is_empty());
+    assert!(
+        app.editing.is_some() && app.status.contains("type a value"),
+        "{}",
+        app.status
+    );
+    update(&mut app, key(KeyCode::Esc));
+    // The last line is the budget: its example is a count of episodes.
+    update(&mut app, key(KeyCode::Up));
+    update(&mut app, key(KeyCode::Enter));
+    for c in "abc".chars() {
+        update(&mut app, key(KeyCode::Char(c)));
+    }
+    update(&mut app, key(KeyCode::Enter));
+    assert!(app.status.contains("such as 8000"), "{}", app.status);
 }
 
 /// Issue 42, item 1: `?` then `q` (or esc) ended the run; the help closes on any key and
@@ -449,7 +503,11 @@ fn a_dqn_run_lists_its_own_parameters_and_changes_them_live() {
         "{}",
         app.status
     );
-    update(&mut app, key(KeyCode::Enter));
+    // The refused value stays in its box, to be corrected.
+    assert_eq!(app.editing.as_deref(), Some("12.5"));
+    for _ in 0..4 {
+        update(&mut app, key(KeyCode::Backspace));
+    }
     for c in "256".chars() {
         update(&mut app, key(KeyCode::Char(c)));
     }
