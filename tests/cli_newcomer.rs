@@ -170,6 +170,9 @@ fn a_value_that_is_no_number_is_quoted_as_typed() {
     std::thread::sleep(Duration::from_millis(300));
     tmux(&["send-keys", "-t", &s.0, "Enter"]);
     wait_for(&s, "`abc` is not a number", 10);
+    // The box stays open with what was typed (issue 42): esc closes it, then q quits.
+    tmux(&["send-keys", "-t", &s.0, "Escape"]);
+    wait_for(&s, "edit cancelled", 10);
     tmux(&["send-keys", "-t", &s.0, "q"]);
     wait_for(&s, "EXIT=0", 30);
 }

@@ -63,6 +63,11 @@ pub struct Checkpoint {
     pub pending_eval: Option<EvalFigures>,
     pub next_eval: u64,
     pub next_change: usize,
+    /// The changes made from the screen so far (`config.toml` lists them under
+    /// `train.changes`): a resumed run keeps listing them. Left out where there are none, so
+    /// a run nobody steered writes the checkpoint it always wrote.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub key_changes: Vec<crate::config::ScheduledChange>,
     pub last_success: bool,
     /// Training seconds so far, and the wall-clock seconds since the run began.
     pub train_s: f64,

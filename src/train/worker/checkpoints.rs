@@ -101,6 +101,7 @@ impl Trainer {
             pending_eval: self.pending_eval,
             next_eval: self.next_eval,
             next_change: self.next_change,
+            key_changes: self.key_changes.clone(),
             last_success: self.last_success,
             train_s: self.train_seconds(),
             wall_s: self.clocks.started.elapsed().as_secs_f64(),
@@ -160,6 +161,7 @@ impl Trainer {
         self.pending_eval = ckp.pending_eval;
         self.next_eval = ckp.next_eval;
         self.next_change = ckp.next_change;
+        self.key_changes = ckp.key_changes.clone();
         self.last_success = ckp.last_success;
         self.clocks.train.set(ckp.train_s);
         let now = Instant::now();

@@ -97,7 +97,16 @@ impl Trainer {
                     self.control.step_once = true;
                 }
             }
-            Command::Set(param, value) => self.set_param(param, value)?,
+            Command::Set(param, value) => {
+                if let Some(value) = self.set_param(param, value)? {
+                    self.key_changes.push(crate::config::ScheduledChange {
+                        episode: self.episodes,
+                        key: param.name().to_string(),
+                        value,
+                    });
+                    self.rewrite_config();
+                }
+            }
             Command::ExtendBudget(n) => {
                 let old = self.budget;
                 self.budget = match old {
@@ -107,6 +116,7 @@ impl Trainer {
                 };
                 let (o, n) = (budget_text(old), budget_text(self.budget));
                 self.record(EventKind::Extend, "budget", &o, &n)?;
+                self.rewrite_config();
                 self.send_progress(true);
             }
             Command::Save => {
@@ -171,7 +181,33 @@ impl Trainer {
         Ok(())
     }
 
-    pub(super) fn set_param(&mut self, param: Param, value: f64) -> Result<()> {
+    /// `config.toml` as the run now stands: its own changes, then those made by key (each at
+    /// the episode it took effect at), and the budget as extended, so `rltui --config
+    /// RUN/config.toml` runs it again, changes included. A write that fails is said; the run
+    /// goes on (events.csv has every change too).
+    pub(super) fn rewrite_config(&mut self) {
+        let mut config = self.config.clone();
+        config
+            .train
+            .changes
+            .extend(self.key_changes.iter().cloned());
+        // Stable: at one episode, the config's own changes first, as the run applied them.
+        config.train.changes.sort_by_key(|c| c.episode);
+        match self.budget {
+            Budget::Episodes(e) => config.train.episodes = Some(e),
+            Budget::Steps(s) => config.train.steps = Some(s),
+            Budget::None => {}
+        }
+        if let Err(e) = self.run.write_config(&config.to_toml()) {
+            let _ = self.events.try_send(Event::Log(format!(
+                "config.toml could not be brought up to date ({e:#}); events.csv has every change"
+            )));
+        }
+    }
+
+    /// Sets `param` (within its range) and records it; `None` where nothing changed (a value
+    /// it had already is no change: not recorded, not replayed).
+    pub(super) fn set_param(&mut self, param: Param, value: f64) -> Result<Option<f64>> {
         let (lo, hi) = param.range();
         let value = value.clamp(lo, hi);
         let (old, value) = match param {
@@ -194,10 +230,17 @@ impl Trainer {
                         param.name(),
                         self.config.agent.kind.title()
                     )));
-                    return Ok(());
+                    return Ok(None);
                 }
             },
         };
+        if old == value {
+            let _ = self.events.try_send(Event::Log(format!(
+                "{} is {value} already: nothing changed",
+                param.name()
+            )));
+            return Ok(None);
+        }
         if matches!(param, Param::Alpha | Param::Epsilon) {
             self.dynamic = self.alpha.spec().per_step()
                 || self.alpha.spec().per_visit()
@@ -211,6 +254,6 @@ impl Trainer {
             &value.to_string(),
         )?;
         self.send_progress(true);
-        Ok(())
+        Ok(Some(value))
     }
 }

@@ -205,6 +205,9 @@ struct Trainer {
     last_success: bool,
     /// The next of `config.train.changes` to apply.
     next_change: usize,
+    /// The changes made by key, each at the episode it took effect at: with the config's own
+    /// and the budget as it stands, `config.toml` replays the run (issue 42).
+    key_changes: Vec<crate::config::ScheduledChange>,
     /// Episodes between looks: `CHECK_EVERY_EPISODES`, or fewer for short budgets.
     check_every: u64,
     /// The episode as it stood after the last stretch of steps: what a checkpoint records.
@@ -311,6 +314,7 @@ impl Trainer {
                 .and_then(|v| v.trim().parse().ok()),
             last_success: false,
             next_change: 0,
+            key_changes: Vec::new(),
             check_every: match budget {
                 Budget::Episodes(e) => (e / 400).clamp(1, CHECK_EVERY_EPISODES),
                 _ => CHECK_EVERY_EPISODES,

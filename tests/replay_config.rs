@@ -1,0 +1,95 @@
+//! A run's folder replays it (issue 42, item 5): changes made by key and a budget raised on
+//! the way are written into the run's `config.toml` (`train.changes`, `train.episodes`), so
+//! `rltui --config RUN/config.toml` runs it again byte for byte; a change to the value a
+//! parameter has already is no change, neither written nor replayed.
+
+mod common;
+
+use std::time::Duration;
+
+use rltui::config::{Overrides, Source, load};
+use rltui::io::RunDir;
+use rltui::train::{Command, Event, Pace, Param, spawn_paced};
+
+#[test]
+fn a_run_changed_by_key_and_extended_replays_from_its_config() {
+    let dir = common::temp_dir("replay_config");
+    let overrides = Overrides {
+        episodes: Some(2000),
+        ..Default::default()
+    };
+    let config = load(Source::Preset("taxi_q"), &overrides).unwrap();
+    let run = dir.join("run");
+    let h = spawn_paced(
+        config,
+        RunDir::create(&run).unwrap(),
+        Pace::EpisodesPerS(4000.0),
+    )
+    .unwrap();
+    // (after this many episodes, what the keys send)
+    let mut plan = vec![
+        (300, Command::Set(Param::Alpha, 0.2)),
+        (700, Command::Set(Param::Gamma, 0.8)),
+        (900, Command::Set(Param::Gamma, 0.8)),
+        (1100, Command::Set(Param::Epsilon, 0.05)),
+        (1500, Command::ExtendBudget(500)),
+    ];
+    plan.reverse();
+    loop {
+        let e = h
+            .events
+            .recv_timeout(Duration::from_secs(60))
+            .expect("events");
+        match e {
+            Event::Progress(p) => {
+                while plan.last().is_some_and(|(at, _)| p.episodes >= *at) {
+                    let (_, c) = plan.pop().unwrap();
+                    h.commands.send(c).unwrap();
+                }
+            }
+            Event::Finished(s) if plan.is_empty() && s.episodes == 2500 => break,
+            _ => {}
+        }
+    }
+    h.commands.send(Command::Quit).unwrap();
+    h.thread.join().unwrap().unwrap();
+
+    let text = std::fs::read_to_string(run.join("config.toml")).unwrap();
+    let written: toml::Value = toml::from_str(&text).unwrap();
+    assert_eq!(
+        written["train"]["episodes"].as_integer(),
+        Some(2500),
+        "{text}"
+    );
+    let changes = written["train"]["changes"]
+        .as_array()
+        .expect("train.changes");
+    let keys: Vec<&str> = changes.iter().map(|c| c["key"].as_str().unwrap()).collect();
+    assert_eq!(
+        keys,
+        ["alpha", "gamma", "epsilon"],
+        "the no-op gamma is left out: {text}"
+    );
+    let events = std::fs::read_to_string(run.join("events.csv")).unwrap();
+    assert_eq!(events.matches(",set,gamma,").count(), 1, "{events}");
+
+    let again = dir.join("again");
+    let out = common::rltui(&[
+        "--config",
+        run.join("config.toml").to_str().unwrap(),
+        "--headless",
+        "--out",
+        again.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    assert_eq!(
+        common::metrics_but_wall(&again),
+        common::metrics_but_wall(&run),
+        "metrics.csv but its clock"
+    );
+    assert_eq!(
+        std::fs::read(again.join("qtable.npy")).unwrap(),
+        std::fs::read(run.join("qtable.npy")).unwrap(),
+        "qtable.npy byte for byte"
+    );
+}
