@@ -92,4 +92,28 @@ fn a_run_changed_by_key_and_extended_replays_from_its_config() {
         std::fs::read(run.join("qtable.npy")).unwrap(),
         "qtable.npy byte for byte"
     );
+
+    // Resumed further, the folder's config still lists the changes made before, with the
+    // budget as it now stands.
+    let out = common::rltui(&[
+        "train",
+        "--headless",
+        "--resume",
+        run.to_str().unwrap(),
+        "--episodes",
+        "2600",
+    ]);
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let text = std::fs::read_to_string(run.join("config.toml")).unwrap();
+    let written: toml::Value = toml::from_str(&text).unwrap();
+    assert_eq!(
+        written["train"]["episodes"].as_integer(),
+        Some(2600),
+        "{text}"
+    );
+    assert_eq!(
+        written["train"]["changes"].as_array().map(Vec::len),
+        Some(3),
+        "{text}"
+    );
 }

@@ -76,6 +76,26 @@ pub struct Checkpoint {
     pub files: FileLengths,
 }
 
+/// A run's configuration as steered: its own changes, then those made by key (each at the
+/// episode it took effect at; at one episode the config's own first, as the run applied
+/// them), and the budget as it stands. What the run's `config.toml` says, so that it replays
+/// the run.
+pub fn as_steered(
+    config: &RunConfig,
+    key_changes: &[crate::config::ScheduledChange],
+    budget: Budget,
+) -> RunConfig {
+    let mut config = config.clone();
+    config.train.changes.extend(key_changes.iter().cloned());
+    config.train.changes.sort_by_key(|c| c.episode);
+    match budget {
+        Budget::Episodes(e) => config.train.episodes = Some(e),
+        Budget::Steps(s) => config.train.steps = Some(s),
+        Budget::None => {}
+    }
+    config
+}
+
 impl Checkpoint {
     pub fn new_format() -> (u32, String) {
         (FORMAT, env!("CARGO_PKG_VERSION").to_string())
@@ -129,8 +149,12 @@ impl Checkpoint {
                 e.message()
             )
         })?;
-        let ours: toml::Table = toml::from_str(&self.config.to_toml())
-            .context("cannot read the checkpoint's config")?;
+        let steered = as_steered(&self.config, &self.key_changes, self.budget);
+        let ours: toml::Table =
+            toml::from_str(&steered.to_toml()).context("cannot read the checkpoint's config")?;
+        // The run's own writes after the checkpoint (a change made by key, a budget raised,
+        // then a kill) are no edit: the resume goes back to the checkpoint, before them.
+        let on_disk = without_later_steering(on_disk, &ours);
         let mut keys = Vec::new();
         differing(&on_disk, &ours, "", &mut keys);
         if keys.is_empty() {
@@ -335,6 +359,38 @@ impl Checkpoint {
         }
         Ok(())
     }
+}
+
+/// `on_disk` without what the run itself wrote into it after the checkpoint: changes made by
+/// key past the ones the checkpoint knows (they come last: no later change has an earlier
+/// episode), and the budget as raised since.
+fn without_later_steering(mut on_disk: toml::Table, ours: &toml::Table) -> toml::Table {
+    let theirs = ours.get("train").and_then(toml::Value::as_table);
+    let known = theirs
+        .and_then(|t| t.get("changes"))
+        .and_then(toml::Value::as_array)
+        .map_or(0, Vec::len);
+    if let Some(train) = on_disk.get_mut("train").and_then(toml::Value::as_table_mut) {
+        if let Some(changes) = train.get_mut("changes").and_then(toml::Value::as_array_mut) {
+            changes.truncate(known);
+        }
+        if known == 0 && theirs.is_none_or(|t| !t.contains_key("changes")) {
+            train.remove("changes");
+        }
+        // A budget the run raised since (never one lowered: that is an edit).
+        for key in ["episodes", "steps"] {
+            let ours = theirs
+                .and_then(|t| t.get(key))
+                .and_then(toml::Value::as_integer);
+            let disk = train.get(key).and_then(toml::Value::as_integer);
+            if let (Some(o), Some(d)) = (ours, disk)
+                && d > o
+            {
+                train.insert(key.to_string(), toml::Value::Integer(o));
+            }
+        }
+    }
+    on_disk
 }
 
 /// The dotted keys where two TOML tables differ (a key in one only counts).

@@ -186,18 +186,8 @@ impl Trainer {
     /// RUN/config.toml` runs it again, changes included. A write that fails is said; the run
     /// goes on (events.csv has every change too).
     pub(super) fn rewrite_config(&mut self) {
-        let mut config = self.config.clone();
-        config
-            .train
-            .changes
-            .extend(self.key_changes.iter().cloned());
-        // Stable: at one episode, the config's own changes first, as the run applied them.
-        config.train.changes.sort_by_key(|c| c.episode);
-        match self.budget {
-            Budget::Episodes(e) => config.train.episodes = Some(e),
-            Budget::Steps(s) => config.train.steps = Some(s),
-            Budget::None => {}
-        }
+        let config =
+            crate::train::checkpoint::as_steered(&self.config, &self.key_changes, self.budget);
         if let Err(e) = self.run.write_config(&config.to_toml()) {
             let _ = self.events.try_send(Event::Log(format!(
                 "config.toml could not be brought up to date ({e:#}); events.csv has every change"

@@ -51,11 +51,14 @@ impl Trainer {
         if !self.poisoned {
             self.save_table()?;
         }
-        // A stop that came while training ended training, not the test of what it learned: the
-        // test runs on the policy it stopped with (milliseconds for a table), and a stop from
-        // here on (a second q, a signal) cuts it short, as one during the test always did
-        // (issue 42: a quit at episode 600 left "test stopped after 1 of 200 episodes").
-        self.stop.lower();
+        // A stop that ended training (a quit, a signal) was carried out: the test of what was
+        // learned runs on the policy it stopped with (milliseconds for a table), and a stop
+        // from here on (a second q, a signal) cuts it short, as one during the test always did
+        // (issue 42: a quit at episode 600 left "test stopped after 1 of 200 episodes"). A
+        // stop that came after training ended by itself is for the test, and is kept.
+        if self.stopped == Some(StopReason::Quit) {
+            self.stop.lower();
+        }
         let eval_clock = Instant::now();
         let eval =
             (self.config.eval.episodes > 0).then(|| self.evaluate_now(self.config.eval.episodes));

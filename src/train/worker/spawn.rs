@@ -140,6 +140,9 @@ impl EnvVisitor for Start {
         t.stop = self.stop;
         if let Some(ckp) = self.resume {
             t.restore(*ckp, &mut env)?;
+            // The config written at the start was the checkpoint's own: it lists again the
+            // changes made by key before it, and the budget as it stands.
+            t.rewrite_config();
         }
         // After a restore: the event file's first row counts from the episodes before it.
         t.run.tensorboard_from(t.episodes);
