@@ -223,11 +223,12 @@ fn the_screen_lists_the_fixture_runs_and_opens_one() {
         &format!("watch {} --stale 2", logs.display()),
         (80, 24),
     );
-    let first = wait_for(&s, "6 runs", 30);
+    wait_for(&s, "6 runs", 30);
+    // Waited for one by one: a capture can catch a frame half drawn.
     for run in ["sb3/monitor.csv", "sb3_dqn/run_1", "tbx", "torch_tensor"] {
-        assert!(first.contains(run), "{run}:\n{first}");
+        wait_for(&s, run, 10);
     }
-    assert!(first.contains("· return"), "each run's return: {first}");
+    wait_for(&s, "· return", 10);
     wait_for(&s, "0 live · 6 stale", 30);
     tmux(&["send-keys", "-t", &s.0, "Right", "Right"]);
     wait_for(&s, "· charts/epsilon", 10);
