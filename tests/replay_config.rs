@@ -117,3 +117,80 @@ fn a_run_changed_by_key_and_extended_replays_from_its_config() {
         "{text}"
     );
 }
+
+/// Issue 42, item 4: `1e9` typed as the budget of a 2000-episode run gave `ep 547/1G`, and
+/// 1000 afterwards was "the budget can only grow". A budget past a hundredfold is asked for
+/// twice; one typed lower, above the episodes done, is taken: the run ends there, and its
+/// config.toml says so.
+#[test]
+fn a_budget_typo_is_asked_about_and_can_be_taken_back() {
+    use ratatui::crossterm::event::{KeyCode, KeyEvent};
+    use rltui::tui::app::{App, Msg, update};
+    let dir = common::temp_dir("budget_typo");
+    let overrides = Overrides {
+        episodes: Some(2000),
+        ..Default::default()
+    };
+    let config = load(Source::Preset("taxi_q"), &overrides).unwrap();
+    let run = dir.join("run");
+    let h = spawn_paced(
+        config,
+        RunDir::create(&run).unwrap(),
+        Pace::EpisodesPerS(1000.0),
+    )
+    .unwrap();
+    let mut app = App::default();
+    let mut typed = false;
+    let press = |app: &mut App, code: KeyCode| update(app, Msg::Key(KeyEvent::from(code)));
+    let summary = loop {
+        let e = h
+            .events
+            .recv_timeout(Duration::from_secs(60))
+            .expect("events");
+        let done = match &e {
+            Event::Finished(s) => Some(s.clone()),
+            _ => None,
+        };
+        update(&mut app, Msg::Worker(e));
+        if let Some(s) = done {
+            break s;
+        }
+        if !typed && app.progress.as_ref().is_some_and(|p| p.episodes >= 300) {
+            typed = true;
+            // The budget is the last line of the parameters.
+            press(&mut app, KeyCode::Up);
+            press(&mut app, KeyCode::Enter);
+            for c in "1e9".chars() {
+                press(&mut app, KeyCode::Char(c));
+            }
+            assert!(press(&mut app, KeyCode::Enter).is_empty());
+            assert!(app.status.contains("enter again"), "{}", app.status);
+            assert_eq!(app.editing.as_deref(), Some("1e9"));
+            // Asked for again, it would be taken (not sent here: the typo is corrected).
+            assert_eq!(
+                press(&mut app, KeyCode::Enter),
+                vec![Command::ExtendBudget(1_000_000_000 - 2000)]
+            );
+            // Down to 1000 instead, above the episodes done.
+            press(&mut app, KeyCode::Enter);
+            for c in "1000".chars() {
+                press(&mut app, KeyCode::Char(c));
+            }
+            let cmds = press(&mut app, KeyCode::Enter);
+            assert_eq!(cmds, vec![Command::SetBudget(1000)], "{}", app.status);
+            for c in cmds {
+                h.commands.send(c).unwrap();
+            }
+        }
+    };
+    h.commands.send(Command::Quit).unwrap();
+    h.thread.join().unwrap().unwrap();
+    assert_eq!(summary.episodes, 1000);
+    let text = std::fs::read_to_string(run.join("config.toml")).unwrap();
+    let written: toml::Value = toml::from_str(&text).unwrap();
+    assert_eq!(
+        written["train"]["episodes"].as_integer(),
+        Some(1000),
+        "{text}"
+    );
+}

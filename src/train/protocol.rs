@@ -35,6 +35,9 @@ pub enum Command {
     Set(Param, f64),
     /// Add episodes (or steps, with a step budget) to the budget.
     ExtendBudget(u64),
+    /// Bring the budget down to this many episodes (or steps), above those done: a budget
+    /// typed too large can be taken back.
+    SetBudget(u64),
     /// Write the Q-table into the run folder now.
     Save,
     /// Write the Q-table into the run folder as `qtable.<format>` (`npy`, `csv`, `json`).

@@ -90,7 +90,7 @@ impl Bridge {
                     .log("the program's connection has ended: the change cannot reach it".into()),
                 None => {}
             },
-            Command::ExtendBudget(_) => self
+            Command::ExtendBudget(_) | Command::SetBudget(_) => self
                 .log("the program decides how long it runs; rltui has no budget to extend".into()),
             Command::Save => {
                 if !self.ask_table(TableWhy::Save) {

@@ -119,6 +119,29 @@ impl Trainer {
                 self.rewrite_config();
                 self.send_progress(true);
             }
+            Command::SetBudget(total) => {
+                let old = self.budget;
+                let done = match old {
+                    Budget::Episodes(_) => self.episodes,
+                    Budget::Steps(_) => self.steps,
+                    Budget::None => u64::MAX,
+                };
+                if total <= done {
+                    let _ = self.events.try_send(Event::Log(format!(
+                        "the budget must stay above the {done} done"
+                    )));
+                    return Ok(());
+                }
+                self.budget = match old {
+                    Budget::Episodes(_) => Budget::Episodes(total),
+                    Budget::Steps(_) => Budget::Steps(total),
+                    Budget::None => Budget::None,
+                };
+                let (o, n) = (budget_text(old), budget_text(self.budget));
+                self.record(EventKind::Extend, "budget", &o, &n)?;
+                self.rewrite_config();
+                self.send_progress(true);
+            }
             Command::Save => {
                 // A save that fails (a full disk) leaves the files saved before as they were,
                 // says why, and training goes on.

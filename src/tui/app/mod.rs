@@ -70,6 +70,9 @@ pub struct App {
     pub mean_len: f64,
     pub selected: usize,
     pub editing: Option<String>,
+    /// A budget past a hundredfold of the one it replaces, typed once: typed again, it is
+    /// taken.
+    confirm_budget: Option<u64>,
     pub status: String,
     /// The status line says why a key did nothing: it goes with the next key.
     status_refusal: bool,
@@ -110,6 +113,7 @@ impl Default for App {
             mean_len: 0.0,
             selected: 0,
             editing: None,
+            confirm_budget: None,
             status: String::new(),
             status_refusal: false,
             help: false,

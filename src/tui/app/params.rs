@@ -135,16 +135,7 @@ impl App {
             return vec![];
         }
         let Some(param) = self.slot(i) else {
-            let Some(current) = self.param_value(i) else {
-                return vec![];
-            };
-            let more = (value - current).round();
-            if more <= 0.0 {
-                self.refuse("the budget can only grow");
-                return vec![];
-            }
-            self.status = format!("budget +{more} from the next look at the commands");
-            return vec![Command::ExtendBudget(more as u64)];
+            return self.set_budget(value);
         };
         let label = self.label(i);
         let (lo, hi) = param.range();
@@ -160,6 +151,60 @@ impl App {
         vec![Command::Set(param, value)]
     }
 
+    /// A typed budget: up to anything (asked once more past a hundredfold: `1e9` for `7000`
+    /// is a typo more often than a plan), down to anything above what is done (issue 42).
+    fn set_budget(&mut self, value: f64) -> Vec<Command> {
+        let Some(p) = self.progress.as_ref() else {
+            return vec![];
+        };
+        let (current, done, unit) = match p.budget {
+            Budget::Episodes(n) => (n, p.episodes, "episodes"),
+            Budget::Steps(n) => (n, p.steps, "steps"),
+            Budget::None => {
+                self.refuse("this run has no budget to change");
+                return vec![];
+            }
+        };
+        let target = value.round();
+        if !target.is_finite() || target <= done as f64 || target > u64::MAX as f64 {
+            self.refuse(format!(
+                "the budget must stay above the {} {unit} done",
+                crate::fmt::count(done)
+            ));
+            return vec![];
+        }
+        let target = target as u64;
+        if target == current {
+            self.refuse(format!(
+                "the budget is {} already",
+                crate::fmt::count(current)
+            ));
+            return vec![];
+        }
+        let fold = target as f64 / current.max(1) as f64;
+        if fold > 100.0 && self.confirm_budget != Some(target) {
+            self.confirm_budget = Some(target);
+            self.refuse(format!(
+                "{} is {}x the budget of {}: enter again to grow it that far, or correct it",
+                crate::fmt::count(target),
+                crate::fmt::count(fold.round() as u64),
+                crate::fmt::count(current)
+            ));
+            return vec![];
+        }
+        self.confirm_budget = None;
+        if target > current {
+            self.status = format!(
+                "budget +{} {unit} from the next look at the commands",
+                target - current
+            );
+            vec![Command::ExtendBudget(target - current)]
+        } else {
+            self.status = format!("budget down to {} {unit}", crate::fmt::count(target));
+            vec![Command::SetBudget(target)]
+        }
+    }
+
     pub(super) fn step_param(&mut self, up: bool) -> Vec<Command> {
         if self.refuses_fixed(self.selected) || !self.worker_listens() {
             return vec![];
@@ -170,7 +215,9 @@ impl App {
         let next = match self.slot(self.selected) {
             None => {
                 if !up {
-                    self.refuse("the budget can only grow");
+                    self.refuse(
+                        "← grows no budget down: enter types a lower one (above the episodes done)",
+                    );
                     return vec![];
                 }
                 v + (v / 10.0).max(1.0).round()
