@@ -135,7 +135,7 @@ fn arrows_select_and_change_parameters_within_their_ranges() {
         vec![Command::ExtendBudget(100)]
     );
     assert!(update(&mut app, key(KeyCode::Left)).is_empty());
-    assert!(app.status.contains("only grow"));
+    assert!(app.status.contains("enter types a lower one"));
     update(&mut app, key(KeyCode::Up));
     update(&mut app, key(KeyCode::Up));
     update(&mut app, key(KeyCode::Up));
