@@ -120,6 +120,10 @@ pub struct WatchArgs {
     /// 180: PyTorch's SummaryWriter flushes every 120)
     #[arg(long, value_name = "SECS", value_parser = stale_secs)]
     pub stale: Option<f64>,
+    /// Wait for a run folder that does not exist yet (a run about to start there), instead
+    /// of refusing it
+    #[arg(long)]
+    pub wait: bool,
 }
 
 fn stale_secs(s: &str) -> Result<f64, String> {

@@ -128,10 +128,19 @@ fn watch_waits_for_a_missing_folder_and_knows_a_finished_run() {
         return;
     }
     let run = temp_dir("newcomer-watch").join("later");
+    // Without --wait, a folder that is not there is one line (issue 42, item 7).
+    let out = common::rltui(&["watch", run.to_str().unwrap()]);
+    let err = common::stderr(&out);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(
+        err.contains("does not exist") && err.contains("--wait"),
+        "{err}"
+    );
     let s = start_sized(
         format!("watch-missing-{}", std::process::id()),
         "",
-        &format!("watch {}", run.display()),
+        &format!("watch --wait {}", run.display()),
         (120, 40),
     );
     let text = wait_for(&s, "to appear", 20);

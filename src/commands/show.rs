@@ -9,6 +9,16 @@ pub(crate) fn run_watch(args: WatchArgs) -> Result<()> {
         rltui::watch::STALE_AFTER,
         std::time::Duration::from_secs_f64,
     );
+    // A folder that is not there is most often a typo: said in one line, unless the person
+    // asked to wait for a run to appear there (issue 42: an empty screen waited for it).
+    if !args.wait
+        && let Some(missing) = args.dirs.iter().find(|d| !d.exists())
+    {
+        anyhow::bail!(
+            "{} does not exist: check the path, or add --wait to wait for a run to start there",
+            missing.display()
+        );
+    }
     // What was given is judged first; then whether there is a terminal to show it on.
     let screen = rltui::watch::screen_for(&args.dirs, stale)?;
     rltui::tui::terminal::check_for(
