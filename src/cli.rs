@@ -77,6 +77,14 @@ pub struct RunArgs {
     pub command: Vec<String>,
 }
 
+/// A count of episodes: `-5` is refused naming what is wanted (issue 42: clap said
+/// "unexpected argument '-5'"). 0 goes on to the config's own check, which says what it means.
+fn episode_count(s: &str) -> Result<u64, String> {
+    s.trim().parse::<u64>().map_err(|_| {
+        format!("`{s}` is not a number of episodes: give a whole number above 0 (say 2000)")
+    })
+}
+
 fn grace_secs(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
         Ok(v) if v.is_finite() && (0.1..=3600.0).contains(&v) => Ok(v),
@@ -185,7 +193,7 @@ pub struct SweepArgs {
     #[arg(long)]
     pub seed: Option<u64>,
     /// The training budget of every run in episodes
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = episode_count)]
     pub episodes: Option<u64>,
     /// Runs at a time (default: every core)
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1024))]
@@ -291,7 +299,7 @@ pub struct TrainArgs {
     #[arg(long)]
     pub seed: Option<u64>,
     /// The training budget in episodes (train.episodes)
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = episode_count)]
     pub episodes: Option<u64>,
     /// Train without the screen: progress on stderr, the run folder on disk
     #[arg(long)]

@@ -1165,3 +1165,27 @@ fn runs_whose_sizes_add_up_past_the_limits_are_refused_before_they_start() {
         &["`limits.memory_gib` is -1"],
     );
 }
+
+/// Issue 42, item 15: `--episodes -5` got clap's "unexpected argument '-5'".
+#[test]
+fn a_negative_episode_count_says_what_is_wanted() {
+    for args in [
+        vec!["--preset", "taxi_q", "--episodes", "-5", "--headless"],
+        vec![
+            "train",
+            "--preset",
+            "taxi_q",
+            "--episodes",
+            "-5",
+            "--headless",
+        ],
+    ] {
+        let out = common::rltui(&args);
+        let err = common::stderr(&out);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(
+            err.contains("`-5` is not a number of episodes") && err.contains("above 0"),
+            "{err}"
+        );
+    }
+}
