@@ -7,25 +7,39 @@ mod common;
 
 use std::time::Duration;
 
+use std::path::{Path, PathBuf};
+
 use rltui::config::{Overrides, Source, load};
 use rltui::io::RunDir;
-use rltui::train::{Command, Event, Pace, Param, spawn_paced};
+use rltui::train::{Command, Event, Handle, Pace, Param, spawn_paced};
 
-#[test]
-fn a_run_changed_by_key_and_extended_replays_from_its_config() {
-    let dir = common::temp_dir("replay_config");
+/// taxi_q for 2000 episodes on the screen's worker at `per_s` episodes a second, into
+/// `name/run`.
+fn paced_taxi(name: &str, per_s: f64) -> (PathBuf, Handle) {
     let overrides = Overrides {
         episodes: Some(2000),
         ..Default::default()
     };
     let config = load(Source::Preset("taxi_q"), &overrides).unwrap();
-    let run = dir.join("run");
+    let run = common::temp_dir(name).join("run");
     let h = spawn_paced(
         config,
         RunDir::create(&run).unwrap(),
-        Pace::EpisodesPerS(4000.0),
+        Pace::EpisodesPerS(per_s),
     )
     .unwrap();
+    (run, h)
+}
+
+/// The run's config.toml, read back.
+fn written_config(run: &Path) -> (toml::Value, String) {
+    let text = std::fs::read_to_string(run.join("config.toml")).unwrap();
+    (toml::from_str(&text).unwrap(), text)
+}
+
+#[test]
+fn a_run_changed_by_key_and_extended_replays_from_its_config() {
+    let (run, h) = paced_taxi("replay_config", 4000.0);
     // (after this many episodes, what the keys send)
     let mut plan = vec![
         (300, Command::Set(Param::Alpha, 0.2)),
@@ -54,8 +68,7 @@ fn a_run_changed_by_key_and_extended_replays_from_its_config() {
     h.commands.send(Command::Quit).unwrap();
     h.thread.join().unwrap().unwrap();
 
-    let text = std::fs::read_to_string(run.join("config.toml")).unwrap();
-    let written: toml::Value = toml::from_str(&text).unwrap();
+    let (written, text) = written_config(&run);
     assert_eq!(
         written["train"]["episodes"].as_integer(),
         Some(2500),
@@ -73,7 +86,7 @@ fn a_run_changed_by_key_and_extended_replays_from_its_config() {
     let events = std::fs::read_to_string(run.join("events.csv")).unwrap();
     assert_eq!(events.matches(",set,gamma,").count(), 1, "{events}");
 
-    let again = dir.join("again");
+    let again = run.with_file_name("again");
     let out = common::rltui(&[
         "--config",
         run.join("config.toml").to_str().unwrap(),
@@ -104,8 +117,7 @@ fn a_run_changed_by_key_and_extended_replays_from_its_config() {
         "2600",
     ]);
     assert!(out.status.success(), "{}", common::stderr(&out));
-    let text = std::fs::read_to_string(run.join("config.toml")).unwrap();
-    let written: toml::Value = toml::from_str(&text).unwrap();
+    let (written, text) = written_config(&run);
     assert_eq!(
         written["train"]["episodes"].as_integer(),
         Some(2600),
@@ -126,19 +138,7 @@ fn a_run_changed_by_key_and_extended_replays_from_its_config() {
 fn a_budget_typo_is_asked_about_and_can_be_taken_back() {
     use ratatui::crossterm::event::{KeyCode, KeyEvent};
     use rltui::tui::app::{App, Msg, update};
-    let dir = common::temp_dir("budget_typo");
-    let overrides = Overrides {
-        episodes: Some(2000),
-        ..Default::default()
-    };
-    let config = load(Source::Preset("taxi_q"), &overrides).unwrap();
-    let run = dir.join("run");
-    let h = spawn_paced(
-        config,
-        RunDir::create(&run).unwrap(),
-        Pace::EpisodesPerS(1000.0),
-    )
-    .unwrap();
+    let (run, h) = paced_taxi("budget_typo", 1000.0);
     let mut app = App::default();
     let mut typed = false;
     let press = |app: &mut App, code: KeyCode| update(app, Msg::Key(KeyEvent::from(code)));
@@ -186,8 +186,7 @@ fn a_budget_typo_is_asked_about_and_can_be_taken_back() {
     h.commands.send(Command::Quit).unwrap();
     h.thread.join().unwrap().unwrap();
     assert_eq!(summary.episodes, 1000);
-    let text = std::fs::read_to_string(run.join("config.toml")).unwrap();
-    let written: toml::Value = toml::from_str(&text).unwrap();
+    let (written, text) = written_config(&run);
     assert_eq!(
         written["train"]["episodes"].as_integer(),
         Some(1000),

@@ -62,8 +62,8 @@ def _check_peer(sock):
 
 
 def _connect():
-    """The connection to rltui: the inherited descriptor (RLTUI_FD), else the socket path
-    (RLTUI_SOCKET). None where neither is set.
+    """The connection to rltui, its other end checked to be rltui's: the inherited descriptor
+    (RLTUI_FD), else the socket path (RLTUI_SOCKET). None where neither is set.
 
     The descriptor is taken through a copy and checked first: a process that found
     RLTUI_FD in an environment it inherited without the descriptor (a subprocess) may hold
@@ -95,9 +95,14 @@ def _connect():
     if not path:
         return None
     sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
-    sock.settimeout(10)
-    sock.connect(path)
-    sock.settimeout(None)
+    try:
+        sock.settimeout(10)
+        sock.connect(path)
+        sock.settimeout(None)
+        _check_peer(sock)
+    except (OSError, _Unusable):
+        sock.close()
+        raise
     return sock
 
 
@@ -298,7 +303,6 @@ class Monitor:
                  "episodes": int(episodes) if episodes else None,
                  "metrics": list(metrics or []), "seed": seed}
         try:
-            _check_peer(sock)
             sock.settimeout(10)
             sock.sendall((json.dumps(hello) + "\n").encode())
             self._rfile = sock.makefile("rb")

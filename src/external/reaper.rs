@@ -45,6 +45,24 @@ fn stat(pid: i32) -> Option<(i32, char, i32, i32)> {
     Some((parent, state, group, session))
 }
 
+/// A process's parent.
+pub fn parent_of(pid: i32) -> Option<i32> {
+    stat(pid).map(|(parent, ..)| parent)
+}
+
+/// Whether `pid` descends from `ancestor` (by the parents `/proc` names, at most 256 up).
+pub fn descends_from(pid: i32, ancestor: i32) -> bool {
+    let mut p = pid;
+    for _ in 0..256 {
+        match parent_of(p) {
+            Some(q) if q == ancestor => return true,
+            Some(q) if q > 1 && q != p => p = q,
+            _ => return false,
+        }
+    }
+    false
+}
+
 /// Every living process of the program's (by `scope`), but those in `skip` (the program,
 /// the guardian).
 fn the_rest(scope: Scope, skip: &[i32]) -> Vec<i32> {
@@ -62,10 +80,8 @@ fn the_rest(scope: Scope, skip: &[i32]) -> Vec<i32> {
             };
             state != 'Z'
                 && match scope {
-                    Scope::BelowRltui => super::transport::descends_from(pid, me),
-                    Scope::Program(p) => {
-                        group == p || session == p || super::transport::descends_from(pid, p)
-                    }
+                    Scope::BelowRltui => descends_from(pid, me),
+                    Scope::Program(p) => group == p || session == p || descends_from(pid, p),
                 }
         })
         .collect()

@@ -185,27 +185,6 @@ pub fn peer(stream: &UnixStream) -> Option<Peer> {
     })
 }
 
-/// A process's parent, from `/proc/PID/stat` (the field after the command's closing `)`).
-fn parent_of(pid: i32) -> Option<i32> {
-    let stat = fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
-    let after = &stat[stat.rfind(')')? + 1..];
-    after.split_whitespace().nth(1)?.parse().ok()
-}
-
-/// Whether `pid` descends from `ancestor` (rltui, whose only child is the program, and which
-/// is the subreaper of the program's orphans).
-pub fn descends_from(pid: i32, ancestor: i32) -> bool {
-    let mut p = pid;
-    for _ in 0..256 {
-        match parent_of(p) {
-            Some(q) if q == ancestor => return true,
-            Some(q) if q > 1 && q != p => p = q,
-            _ => return false,
-        }
-    }
-    false
-}
-
 /// Why a connection through the path is refused, if it is: another user, or a process
 /// outside the program's tree.
 pub fn stranger(stream: &UnixStream) -> Option<String> {
@@ -216,7 +195,7 @@ pub fn stranger(stream: &UnixStream) -> Option<String> {
             "a connection from another user (uid {}, pid {})",
             p.uid, p.pid
         )),
-        Some(p) if !descends_from(p.pid, me) => Some(format!(
+        Some(p) if !super::reaper::descends_from(p.pid, me) => Some(format!(
             "a connection from pid {}, which is not the program or one of its children",
             p.pid
         )),
@@ -253,14 +232,14 @@ mod tests {
     }
 
     #[test]
-    fn a_socket_pair_names_this_process_and_the_tree_is_read_from_proc() {
+    fn a_socket_pair_names_this_process_and_its_tree() {
         let (a, _b) = UnixStream::pair().unwrap();
         let p = peer(&a).unwrap();
         assert_eq!(p.pid, std::process::id() as i32);
         assert_eq!(p.uid, safe_fs::my_uid());
         // This test process descends from its parent, and not the other way round.
-        let parent = parent_of(p.pid).unwrap();
-        assert!(descends_from(p.pid, parent));
-        assert!(!descends_from(parent, p.pid));
+        let parent = super::super::reaper::parent_of(p.pid).unwrap();
+        assert!(super::super::reaper::descends_from(p.pid, parent));
+        assert!(!super::super::reaper::descends_from(parent, p.pid));
     }
 }

@@ -45,56 +45,55 @@ pub fn my_uid() -> u32 {
     unsafe { libc::geteuid() }
 }
 
-/// Why a folder is not safe to write into, if it is not: it belongs to another user, or
-/// another user can write into it (the world, or a group that is not the user's own).
-pub fn unsafe_folder(meta: &fs::Metadata) -> Option<String> {
+/// Who besides its owner can write into a folder: every user, or a group that is not the
+/// user's own (a user's private group is no one else).
+enum OthersWrite {
+    Nobody,
+    World,
+    Group(u32),
+}
+
+fn others_write(meta: &fs::Metadata) -> OthersWrite {
     let mode = meta.permissions().mode();
+    // SAFETY: getegid has no failure and touches no memory.
+    let mine = unsafe { libc::getegid() };
+    if mode & 0o002 != 0 {
+        OthersWrite::World
+    } else if mode & 0o020 != 0 && meta.gid() != mine {
+        OthersWrite::Group(meta.gid())
+    } else {
+        OthersWrite::Nobody
+    }
+}
+
+/// Why a folder is not safe to write into, if it is not: it belongs to another user, or
+/// another user can write into it.
+pub fn unsafe_folder(meta: &fs::Metadata) -> Option<String> {
+    let mode = meta.permissions().mode() & 0o7777;
     if meta.uid() != my_uid() {
         return Some(format!("it belongs to another user (uid {})", meta.uid()));
     }
-    if mode & 0o002 != 0 {
-        return Some(format!(
-            "every user can write into it (mode {:o})",
-            mode & 0o7777
-        ));
+    match others_write(meta) {
+        OthersWrite::Nobody => None,
+        OthersWrite::World => Some(format!("every user can write into it (mode {mode:o})")),
+        OthersWrite::Group(gid) => Some(format!(
+            "its group (gid {gid}) can write into it (mode {mode:o})"
+        )),
     }
-    // SAFETY: getegid has no failure and touches no memory.
-    if mode & 0o020 != 0 && meta.gid() != unsafe { libc::getegid() } {
-        return Some(format!(
-            "its group (gid {}) can write into it (mode {:o})",
-            meta.gid(),
-            mode & 0o7777
-        ));
-    }
-    None
 }
 
 /// Whether another user could swap a folder in `parent` for one of their own: they can
 /// write into it and it is not sticky (`/tmp` is sticky, so only owners rename there).
 pub fn swappable_parent(meta: &fs::Metadata) -> bool {
-    let mode = meta.permissions().mode();
-    // SAFETY: getegid has no failure and touches no memory.
-    let group_other = meta.gid() != unsafe { libc::getegid() };
-    let others_write = mode & 0o002 != 0 || (mode & 0o020 != 0 && group_other);
-    others_write && mode & 0o1000 == 0
+    !matches!(others_write(meta), OthersWrite::Nobody) && meta.permissions().mode() & 0o1000 == 0
 }
 
 /// Refuses to write into `dir` (which exists) unless it is the user's own: owned by the
 /// user, not writable by others, and not in a folder where others could swap it away.
 /// `flag` names the option the user gave it with, for the fix.
 pub fn check_own_folder(dir: &Path, flag: &str) -> Result<()> {
-    let meta = fs::symlink_metadata(dir)?;
-    if meta.file_type().is_symlink() {
-        // The folder a link names: its own owner and mode are what count.
-        let target = fs::metadata(dir)?;
-        if let Some(why) = unsafe_folder(&target) {
-            bail!(
-                "{} is not the user's own folder: {why}; rltui writes only into folders no \
-                 other user can write into, so choose another {flag} folder",
-                dir.display()
-            );
-        }
-    } else if let Some(why) = unsafe_folder(&meta) {
+    // Through a link, the folder it names: its own owner and mode are what count.
+    if let Some(why) = unsafe_folder(&fs::metadata(dir)?) {
         bail!(
             "{} is not the user's own folder: {why}; rltui writes only into folders no other \
              user can write into, so choose another {flag} folder",

@@ -24,13 +24,7 @@ impl Bridge {
         for m in inbound.try_iter() {
             self.inbound(m)?;
         }
-        // What the program left running (children in its group, or that left it) goes too.
-        let left = crate::external::reaper::end_the_rest(
-            self.reap_scope(),
-            self.program.pid as i32,
-            self.guardian.as_ref(),
-            self.opts.grace,
-        );
+        let left = self.end_program_tree();
         if left > 0 {
             self.problem(format!(
                 "the program left {left} process{} running after it ended; rltui stopped {}",
@@ -38,10 +32,6 @@ impl Bridge {
                 if left == 1 { "it" } else { "them" }
             ));
         }
-        if let Some(g) = self.guardian.take() {
-            g.release();
-        }
-        self.program.drain(Duration::from_secs(1));
         for l in lines.try_iter() {
             self.output(l);
         }
@@ -122,14 +112,23 @@ impl Bridge {
         }
     }
 
-    /// Which processes are the program's to stop at the end.
-    fn reap_scope(&self) -> crate::external::reaper::Scope {
-        use crate::external::reaper::Scope;
-        if self.opts.own_process {
+    /// Once the program has ended: what it left running (children in its group, or that
+    /// left it) is stopped, the guardian let go, and its output read to the end. Returns how
+    /// many processes were left.
+    fn end_program_tree(&mut self) -> usize {
+        use crate::external::reaper::{Scope, end_the_rest};
+        let pid = self.program.pid as i32;
+        let scope = if self.opts.own_process {
             Scope::BelowRltui
         } else {
-            Scope::Program(self.program.pid as i32)
+            Scope::Program(pid)
+        };
+        let left = end_the_rest(scope, pid, self.guardian.as_ref(), self.opts.grace);
+        if let Some(g) = self.guardian.take() {
+            g.release();
         }
+        self.program.drain(Duration::from_secs(1));
+        left
     }
 
     /// After an error that ended the bridge (most often a write the disk refused): said at
@@ -183,16 +182,7 @@ impl Bridge {
             }
             std::thread::sleep(Duration::from_millis(20));
         };
-        let _ = crate::external::reaper::end_the_rest(
-            self.reap_scope(),
-            self.program.pid as i32,
-            self.guardian.as_ref(),
-            self.opts.grace,
-        );
-        if let Some(g) = self.guardian.take() {
-            g.release();
-        }
-        self.program.drain(Duration::from_secs(1));
+        let _ = self.end_program_tree();
         if let Some(status) = status {
             let mut summary = self.summary(status);
             summary.stopped = StopReason::WriteFailed;

@@ -35,55 +35,49 @@ impl Bridge {
             Inbound::Stranger(why) => self.problem(format!(
                 "{why} tried to reach rltui's socket; it was refused unread"
             )),
-            Inbound::Opened(id, stream) => {
-                if self.conns.chosen.is_none() {
-                    self.choose(id, stream);
-                } else {
-                    self.refuse(
-                        stream,
-                        "rltui takes one connection per run and has one already",
-                    );
-                    self.problem(
-                        "the program opened a second connection to rltui; it was refused (one Monitor per run)".into(),
-                    );
-                }
-            }
+            Inbound::Opened(id, stream) => match self.conns.chosen {
+                None => self.choose(id, stream),
+                Some(_) => self.refuse_second(stream),
+            },
             Inbound::Read(id, r) => {
                 if matches!(r, Read1::Message(ref m) if matches!(**m, Incoming::Table { .. })) {
                     // The reader may read its next table now.
-                    if let Some(slots) = &self.conns.table_slots {
-                        let _ = slots.try_recv();
-                    }
+                    let _ = self.conns.table_slots.try_recv();
                 }
-                match self.conns.chosen {
-                    Some(c) if c == id => self.read(r)?,
-                    None if r != Read1::End => {
-                        if let Some(at) = self.conns.waiting.iter().position(|(w, _)| *w == id) {
-                            let (_, stream) = self.conns.waiting.remove(at);
-                            self.choose(id, stream);
-                        }
-                        self.read(r)?;
-                    }
-                    // The inherited pair closed unused (the program connected through the
-                    // path, or not at all), or a refused connection's last words.
-                    _ => {
-                        if r != Read1::End
-                            && let Some(at) = self.conns.waiting.iter().position(|(w, _)| *w == id)
-                        {
-                            let (_, stream) = self.conns.waiting.remove(at);
-                            self.refuse(
-                                stream,
-                                "rltui takes one connection per run and has one already",
-                            );
-                            self.problem(
-                                "the program opened a second connection to rltui; it was refused (one Monitor per run)".into(),
-                            );
-                        }
-                    }
+                if self.conns.chosen == Some(id) {
+                    return self.read(r);
                 }
+                // The inherited pair closed unused (the program connected through the path,
+                // or not at all), or a refused connection's last words.
+                if r == Read1::End {
+                    return Ok(());
+                }
+                // A connection that speaks first is the program's; one after it is refused.
+                let Some(at) = self.conns.waiting.iter().position(|(w, _)| *w == id) else {
+                    return Ok(());
+                };
+                let (_, stream) = self.conns.waiting.remove(at);
+                if self.conns.chosen.is_some() {
+                    self.refuse_second(stream);
+                    return Ok(());
+                }
+                self.choose(id, stream);
+                self.read(r)?;
             }
         }
         Ok(())
+    }
+
+    /// A connection after the program's: told why, closed, and said.
+    fn refuse_second(&mut self, stream: UnixStream) {
+        self.refuse(
+            stream,
+            "rltui takes one connection per run and has one already",
+        );
+        self.problem(
+            "the program opened a second connection to rltui; it was refused (one Monitor per run)"
+                .into(),
+        );
     }
 
     /// Connection `id` speaks for the program from now on.

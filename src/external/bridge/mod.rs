@@ -68,14 +68,13 @@ enum Inbound {
 }
 
 /// The one connection that speaks for the program, and the ones that have not spoken.
-#[derive(Default)]
 pub(super) struct Connections {
     /// The connection that spoke first (or came through the path first).
     pub chosen: Option<u32>,
     /// Writers of the connections not (yet) chosen.
     pub waiting: Vec<(u32, UnixStream)>,
     /// A table was read and not yet handled: its reader waits to read the next.
-    pub table_slots: Option<Receiver<()>>,
+    pub table_slots: Receiver<()>,
 }
 
 /// A change sent and not yet applied by the program.
@@ -151,8 +150,9 @@ pub(super) fn run(parts: Parts) -> Result<Summary> {
     let (slot_tx, slot_rx) = bounded::<()>(1);
     let done = crate::train::stop::StopFlag::default();
     let mut conns = Connections {
-        table_slots: Some(slot_rx),
-        ..Connections::default()
+        chosen: None,
+        waiting: Vec::new(),
+        table_slots: slot_rx,
     };
     if let Ok(reader) = pair.try_clone() {
         spawn_reader(PAIR, reader, in_tx.clone(), slot_tx.clone());
